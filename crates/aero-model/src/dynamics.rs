@@ -1,0 +1,201 @@
+//! Nonlinear longitudinal rigid-body equations of motion (flat earth, wind axes).
+//!
+//! ```text
+//! m Vdot       =  T cos(a + e) - D - m g sin(gamma)
+//! m V alphadot = -T sin(a + e) - L + m g cos(gamma) + m V q
+//! Iyy qdot     =  qbar S c Cm + T z_T
+//! thetadot     =  q,   hdot = V sin(gamma),   gamma = theta - a
+//! ```
+//! `L` contains the `alphadot_hat` term, so the alpha equation is solved for `alphadot`
+//! explicitly before `Cm` is formed. Accelerations are the specific force an
+//! accelerometer at the c.g. reads (body axes: `az` is about `-g` in level flight).
+
+use crate::aircraft::Aircraft;
+use crate::atmosphere::{density, G0_MPS2};
+
+/// Number of states of the nonlinear model.
+pub const N_STATES: usize = 5;
+
+/// Nonlinear model state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct State {
+    /// True airspeed, m/s.
+    pub airspeed_mps: f64,
+    /// Angle of attack, rad.
+    pub alpha_rad: f64,
+    /// Pitch rate, rad/s.
+    pub q_rad_s: f64,
+    /// Pitch attitude, rad.
+    pub theta_rad: f64,
+    /// Altitude, m.
+    pub altitude_m: f64,
+}
+
+impl State {
+    /// As an array `[V, alpha, q, theta, h]`.
+    pub fn to_array(&self) -> [f64; N_STATES] {
+        [
+            self.airspeed_mps,
+            self.alpha_rad,
+            self.q_rad_s,
+            self.theta_rad,
+            self.altitude_m,
+        ]
+    }
+    /// From an array `[V, alpha, q, theta, h]`.
+    pub fn from_array(x: [f64; N_STATES]) -> Self {
+        State {
+            airspeed_mps: x[0],
+            alpha_rad: x[1],
+            q_rad_s: x[2],
+            theta_rad: x[3],
+            altitude_m: x[4],
+        }
+    }
+    /// Flight-path angle `theta - alpha`, rad.
+    pub fn flight_path_rad(&self) -> f64 {
+        self.theta_rad - self.alpha_rad
+    }
+    /// True when every state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.to_array().iter().all(|v| v.is_finite())
+    }
+}
+
+/// Thrust law of a fixed throttle: `T = thrust_trim_n (V / airspeed_trim_mps)^n`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustSetting {
+    /// Thrust at the trim airspeed, N.
+    pub thrust_trim_n: f64,
+    /// Trim airspeed, m/s.
+    pub airspeed_trim_mps: f64,
+}
+
+/// State derivative and the measurable quantities at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Evaluation {
+    /// `[Vdot, alphadot, qdot, thetadot, hdot]`.
+    pub xdot: [f64; N_STATES],
+    /// Body-x specific force, m/s^2.
+    pub ax_mps2: f64,
+    /// Body-z specific force, m/s^2 (about -g in level flight).
+    pub az_mps2: f64,
+    /// Specific force along the flight path (wind x axis), m/s^2.
+    pub axk_mps2: f64,
+    /// Thrust, N.
+    pub thrust_n: f64,
+    /// Dynamic pressure, Pa.
+    pub qbar_pa: f64,
+}
+
+impl Evaluation {
+    /// Load factor `-az / g`.
+    pub fn nz_g(&self) -> f64 {
+        -self.az_mps2 / G0_MPS2
+    }
+}
+
+/// An aircraft flying with a fixed throttle: the nonlinear model to integrate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Airframe {
+    /// The aircraft data.
+    pub aircraft: Aircraft,
+    /// The throttle setting (from trim).
+    pub thrust: ThrustSetting,
+}
+
+impl Airframe {
+    /// Creates the model of `aircraft` with throttle `thrust`.
+    pub fn new(aircraft: Aircraft, thrust: ThrustSetting) -> Self {
+        Airframe { aircraft, thrust }
+    }
+
+    /// Thrust at airspeed `v`, N.
+    #[inline]
+    pub fn thrust_n(&self, airspeed_mps: f64) -> f64 {
+        let r = (airspeed_mps / self.thrust.airspeed_trim_mps).max(1e-6);
+        self.thrust.thrust_trim_n * r.powf(self.aircraft.propulsion.thrust_speed_exponent)
+    }
+
+    /// Evaluates the equations of motion at state `x` and elevator `de_rad`.
+    #[inline]
+    pub fn evaluate(&self, x: &State, de_rad: f64) -> Evaluation {
+        let thrust = self.thrust_n(x.airspeed_mps);
+        evaluate_with_thrust(&self.aircraft, x, de_rad, thrust)
+    }
+
+    /// One fixed-step 4th-order Runge-Kutta step with the elevator held (zero-order hold).
+    #[inline]
+    pub fn rk4_step(&self, x: &State, de_rad: f64, dt_s: f64) -> State {
+        let x0 = x.to_array();
+        let f = |s: &[f64; N_STATES]| self.evaluate(&State::from_array(*s), de_rad).xdot;
+        let k1 = f(&x0);
+        let k2 = f(&axpy(&x0, 0.5 * dt_s, &k1));
+        let k3 = f(&axpy(&x0, 0.5 * dt_s, &k2));
+        let k4 = f(&axpy(&x0, dt_s, &k3));
+        let mut out = [0.0; N_STATES];
+        for i in 0..N_STATES {
+            out[i] = x0[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        State::from_array(out)
+    }
+}
+
+#[inline]
+fn axpy(x: &[f64; N_STATES], a: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
+    let mut o = [0.0; N_STATES];
+    for i in 0..N_STATES {
+        o[i] = x[i] + a * y[i];
+    }
+    o
+}
+
+/// Evaluates the equations of motion with a given thrust (used by trim, where thrust is
+/// an unknown, and by [`Airframe::evaluate`]).
+#[inline]
+pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64) -> Evaluation {
+    let m = ac.mass.mass_kg;
+    let s = ac.geometry.wing_area_m2;
+    let c = ac.geometry.mean_chord_m;
+    let a = &ac.aero;
+    let v = x.airspeed_mps;
+    let alpha = x.alpha_rad;
+    let rho = density(x.altitude_m);
+    let qbar = 0.5 * rho * v * v;
+    let qs = qbar * s;
+    let k_hat = c / (2.0 * v);
+    let q_hat = x.q_rad_s * k_hat;
+    let gamma = x.theta_rad - alpha;
+    let eps = ac.propulsion.thrust_angle_rad;
+    let (sin_ae, cos_ae) = (alpha + eps).sin_cos();
+
+    let cl_static = a.cl0 + a.cl_alpha * alpha + a.cl_alpha2 * alpha * alpha + a.cl_de * de_rad;
+    let cd = a.cd0 + a.cd_k * cl_static * cl_static;
+    let drag = qs * cd;
+    let cl_no_ad = cl_static + a.cl_q * q_hat;
+    // m V alphadot (1 + qS cl_ad k_hat / (m V)) = -T sin - qS cl_no_ad + m g cos(gamma) + m V q
+    let rhs = -thrust_n * sin_ae - qs * cl_no_ad + m * G0_MPS2 * gamma.cos() + m * v * x.q_rad_s;
+    let alphadot = rhs / (m * v + qs * a.cl_alphadot * k_hat);
+    let ad_hat = alphadot * k_hat;
+    let lift = qs * (cl_no_ad + a.cl_alphadot * ad_hat);
+    let cm = a.cm0
+        + a.cm_alpha * alpha
+        + a.cm_alpha2 * alpha * alpha
+        + a.cm_q * q_hat
+        + a.cm_alphadot * ad_hat
+        + a.cm_de * de_rad;
+    let qdot = (qs * c * cm + thrust_n * ac.propulsion.thrust_offset_m) / ac.mass.iyy_kg_m2;
+    let vdot = (thrust_n * cos_ae - drag) / m - G0_MPS2 * gamma.sin();
+    let (sin_a, cos_a) = alpha.sin_cos();
+    let ax = (thrust_n * eps.cos() - drag * cos_a + lift * sin_a) / m;
+    let az = (-thrust_n * eps.sin() - drag * sin_a - lift * cos_a) / m;
+    let axk = (thrust_n * cos_ae - drag) / m;
+    Evaluation {
+        xdot: [vdot, alphadot, qdot, x.q_rad_s, v * gamma.sin()],
+        ax_mps2: ax,
+        az_mps2: az,
+        axk_mps2: axk,
+        thrust_n,
+        qbar_pa: qbar,
+    }
+}

@@ -1,0 +1,179 @@
+//! Sensor noise: Gaussian, per channel, from an explicit seed.
+//!
+//! Each channel draws from its own Xoshiro256++ stream, seeded from the campaign seed and
+//! the channel's index, so that adding noise to one channel never changes another's, and the
+//! result depends on nothing but the seed (not on threads or time).
+
+use crate::record::Sample;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+
+/// A measured channel of the flight record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[allow(missing_docs)]
+pub enum Channel {
+    Airspeed = 0,
+    Alpha,
+    Q,
+    Theta,
+    Altitude,
+    Ax,
+    Az,
+    Axk,
+    Nz,
+    Elevator,
+    ElevatorLoaded,
+}
+
+/// Number of channels.
+pub const N_CHANNELS: usize = 11;
+
+impl Channel {
+    /// All channels.
+    pub const ALL: [Channel; N_CHANNELS] = [
+        Channel::Airspeed,
+        Channel::Alpha,
+        Channel::Q,
+        Channel::Theta,
+        Channel::Altitude,
+        Channel::Ax,
+        Channel::Az,
+        Channel::Axk,
+        Channel::Nz,
+        Channel::Elevator,
+        Channel::ElevatorLoaded,
+    ];
+}
+
+/// Noise standard deviations per channel (SI units and radians) and the seed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NoiseModel {
+    /// Seed of the generators.
+    pub seed: u64,
+    /// Standard deviation per channel, indexed by `Channel as usize`.
+    pub std: [f64; N_CHANNELS],
+}
+
+impl NoiseModel {
+    /// No noise at all (the truth).
+    pub fn none() -> Self {
+        NoiseModel::default()
+    }
+    /// Sets one channel's standard deviation.
+    pub fn with(mut self, ch: Channel, std: f64) -> Self {
+        self.std[ch as usize] = std;
+        self
+    }
+    /// True when every standard deviation is zero.
+    pub fn is_zero(&self) -> bool {
+        self.std.iter().all(|&s| s == 0.0)
+    }
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A running noise generator for a [`NoiseModel`].
+#[derive(Debug, Clone)]
+pub struct NoiseSource {
+    model: NoiseModel,
+    rngs: Vec<Xoshiro256PlusPlus>,
+}
+
+impl NoiseSource {
+    /// Starts the streams of `model`.
+    pub fn new(model: NoiseModel) -> Self {
+        let rngs = (0..N_CHANNELS)
+            .map(|i| {
+                Xoshiro256PlusPlus::seed_from_u64(splitmix64(model.seed ^ splitmix64(i as u64 + 1)))
+            })
+            .collect();
+        NoiseSource { model, rngs }
+    }
+
+    /// The next noise draw of every channel (zero where the channel has no noise; each
+    /// stream still advances so that the draws stay aligned with the samples).
+    #[inline]
+    pub fn next_draw(&mut self) -> [f64; N_CHANNELS] {
+        let mut out = [0.0; N_CHANNELS];
+        for (i, o) in out.iter_mut().enumerate() {
+            let z: f64 = self.rngs[i].sample(StandardNormal);
+            *o = self.model.std[i] * z;
+        }
+        out
+    }
+
+    /// Adds the next draw to a true sample (qdot and alphadot stay true).
+    #[inline]
+    pub fn measure(&mut self, truth: &Sample) -> Sample {
+        let n = self.next_draw();
+        let mut s = *truth;
+        s.airspeed_mps += n[Channel::Airspeed as usize];
+        s.alpha_rad += n[Channel::Alpha as usize];
+        s.q_rad_s += n[Channel::Q as usize];
+        s.theta_rad += n[Channel::Theta as usize];
+        s.altitude_m += n[Channel::Altitude as usize];
+        s.ax_mps2 += n[Channel::Ax as usize];
+        s.az_mps2 += n[Channel::Az as usize];
+        s.axk_mps2 += n[Channel::Axk as usize];
+        s.nz_g += n[Channel::Nz as usize];
+        s.de_rad += n[Channel::Elevator as usize];
+        s.de_loaded_rad += n[Channel::ElevatorLoaded as usize];
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_noise_other_seed_other_noise() {
+        let m = NoiseModel::none()
+            .with(Channel::Alpha, 0.01)
+            .with(Channel::Q, 0.02);
+        let mut a = NoiseSource::new(m);
+        let mut b = NoiseSource::new(m);
+        let mut c = NoiseSource::new(NoiseModel { seed: 1, ..m });
+        let da: Vec<_> = (0..100).map(|_| a.next_draw()).collect();
+        let db: Vec<_> = (0..100).map(|_| b.next_draw()).collect();
+        let dc: Vec<_> = (0..100).map(|_| c.next_draw()).collect();
+        assert_eq!(da, db);
+        assert_ne!(da, dc);
+        assert!(da.iter().all(|d| d[Channel::Airspeed as usize] == 0.0));
+    }
+
+    #[test]
+    fn standard_deviation_is_as_asked() {
+        let m = NoiseModel::none().with(Channel::Az, 0.5);
+        let mut s = NoiseSource::new(m);
+        let n = 20_000;
+        let v: Vec<f64> = (0..n)
+            .map(|_| s.next_draw()[Channel::Az as usize])
+            .collect();
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        assert!(mean.abs() < 0.02, "mean {mean}");
+        assert!((sd - 0.5).abs() < 0.01, "sd {sd}");
+    }
+
+    #[test]
+    fn channels_are_independent_streams() {
+        // Adding noise on Q must not change the Alpha draws.
+        let m1 = NoiseModel::none().with(Channel::Alpha, 1.0);
+        let m2 = m1.with(Channel::Q, 1.0);
+        let mut a = NoiseSource::new(m1);
+        let mut b = NoiseSource::new(m2);
+        for _ in 0..50 {
+            assert_eq!(
+                a.next_draw()[Channel::Alpha as usize],
+                b.next_draw()[Channel::Alpha as usize]
+            );
+        }
+    }
+}
