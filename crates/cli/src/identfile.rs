@@ -1,0 +1,1 @@
+//! Identification files (IDENT.toml + CSV records) and the `aeroid identify` command.

@@ -1,0 +1,1 @@
+//! SVG plots (plotters, no system fonts).
