@@ -68,10 +68,10 @@ mod tests {
 
     #[test]
     fn published_points() {
-        // ISA tables: 5000 m -> 0.736 kg/m^3, 11000 m -> 0.3639, 15000 m -> 0.1948.
+        // ISA tables (geopotential altitude): 5000 m -> 0.7364 kg/m^3, 11000 m -> 0.3639, 15000 m -> 0.19367.
         assert_relative_eq!(density(5000.0), 0.7364, epsilon = 5e-4);
         assert_relative_eq!(density(11_000.0), 0.3639, epsilon = 5e-4);
-        assert_relative_eq!(density(15_000.0), 0.1948, epsilon = 5e-4);
+        assert_relative_eq!(density(15_000.0), 0.19367, epsilon = 5e-4);
     }
 
     #[test]

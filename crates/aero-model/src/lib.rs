@@ -23,6 +23,7 @@
 //! # Ok::<(), aero_model::AeroError>(())
 //! ```
 #![deny(missing_docs)]
+#![allow(clippy::needless_range_loop)]
 
 pub mod aircraft;
 pub mod atmosphere;
@@ -59,33 +60,33 @@ pub fn research_airliner() -> Aircraft {
     Aircraft {
         name: "research airliner (relaxed static stability, FBW)".into(),
         mass: MassProperties {
-            mass_kg: 60_000.0,
-            iyy_kg_m2: 4.0e6,
+            mass_kg: 45_000.0,
+            iyy_kg_m2: 5.0e6,
         },
         geometry: Geometry {
             wing_area_m2: 122.6,
             mean_chord_m: 4.19,
         },
         aero: AeroCoefficients {
-            cl0: 0.9,
-            cl_alpha: 5.5,
-            cl_alpha2: -3.0,
-            cl_q: 6.0,
+            cl0: 1.0,
+            cl_alpha: 4.6,
+            cl_alpha2: -2.0,
+            cl_q: 5.0,
             cl_alphadot: 1.5,
-            cl_de: 0.30,
+            cl_de: 0.19,
             cd0: 0.06,
             cd_k: 0.045,
-            cm0: 0.05,
-            cm_alpha: -0.35,
-            cm_alpha2: -1.0,
-            cm_q: -30.0,
+            cm0: 0.09,
+            cm_alpha: -0.437,
+            cm_alpha2: -0.5,
+            cm_q: -37.5,
             cm_alphadot: -8.0,
-            cm_de: -1.0,
+            cm_de: -1.02,
         },
         propulsion: Propulsion {
             thrust_angle_rad: 2f64.to_radians(),
             thrust_speed_exponent: -1.0,
-            thrust_offset_m: 1.5,
+            thrust_offset_m: -0.8,
         },
         actuator: ActuatorData {
             time_constant_s: 0.05,

@@ -1,0 +1,38 @@
+use aero_model::{research_airliner, trim, NoiseModel, TrimCondition};
+use criterion::{criterion_group, criterion_main, Criterion};
+use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains};
+
+fn bench(c: &mut Criterion) {
+    let t = trim(
+        &research_airliner(),
+        TrimCondition {
+            airspeed_mps: 68.0,
+            altitude_m: 1000.0,
+            flight_path_rad: 0.0,
+        },
+    )
+    .unwrap();
+    let dt = 0.01;
+    let n = 5000;
+    let loaded: Vec<f64> = (0..n)
+        .map(|k| {
+            let tau = k as f64 * dt;
+            20f64.to_radians() * (1.5 * tau + (0.15 - 1.5) * tau * tau / 100.0).sin()
+        })
+        .collect();
+    let law = ControlLaw::Fbw(FbwGains::default());
+    let noise = NoiseModel {
+        seed: 1,
+        std: [
+            0.1, 1e-3, 1e-3, 1e-3, 1.0, 0.05, 0.05, 0.05, 0.005, 1e-3, 0.0,
+        ],
+    };
+    c.bench_function("closed_loop_50s_100hz_fbw", |b| {
+        b.iter(|| {
+            simulate_closed_loop(&t, &law, std::hint::black_box(&loaded), dt, &noise).unwrap()
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

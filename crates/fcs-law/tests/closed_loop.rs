@@ -1,0 +1,203 @@
+//! Closed-loop properties of the research airliner under its laws (issue: virtual flight test).
+
+use aero_model::{linearise, research_airliner, trim, Channel, NoiseModel, Trim, TrimCondition};
+use fcs_law::{simulate_closed_loop, ClosedLoopLinear, ControlLaw, FbwGains, SimpleGains};
+
+fn trimmed() -> Trim {
+    trim(
+        &research_airliner(),
+        TrimCondition {
+            airspeed_mps: 68.0,
+            altitude_m: 1000.0,
+            flight_path_rad: 0.0,
+        },
+    )
+    .unwrap()
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// A 3211 with 2 s unit steps starting at 1 s (the shape of the paper's Fig. 3), 1 deg.
+fn loaded_3211(dt: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * dt - 1.0;
+            let a = 1f64.to_radians();
+            match t {
+                t if t < 0.0 => 0.0,
+                t if t < 6.0 => a,
+                t if t < 10.0 => -a,
+                t if t < 12.0 => a,
+                t if t < 14.0 => -a,
+                _ => 0.0,
+            }
+        })
+        .collect()
+}
+
+fn deflection_rms_change(t: &Trim, law: &ControlLaw) -> f64 {
+    let dt = 0.01;
+    let loaded = loaded_3211(dt, 2000);
+    let run = simulate_closed_loop(t, law, &loaded, dt, &NoiseModel::none()).unwrap();
+    let de: Vec<f64> = run
+        .truth
+        .de_rad
+        .iter()
+        .map(|v| v - t.elevator_rad)
+        .collect();
+    (rms(&de) / rms(&loaded) - 1.0).abs()
+}
+
+#[test]
+fn fbw_law_reshapes_a_loaded_3211_and_the_simple_law_does_not() {
+    let t = trimmed();
+    let fbw = deflection_rms_change(&t, &ControlLaw::Fbw(FbwGains::default()));
+    let simple = deflection_rms_change(&t, &ControlLaw::Simple(SimpleGains::default()));
+    let open = deflection_rms_change(&t, &ControlLaw::OpenLoop);
+    assert!(
+        fbw >= 0.30,
+        "FBW changed the 3211's RMS by only {:.1} %",
+        100.0 * fbw
+    );
+    assert!(
+        simple <= 0.10,
+        "the simple law changed the 3211's RMS by {:.1} %",
+        100.0 * simple
+    );
+    // open loop: only the actuator lag acts
+    assert!(
+        open < 0.02,
+        "open loop changed the RMS by {:.2} %",
+        100.0 * open
+    );
+}
+
+#[test]
+fn fbw_closed_loop_short_period_is_well_damped() {
+    let t = trimmed();
+    let lin = linearise(&t).unwrap();
+    let cl = ClosedLoopLinear::new(
+        &lin,
+        &ControlLaw::Fbw(FbwGains::default()),
+        t.airframe.aircraft.actuator.time_constant_s,
+    );
+    let sp = cl
+        .short_period()
+        .expect("an oscillatory closed-loop short period");
+    assert!(
+        (0.6..=0.9).contains(&sp.damping),
+        "closed-loop short-period damping {}",
+        sp.damping
+    );
+    // faster than the open-loop short period: the law stiffens the relaxed airframe
+    let open = aero_model::modes(&lin.a).unwrap().short_period;
+    assert!(sp.omega_rad_s > open.omega_rad_s);
+}
+
+#[test]
+fn the_linear_closed_loop_matches_the_nonlinear_one_for_small_inputs() {
+    let t = trimmed();
+    let lin = linearise(&t).unwrap();
+    let law = ControlLaw::Fbw(FbwGains::default());
+    let dt = 0.005;
+    let n = 3000;
+    let amp = 0.2f64.to_radians();
+    let loaded: Vec<f64> = (0..n)
+        .map(|k| {
+            if (200..600).contains(&k) {
+                amp
+            } else if (600..1000).contains(&k) {
+                -amp
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let run = simulate_closed_loop(&t, &law, &loaded, dt, &NoiseModel::none()).unwrap();
+    let cl = ClosedLoopLinear::new(&lin, &law, t.airframe.aircraft.actuator.time_constant_s);
+    // RK4 on the 6-state linear closed loop with the loaded signal held per sample.
+    let f = |x: &[f64; 6], u: f64| {
+        let mut d = [0.0; 6];
+        for i in 0..6 {
+            d[i] = (0..6).map(|j| cl.a[i][j] * x[j]).sum::<f64>() + cl.b[i] * u;
+        }
+        d
+    };
+    let mut x = [0.0; 6];
+    let mut alpha_lin = Vec::with_capacity(n);
+    for &u in &loaded {
+        alpha_lin.push(x[1]);
+        let add = |a: &[f64; 6], h: f64, b: &[f64; 6]| {
+            let mut o = [0.0; 6];
+            for i in 0..6 {
+                o[i] = a[i] + h * b[i];
+            }
+            o
+        };
+        let k1 = f(&x, u);
+        let k2 = f(&add(&x, dt / 2.0, &k1), u);
+        let k3 = f(&add(&x, dt / 2.0, &k2), u);
+        let k4 = f(&add(&x, dt, &k3), u);
+        for i in 0..6 {
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    let alpha_nl: Vec<f64> = run
+        .truth
+        .alpha_rad
+        .iter()
+        .map(|a| a - t.state.alpha_rad)
+        .collect();
+    let diff: Vec<f64> = alpha_nl
+        .iter()
+        .zip(&alpha_lin)
+        .map(|(a, b)| a - b)
+        .collect();
+    let rel = rms(&diff) / rms(&alpha_nl);
+    // the discrete loop has a one-sample transport delay that the continuous one lacks
+    assert!(
+        rel < 0.05,
+        "nonlinear and linear closed loops differ by {:.2} % RMS",
+        100.0 * rel
+    );
+}
+
+#[test]
+fn same_seed_same_record_other_seed_other_noise_zero_noise_is_truth() {
+    let t = trimmed();
+    let law = ControlLaw::Fbw(FbwGains::default());
+    let loaded = loaded_3211(0.01, 800);
+    let noise = NoiseModel::none()
+        .with(Channel::Alpha, 1e-3)
+        .with(Channel::Q, 1e-3)
+        .with(Channel::Nz, 0.01);
+    let a = simulate_closed_loop(&t, &law, &loaded, 0.01, &noise).unwrap();
+    let b = simulate_closed_loop(&t, &law, &loaded, 0.01, &noise).unwrap();
+    let c =
+        simulate_closed_loop(&t, &law, &loaded, 0.01, &NoiseModel { seed: 7, ..noise }).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a.measured.alpha_rad, c.measured.alpha_rad);
+    let clean = simulate_closed_loop(&t, &law, &loaded, 0.01, &NoiseModel::none()).unwrap();
+    assert_eq!(clean.measured, clean.truth);
+    // the feedback uses the noisy sensors, so sensor noise reaches the elevator
+    assert_ne!(a.truth.de_rad, clean.truth.de_rad);
+}
+
+#[test]
+fn a_fast_large_input_hits_the_rate_limit_and_is_reported() {
+    let t = trimmed();
+    let dt = 0.01;
+    // 20 deg square wave at 5 Hz: far beyond 60 deg/s
+    let loaded: Vec<f64> = (0..400)
+        .map(|k| if (k / 10) % 2 == 0 { 0.35 } else { -0.35 })
+        .collect();
+    let run =
+        simulate_closed_loop(&t, &ControlLaw::OpenLoop, &loaded, dt, &NoiseModel::none()).unwrap();
+    assert!(run.rate_limited_steps > 0);
+    let rate = t.airframe.aircraft.actuator.rate_limit_rad_s;
+    for w in run.truth.de_rad.windows(2) {
+        assert!((w[1] - w[0]).abs() <= rate * dt * (1.0 + 1e-12));
+    }
+}
