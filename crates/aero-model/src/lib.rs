@@ -23,7 +23,6 @@
 //! # Ok::<(), aero_model::AeroError>(())
 //! ```
 #![deny(missing_docs)]
-#![allow(clippy::needless_range_loop)]
 
 pub mod aircraft;
 pub mod atmosphere;

@@ -26,7 +26,6 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
-#![allow(clippy::needless_range_loop)]
 
 pub mod actuator;
 pub mod error;
