@@ -1,0 +1,1092 @@
+//! The objective tests: virtual flight test against the nonlinear airframe, proof of match
+//! against a measured record, and the response-to-response comparison both use.
+
+use crate::error::ValidationError;
+use crate::fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
+use crate::report::{ChannelStats, Check, ModeSummary, PhugoidCrossCheck, Trace, Validation};
+use crate::tolerance::ToleranceSet;
+use aero_model::{modes, simulate_open_loop, FlightRecord, LinearModel, Mode, Output, Trim};
+use serde::Serialize;
+
+/// One knot, m/s.
+const KT_MPS: f64 = 1852.0 / 3600.0;
+
+/// An elevator deflection history (deviation from trim, rad), sampled at `k dt`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum ElevatorInput {
+    /// `+amplitude` on `[start, start + step)`, `-amplitude` on `[start + step, start + 2 step)`.
+    Doublet {
+        /// Deflection of the first half, rad (positive trailing edge down).
+        amplitude_rad: f64,
+        /// Onset, s.
+        start_s: f64,
+        /// Length of each half, s.
+        step_s: f64,
+    },
+    /// `+amplitude` on `[start, start + width)`.
+    Pulse {
+        /// Deflection, rad.
+        amplitude_rad: f64,
+        /// Onset, s.
+        start_s: f64,
+        /// Length, s.
+        width_s: f64,
+    },
+}
+
+impl ElevatorInput {
+    /// Deflection deviation at time `t_s`, rad.
+    pub fn value_at(&self, t_s: f64) -> f64 {
+        match *self {
+            ElevatorInput::Doublet {
+                amplitude_rad,
+                start_s,
+                step_s,
+            } => {
+                if t_s >= start_s && t_s < start_s + step_s {
+                    amplitude_rad
+                } else if t_s >= start_s + step_s && t_s < start_s + 2.0 * step_s {
+                    -amplitude_rad
+                } else {
+                    0.0
+                }
+            }
+            ElevatorInput::Pulse {
+                amplitude_rad,
+                start_s,
+                width_s,
+            } => {
+                if t_s >= start_s && t_s < start_s + width_s {
+                    amplitude_rad
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Onset, s.
+    pub fn start_s(&self) -> f64 {
+        match *self {
+            ElevatorInput::Doublet { start_s, .. } | ElevatorInput::Pulse { start_s, .. } => {
+                start_s
+            }
+        }
+    }
+
+    /// End of the input (the free response starts here), s.
+    pub fn end_s(&self) -> f64 {
+        match *self {
+            ElevatorInput::Doublet {
+                start_s, step_s, ..
+            } => start_s + 2.0 * step_s,
+            ElevatorInput::Pulse {
+                start_s, width_s, ..
+            } => start_s + width_s,
+        }
+    }
+
+    /// `n` samples at `k dt_s`.
+    pub fn samples(&self, dt_s: f64, n: usize) -> Vec<f64> {
+        (0..n).map(|k| self.value_at(k as f64 * dt_s)).collect()
+    }
+
+    fn validate(&self, amplitude_key: &'static str) -> Result<(), ValidationError> {
+        let (amp, start, len, len_key) = match *self {
+            ElevatorInput::Doublet {
+                amplitude_rad,
+                start_s,
+                step_s,
+            } => (amplitude_rad, start_s, step_s, "step_s"),
+            ElevatorInput::Pulse {
+                amplitude_rad,
+                start_s,
+                width_s,
+            } => (amplitude_rad, start_s, width_s, "width_s"),
+        };
+        let bad = |key: &'static str, value: f64, reason: &'static str| {
+            Err(ValidationError::InvalidPlan { key, value, reason })
+        };
+        if !amp.is_finite() || amp == 0.0 || amp.abs() > 0.5 {
+            return bad(
+                amplitude_key,
+                amp,
+                "the elevator amplitude must be non-zero and within +-0.5 rad",
+            );
+        }
+        if !start.is_finite() || start < 0.0 {
+            return bad(
+                "start_s",
+                start,
+                "the onset must be finite and not negative",
+            );
+        }
+        if !len.is_finite() || len <= 0.0 {
+            return bad(len_key, len, "must be finite and positive");
+        }
+        Ok(())
+    }
+}
+
+/// The virtual flight test: inputs, record lengths and sample interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TestPlan {
+    /// Sample interval of both simulations, s.
+    pub dt_s: f64,
+    /// Input of the phugoid test (2.c.9).
+    pub phugoid_input: ElevatorInput,
+    /// Length of the phugoid record from t = 0, s.
+    pub phugoid_record_s: f64,
+    /// The phugoid fit starts this long after the end of the input (the short-period
+    /// transient has died out), s.
+    pub phugoid_fit_delay_s: f64,
+    /// Input of the short-period test (2.c.10).
+    pub short_period_input: ElevatorInput,
+    /// Length of the short-period run after the onset of its input, s; the comparison
+    /// window is the shorter of this and the tolerance set's `short_period.window_s`.
+    pub short_period_window_s: f64,
+}
+
+impl Default for TestPlan {
+    /// 100 Hz. Phugoid: a 2 deg, 4 s elevator pulse at 1 s, then 150 s in all (the fit from
+    /// 15 s holds more than three 41-s phugoid cycles of the research airliner). Short period:
+    /// a 10 deg doublet of 2 s steps at 1 s (the shape of the paper's Fig. 10 (a)), 20 s window.
+    fn default() -> Self {
+        TestPlan {
+            dt_s: 0.01,
+            phugoid_input: ElevatorInput::Pulse {
+                amplitude_rad: 2f64.to_radians(),
+                start_s: 1.0,
+                width_s: 4.0,
+            },
+            phugoid_record_s: 150.0,
+            phugoid_fit_delay_s: 10.0,
+            short_period_input: ElevatorInput::Doublet {
+                amplitude_rad: 10f64.to_radians(),
+                start_s: 1.0,
+                step_s: 2.0,
+            },
+            short_period_window_s: 20.0,
+        }
+    }
+}
+
+impl TestPlan {
+    /// Checks the plan; the error names the field.
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        let bad = |key: &'static str, value: f64, reason: &'static str| {
+            Err(ValidationError::InvalidPlan { key, value, reason })
+        };
+        if !self.dt_s.is_finite() || self.dt_s <= 0.0 || self.dt_s > 0.5 {
+            return bad("dt_s", self.dt_s, "must lie in (0, 0.5] s");
+        }
+        self.phugoid_input.validate("phugoid_input.amplitude_rad")?;
+        self.short_period_input
+            .validate("short_period_input.amplitude_rad")?;
+        if !self.phugoid_fit_delay_s.is_finite() || self.phugoid_fit_delay_s < 0.0 {
+            return bad(
+                "phugoid_fit_delay_s",
+                self.phugoid_fit_delay_s,
+                "must be finite and not negative",
+            );
+        }
+        let fit_start = self.phugoid_input.end_s() + self.phugoid_fit_delay_s;
+        if !self.phugoid_record_s.is_finite() || self.phugoid_record_s <= fit_start {
+            return bad(
+                "phugoid_record_s",
+                self.phugoid_record_s,
+                "must extend beyond the end of the input plus the fit delay",
+            );
+        }
+        if !self.short_period_window_s.is_finite() || self.short_period_window_s <= 0.0 {
+            return bad(
+                "short_period_window_s",
+                self.short_period_window_s,
+                "must be finite and positive",
+            );
+        }
+        let n = (self.phugoid_record_s / self.dt_s).max(self.short_period_samples() as f64);
+        if n > 5.0e6 {
+            return bad(
+                "dt_s",
+                self.dt_s,
+                "gives more than 5 million samples per test",
+            );
+        }
+        Ok(())
+    }
+
+    fn phugoid_samples(&self) -> usize {
+        (self.phugoid_record_s / self.dt_s).round() as usize + 1
+    }
+
+    fn short_period_samples(&self) -> usize {
+        ((self.short_period_input.start_s() + self.short_period_window_s) / self.dt_s).round()
+            as usize
+            + 1
+    }
+}
+
+/// Time histories of one side of a test, as deviations from the reference point (trim).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Response {
+    /// Time, s.
+    pub t_s: Vec<f64>,
+    /// Elevator deviation, rad.
+    pub de_rad: Vec<f64>,
+    /// Airspeed deviation, m/s.
+    pub airspeed_mps: Vec<f64>,
+    /// Angle-of-attack deviation, rad.
+    pub alpha_rad: Vec<f64>,
+    /// Pitch-rate deviation, rad/s.
+    pub q_rad_s: Vec<f64>,
+    /// Pitch-attitude deviation, rad.
+    pub theta_rad: Vec<f64>,
+    /// Load-factor deviation, g.
+    pub nz_g: Vec<f64>,
+}
+
+/// The responses of one side (reference or model) to both tests of a [`TestPlan`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct TestResponses {
+    /// Phugoid test.
+    pub phugoid: Response,
+    /// Short-period test.
+    pub short_period: Response,
+}
+
+fn check_model(model: &LinearModel) -> Result<(), ValidationError> {
+    let all = model
+        .a
+        .iter()
+        .flatten()
+        .chain(model.b.iter())
+        .chain(model.c.iter().flatten())
+        .chain(model.d.iter());
+    if all.into_iter().any(|v| !v.is_finite()) {
+        return Err(ValidationError::BadModel(
+            "the linear model has non-finite entries".into(),
+        ));
+    }
+    Ok(())
+}
+
+fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
+    let r = model.simulate(dt_s, [0.0; 4], &du);
+    let n = du.len();
+    Response {
+        t_s: (0..n).map(|k| k as f64 * dt_s).collect(),
+        airspeed_mps: r.channel(Output::Airspeed),
+        alpha_rad: r.channel(Output::Alpha),
+        q_rad_s: r.channel(Output::Q),
+        theta_rad: r.channel(Output::Theta),
+        nz_g: r.channel(Output::Nz),
+        de_rad: du,
+    }
+}
+
+/// Responses of a linear model to the plan's inputs (exact ZOH discretisation, from zero
+/// deviation).
+pub fn simulate_model_tests(
+    model: &LinearModel,
+    plan: &TestPlan,
+) -> Result<TestResponses, ValidationError> {
+    plan.validate()?;
+    check_model(model)?;
+    let ph = plan
+        .phugoid_input
+        .samples(plan.dt_s, plan.phugoid_samples());
+    let sp = plan
+        .short_period_input
+        .samples(plan.dt_s, plan.short_period_samples());
+    Ok(TestResponses {
+        phugoid: linear_response(model, plan.dt_s, ph),
+        short_period: linear_response(model, plan.dt_s, sp),
+    })
+}
+
+fn airframe_response(trim: &Trim, dt_s: f64, du: Vec<f64>) -> Result<Response, ValidationError> {
+    let de: Vec<f64> = du.iter().map(|d| trim.elevator_rad + d).collect();
+    let rec = simulate_open_loop(&trim.airframe, trim.state, &de, dt_s, None)?;
+    let nz0 = trim.nz_g();
+    let x0 = trim.state;
+    Ok(Response {
+        t_s: (0..du.len()).map(|k| k as f64 * dt_s).collect(),
+        airspeed_mps: rec
+            .airspeed_mps
+            .iter()
+            .map(|v| v - x0.airspeed_mps)
+            .collect(),
+        alpha_rad: rec.alpha_rad.iter().map(|v| v - x0.alpha_rad).collect(),
+        q_rad_s: rec.q_rad_s.iter().map(|v| v - x0.q_rad_s).collect(),
+        theta_rad: rec.theta_rad.iter().map(|v| v - x0.theta_rad).collect(),
+        nz_g: rec.nz_g.iter().map(|v| v - nz0).collect(),
+        de_rad: du,
+    })
+}
+
+/// Responses of the nonlinear airframe at `trim` (open loop: no flight-control law, the
+/// throttle fixed) to the plan's inputs, as deviations from trim.
+pub fn simulate_airframe_tests(
+    trim: &Trim,
+    plan: &TestPlan,
+) -> Result<TestResponses, ValidationError> {
+    plan.validate()?;
+    let ph = plan
+        .phugoid_input
+        .samples(plan.dt_s, plan.phugoid_samples());
+    let sp = plan
+        .short_period_input
+        .samples(plan.dt_s, plan.short_period_samples());
+    Ok(TestResponses {
+        phugoid: airframe_response(trim, plan.dt_s, ph)?,
+        short_period: airframe_response(trim, plan.dt_s, sp)?,
+    })
+}
+
+fn summary(m: &Mode) -> ModeSummary {
+    ModeSummary {
+        omega_rad_s: m.omega_rad_s,
+        damping_ratio: m.damping,
+        period_s: m.period_s(),
+    }
+}
+
+fn renamed(e: ValidationError, name: &str) -> ValidationError {
+    match e {
+        ValidationError::NoOscillation { reason, .. } => ValidationError::NoOscillation {
+            signal: name.into(),
+            reason,
+        },
+        ValidationError::BadData { reason, .. } => ValidationError::BadData {
+            what: name.into(),
+            reason,
+        },
+        other => other,
+    }
+}
+
+/// Percent error of `model` against `reference` (finite: `reference` is never zero here).
+fn pct(reference: f64, model: f64) -> f64 {
+    100.0 * (model - reference).abs() / reference.abs()
+}
+
+/// The phugoid rows from two fits.
+fn phugoid_checks(
+    r: &SinusoidFit,
+    m: &SinusoidFit,
+    tol: &ToleranceSet,
+    notes: &mut Vec<String>,
+) -> Vec<Check> {
+    let t = &tol.phugoid;
+    let row = |quantity: &str, reference, model, error: f64, unit: &str, vu: &str, tl: f64| Check {
+        subject: "phugoid".into(),
+        quantity: quantity.into(),
+        reference,
+        model,
+        error,
+        unit: unit.into(),
+        value_unit: vu.into(),
+        tolerance: tl,
+        passed: error <= tl,
+        decided_by: None,
+    };
+    if r.amplitude_change != m.amplitude_change {
+        notes.push(format!(
+            "the model's phugoid {} where the reference's {}: the amplitude-time error is taken between signed times and exceeds 100 %",
+            if m.amplitude_change == AmplitudeChange::Halving { "decays" } else { "grows" },
+            if r.amplitude_change == AmplitudeChange::Halving { "decays" } else { "grows" },
+        ));
+    }
+    vec![
+        row(
+            "period",
+            r.period_s,
+            m.period_s,
+            pct(r.period_s, m.period_s),
+            "%",
+            "s",
+            t.period_pct,
+        ),
+        row(
+            r.amplitude_change.quantity(),
+            r.amplitude_time_s,
+            m.amplitude_time_s,
+            pct(r.signed_amplitude_time_s(), m.signed_amplitude_time_s()),
+            "%",
+            "s",
+            t.time_to_half_or_double_pct,
+        ),
+        row(
+            "damping ratio",
+            r.damping_ratio,
+            m.damping_ratio,
+            (m.damping_ratio - r.damping_ratio).abs(),
+            "",
+            "",
+            t.damping_ratio_abs,
+        ),
+    ]
+}
+
+/// Marks the less restrictive of two alternative rows as deciding; returns the pair's result.
+fn decide(checks: &mut [Check], i: usize, j: usize) -> bool {
+    let ri = checks[i].error / checks[i].tolerance;
+    let rj = checks[j].error / checks[j].tolerance;
+    let w = if rj < ri { j } else { i };
+    let q = checks[w].quantity.clone();
+    checks[i].decided_by = Some(q.clone());
+    checks[j].decided_by = Some(q);
+    checks[w].passed
+}
+
+/// Largest `|model - reference|` over `range` of two scaled series: (error, reference, model).
+fn largest_difference(
+    reference: &[f64],
+    model: &[f64],
+    range: std::ops::Range<usize>,
+    scale: f64,
+) -> (f64, f64, f64) {
+    let mut best = (0.0, 0.0, 0.0);
+    let mut first = true;
+    for k in range {
+        let (r, m) = (reference[k] * scale, model[k] * scale);
+        let e = (m - r).abs();
+        if first || e > best.0 {
+            best = (e, r, m);
+            first = false;
+        }
+    }
+    best
+}
+
+struct SpChannel<'a> {
+    quantity: &'static str,
+    unit: &'static str,
+    reference: &'a [f64],
+    model: &'a [f64],
+    scale: f64,
+    tolerance: f64,
+}
+
+fn sp_channels<'a>(r: &'a Response, m: &'a Response, tol: &ToleranceSet) -> [SpChannel<'a>; 3] {
+    let s = &tol.short_period;
+    [
+        SpChannel {
+            quantity: "pitch angle",
+            unit: "deg",
+            reference: &r.theta_rad,
+            model: &m.theta_rad,
+            scale: 1f64.to_degrees(),
+            tolerance: s.pitch_angle_deg,
+        },
+        SpChannel {
+            quantity: "pitch rate",
+            unit: "deg/s",
+            reference: &r.q_rad_s,
+            model: &m.q_rad_s,
+            scale: 1f64.to_degrees(),
+            tolerance: s.pitch_rate_deg_s,
+        },
+        SpChannel {
+            quantity: "normal acceleration",
+            unit: "g",
+            reference: &r.nz_g,
+            model: &m.nz_g,
+            scale: 1.0,
+            tolerance: s.normal_acceleration_g,
+        },
+    ]
+}
+
+/// The short-period rows (largest difference over `range`); returns them and the result.
+fn short_period_checks(
+    r: &Response,
+    m: &Response,
+    tol: &ToleranceSet,
+    range: std::ops::Range<usize>,
+) -> (Vec<Check>, bool) {
+    let mut checks: Vec<Check> = sp_channels(r, m, tol)
+        .iter()
+        .map(|c| {
+            let (error, reference, model) =
+                largest_difference(c.reference, c.model, range.clone(), c.scale);
+            Check {
+                subject: "short period".into(),
+                quantity: c.quantity.into(),
+                reference,
+                model,
+                error,
+                unit: c.unit.into(),
+                value_unit: c.unit.into(),
+                tolerance: c.tolerance,
+                passed: error <= c.tolerance,
+                decided_by: None,
+            }
+        })
+        .collect();
+    let pitch = decide(&mut checks, 0, 1);
+    let passed = pitch && checks[2].passed;
+    (checks, passed)
+}
+
+fn check_response(r: &Response, what: &str) -> Result<(), ValidationError> {
+    let n = r.t_s.len();
+    let cols: [(&str, &Vec<f64>); 6] = [
+        ("de_rad", &r.de_rad),
+        ("airspeed_mps", &r.airspeed_mps),
+        ("alpha_rad", &r.alpha_rad),
+        ("q_rad_s", &r.q_rad_s),
+        ("theta_rad", &r.theta_rad),
+        ("nz_g", &r.nz_g),
+    ];
+    for (name, c) in cols {
+        if c.len() != n {
+            return Err(ValidationError::BadData {
+                what: format!("{what} {name}"),
+                reason: format!("{} samples but {n} times", c.len()),
+            });
+        }
+        if let Some(k) = c.iter().position(|v| !v.is_finite()) {
+            return Err(ValidationError::BadData {
+                what: format!("{what} {name}"),
+                reason: format!("non-finite value at row {k}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn same_grid(a: &Response, b: &Response, what: &str) -> Result<(), ValidationError> {
+    if a.t_s.len() != b.t_s.len()
+        || a.t_s
+            .iter()
+            .zip(&b.t_s)
+            .any(|(x, y)| (x - y).abs() > 1e-9 * (1.0 + x.abs()))
+    {
+        return Err(ValidationError::BadData {
+            what: what.into(),
+            reason: "the reference and the model are not on the same time grid".into(),
+        });
+    }
+    Ok(())
+}
+
+fn overlay(name: &str, unit: &str, t: &[f64], r: &[f64], m: &[f64], scale: f64, tol: f64) -> Trace {
+    Trace {
+        name: name.into(),
+        unit: unit.into(),
+        t_s: t.to_vec(),
+        reference: r.iter().map(|v| v * scale).collect(),
+        model: m.iter().map(|v| v * scale).collect(),
+        tolerance: tol,
+    }
+}
+
+/// Compares two sets of responses to the same [`TestPlan`] (reference against model).
+///
+/// Phugoid: the same damped-sinusoid estimator fits the airspeed deviation of both from
+/// `phugoid_input.end_s() + phugoid_fit_delay_s` to the end; period (% of reference), time to
+/// half or double amplitude (% of reference) OR damping ratio (absolute). Short period: the
+/// largest difference of pitch angle (deg) OR pitch rate (deg/s), and of normal acceleration
+/// (g), over the window from the onset of the input. Identical responses give exactly zero
+/// error. No eigenvalue cross-check here (there are no models): see
+/// [`validate_against_airframe`].
+pub fn compare(
+    reference: &TestResponses,
+    model: &TestResponses,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+) -> Result<Validation, ValidationError> {
+    tol.validate()?;
+    plan.validate()?;
+    for (r, name) in [
+        (&reference.phugoid, "reference phugoid"),
+        (&model.phugoid, "model phugoid"),
+        (&reference.short_period, "reference short period"),
+        (&model.short_period, "model short period"),
+    ] {
+        check_response(r, name)?;
+    }
+    same_grid(&reference.phugoid, &model.phugoid, "phugoid test")?;
+    same_grid(
+        &reference.short_period,
+        &model.short_period,
+        "short-period test",
+    )?;
+    let mut notes = Vec::new();
+
+    // Phugoid.
+    let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+    let t = &reference.phugoid.t_s;
+    let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
+    let rf = fit_damped_sinusoid(&t[k0..], &reference.phugoid.airspeed_mps[k0..])
+        .map_err(|e| renamed(e, "reference phugoid airspeed"))?;
+    let mf = fit_damped_sinusoid(&t[k0..], &model.phugoid.airspeed_mps[k0..])
+        .map_err(|e| renamed(e, "model phugoid airspeed"))?;
+    if rf.cycles < 3.0 {
+        notes.push(format!(
+            "the phugoid fit covers {:.1} reference cycles; Part 60 asks for three (or enough to determine the amplitude time)",
+            rf.cycles
+        ));
+    }
+    let mut checks = phugoid_checks(&rf, &mf, tol, &mut notes);
+    let phugoid_pass = checks[0].passed & decide(&mut checks, 1, 2);
+
+    // Short period.
+    let sp_t = &reference.short_period.t_s;
+    let onset = plan.short_period_input.start_s();
+    let want = tol.short_period.window_s.min(plan.short_period_window_s);
+    let end = onset + want;
+    let a = sp_t.partition_point(|&x| x < onset - 1e-9);
+    let b = sp_t.partition_point(|&x| x <= end + 1e-9);
+    if b <= a {
+        return Err(ValidationError::BadData {
+            what: "short-period test".into(),
+            reason: format!("no sample in the comparison window {onset:.2}..{end:.2} s"),
+        });
+    }
+    if tol.short_period.window_s > plan.short_period_window_s {
+        notes.push(format!(
+            "the short-period comparison window is the plan's {:.1} s, shorter than the tolerance set's {:.1} s",
+            plan.short_period_window_s, tol.short_period.window_s
+        ));
+    }
+    let (sp_checks, sp_pass) =
+        short_period_checks(&reference.short_period, &model.short_period, tol, a..b);
+    checks.extend(sp_checks);
+
+    // Overlays.
+    let (rp, mp) = (&reference.phugoid, &model.phugoid);
+    let (rs, ms) = (&reference.short_period, &model.short_period);
+    let deg = 1f64.to_degrees();
+    let mut traces = vec![
+        overlay(
+            "phugoid airspeed",
+            "m/s",
+            &rp.t_s,
+            &rp.airspeed_mps,
+            &mp.airspeed_mps,
+            1.0,
+            0.0,
+        ),
+        overlay(
+            "phugoid pitch angle",
+            "deg",
+            &rp.t_s,
+            &rp.theta_rad,
+            &mp.theta_rad,
+            deg,
+            0.0,
+        ),
+        overlay(
+            "phugoid elevator",
+            "deg",
+            &rp.t_s,
+            &rp.de_rad,
+            &mp.de_rad,
+            deg,
+            0.0,
+        ),
+        overlay(
+            "short period elevator",
+            "deg",
+            &rs.t_s,
+            &rs.de_rad,
+            &ms.de_rad,
+            deg,
+            0.0,
+        ),
+    ];
+    for c in sp_channels(rs, ms, tol) {
+        traces.push(overlay(
+            &format!("short period {}", c.quantity),
+            c.unit,
+            &rs.t_s,
+            c.reference,
+            c.model,
+            c.scale,
+            c.tolerance,
+        ));
+    }
+    traces.push(overlay(
+        "short period airspeed",
+        "m/s",
+        &rs.t_s,
+        &rs.airspeed_mps,
+        &ms.airspeed_mps,
+        1.0,
+        0.0,
+    ));
+    traces.push(overlay(
+        "short period angle of attack",
+        "deg",
+        &rs.t_s,
+        &rs.alpha_rad,
+        &ms.alpha_rad,
+        deg,
+        0.0,
+    ));
+
+    Ok(Validation {
+        tolerances: tol.name.clone(),
+        passed: phugoid_pass && sp_pass,
+        checks,
+        traces,
+        channels: Vec::new(),
+        notes,
+        phugoid: Some(PhugoidCrossCheck {
+            fit_start_s: t[k0],
+            reference_fit: rf,
+            model_fit: mf,
+            reference_eigen: None,
+            model_eigen: None,
+        }),
+    })
+}
+
+/// Virtual flight test: reference = the nonlinear airframe (`trim.airframe`, open loop: the
+/// flight-control law cut off, as the paper's Section 5 requires), model = the identified
+/// linear model, both driven with the SAME elevator deflection history from trim.
+///
+/// The phugoid eigenvalues of the model and of the linearisation of the reference are
+/// reported alongside as a cross-check; they are not the measurement.
+pub fn validate_against_airframe(
+    model: &LinearModel,
+    trim: &Trim,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+) -> Result<Validation, ValidationError> {
+    tol.validate()?;
+    plan.validate()?;
+    check_model(model)?;
+    let reference = simulate_airframe_tests(trim, plan)?;
+    let response = simulate_model_tests(model, plan)?;
+    let mut v = compare(&reference, &response, tol, plan)?;
+    let reference_eigen = aero_model::linearise(trim)
+        .ok()
+        .and_then(|l| modes(&l.a).ok())
+        .map(|m| summary(&m.phugoid));
+    let model_eigen = modes(&model.a).ok().map(|m| summary(&m.phugoid));
+    if model_eigen.is_none() {
+        v.notes
+            .push("the model's eigenvalues could not be split into two modes".into());
+    }
+    if let Some(p) = v.phugoid.as_mut() {
+        p.reference_eigen = reference_eigen;
+        p.model_eigen = model_eigen;
+    }
+    Ok(v)
+}
+
+fn stats(
+    channel: &str,
+    unit: &str,
+    reference: &[f64],
+    model: &[f64],
+    tolerance: f64,
+) -> ChannelStats {
+    let n = reference.len().max(1) as f64;
+    let mut max_exc: f64 = 0.0;
+    let mut out = 0usize;
+    let (mut se, mut sr, mut sm) = (0.0, 0.0, 0.0);
+    for (r, m) in reference.iter().zip(model) {
+        let e = (m - r).abs();
+        if e > tolerance {
+            out += 1;
+            max_exc = max_exc.max(e - tolerance);
+        }
+        se += (m - r) * (m - r);
+        sr += r * r;
+        sm += m * m;
+    }
+    let (rms_e, rms_r, rms_m) = ((se / n).sqrt(), (sr / n).sqrt(), (sm / n).sqrt());
+    let den = rms_r + rms_m;
+    ChannelStats {
+        channel: channel.into(),
+        unit: unit.into(),
+        tolerance,
+        max_exceedance: max_exc,
+        fraction_out_of_band: out as f64 / n,
+        theil_u: if den > 0.0 { rms_e / den } else { 0.0 },
+        rms_error: rms_e,
+    }
+}
+
+fn record_column<'a>(name: &str, col: &'a [f64], n: usize) -> Result<&'a [f64], ValidationError> {
+    if col.len() != n {
+        return Err(ValidationError::BadData {
+            what: format!("flight record column `{name}`"),
+            reason: format!("{} values but {n} times", col.len()),
+        });
+    }
+    if let Some(k) = col.iter().position(|v| !v.is_finite()) {
+        return Err(ValidationError::BadData {
+            what: format!("flight record column `{name}`"),
+            reason: format!("non-finite value at row {k}"),
+        });
+    }
+    Ok(col)
+}
+
+fn optional_column<'a>(col: &'a [f64], n: usize) -> Option<&'a [f64]> {
+    (col.len() == n && col.iter().all(|v| v.is_finite())).then_some(col)
+}
+
+/// Proof of match against a measured record: the recorded deflection drives the model from
+/// the recorded initial state.
+///
+/// The reference point is the record's first sample, assumed steady flight at the model's
+/// reference condition (the model starts at zero deviation; the input is `de - de[0]`; every
+/// channel is compared as the deviation from its first sample). `channels` get the largest
+/// exceedance, the fraction of samples out of band and Theil's inequality coefficient for
+/// pitch angle, pitch rate and normal acceleration (and angle of attack and airspeed where
+/// the record has them: a column is used when it has one finite value per time). The checks:
+/// short-period pitch angle OR pitch rate, and normal acceleration, as the largest difference
+/// over the whole record; the phugoid checks only when the free response after the last
+/// elevator activity is long enough for the estimator (otherwise they are skipped with a
+/// note).
+pub fn validate_against_record(
+    model: &LinearModel,
+    record: &FlightRecord,
+    tol: &ToleranceSet,
+) -> Result<Validation, ValidationError> {
+    tol.validate()?;
+    check_model(model)?;
+    let n = record.t_s.len();
+    if n < 2 {
+        return Err(ValidationError::BadData {
+            what: "flight record".into(),
+            reason: format!("{n} samples: at least 2 needed"),
+        });
+    }
+    let t = record_column("t_s", &record.t_s, n)?;
+    let dt = t[1] - t[0];
+    if !(dt > 0.0) {
+        return Err(ValidationError::BadData {
+            what: "flight record column `t_s`".into(),
+            reason: "time does not increase at row 1".into(),
+        });
+    }
+    if let Some(k) = (1..n).find(|&k| ((t[k] - t[k - 1]) - dt).abs() > 1e-6 * dt + 1e-9) {
+        return Err(ValidationError::BadData {
+            what: "flight record column `t_s`".into(),
+            reason: format!(
+                "the sample interval changes at row {k} ({:.6} s instead of {dt:.6} s); resample the record first",
+                t[k] - t[k - 1]
+            ),
+        });
+    }
+    let de = record_column("de_rad", &record.de_rad, n)?;
+    let theta = record_column("theta_rad", &record.theta_rad, n)?;
+    let q = record_column("q_rad_s", &record.q_rad_s, n)?;
+    let nz = record_column("nz_g", &record.nz_g, n)?;
+    let airspeed = optional_column(&record.airspeed_mps, n);
+    let alpha = optional_column(&record.alpha_rad, n);
+
+    let du: Vec<f64> = de.iter().map(|d| d - de[0]).collect();
+    let sim = model.simulate(dt, [0.0; 4], &du);
+    let dev = |c: &[f64]| -> Vec<f64> { c.iter().map(|v| v - c[0]).collect() };
+    let zeros = vec![0.0; n];
+    let reference = Response {
+        t_s: t.to_vec(),
+        de_rad: du.clone(),
+        airspeed_mps: airspeed.map_or_else(|| zeros.clone(), dev),
+        alpha_rad: alpha.map_or_else(|| zeros.clone(), dev),
+        q_rad_s: dev(q),
+        theta_rad: dev(theta),
+        nz_g: dev(nz),
+    };
+    let response = Response {
+        t_s: t.to_vec(),
+        de_rad: du.clone(),
+        airspeed_mps: sim.channel(Output::Airspeed),
+        alpha_rad: sim.channel(Output::Alpha),
+        q_rad_s: sim.channel(Output::Q),
+        theta_rad: sim.channel(Output::Theta),
+        nz_g: sim.channel(Output::Nz),
+    };
+    let mut notes = vec![format!(
+        "reference point: the record's first sample (t = {:.3} s, theta = {:.3} deg, q = {:.3} deg/s, nz = {:.4} g, elevator = {:.3} deg{}); the model starts there at zero deviation",
+        t[0],
+        theta[0].to_degrees(),
+        q[0].to_degrees(),
+        nz[0],
+        de[0].to_degrees(),
+        airspeed.map_or(String::new(), |v| format!(", V = {:.2} m/s", v[0])),
+    )];
+    if (q[0] - model.y_ref[Output::Q.index()]).abs() > 0.1f64.to_radians() {
+        notes.push(format!(
+            "the record does not start in steady flight: pitch rate {:.3} deg/s at the first sample",
+            q[0].to_degrees()
+        ));
+    }
+    if let Some(v) = airspeed {
+        let dv = v[0] - model.airspeed_ref_mps;
+        if dv.abs() > 0.05 * model.airspeed_ref_mps {
+            notes.push(format!(
+                "the record starts at {:.2} m/s, {dv:+.2} m/s from the model's reference airspeed {:.2} m/s",
+                v[0], model.airspeed_ref_mps
+            ));
+        }
+    }
+    if airspeed.is_none() {
+        notes.push(
+            "the record has no usable airspeed column: no airspeed statistics, no phugoid checks"
+                .into(),
+        );
+    }
+    if alpha.is_none() {
+        notes.push(
+            "the record has no usable angle-of-attack column: no angle-of-attack statistics".into(),
+        );
+    }
+
+    // Channels.
+    let deg = 1f64.to_degrees();
+    let scaled = |v: &[f64], s: f64| -> Vec<f64> { v.iter().map(|x| x * s).collect() };
+    let sp = &tol.short_period;
+    let mut channels = vec![
+        stats(
+            "pitch angle",
+            "deg",
+            &scaled(&reference.theta_rad, deg),
+            &scaled(&response.theta_rad, deg),
+            sp.pitch_angle_deg,
+        ),
+        stats(
+            "pitch rate",
+            "deg/s",
+            &scaled(&reference.q_rad_s, deg),
+            &scaled(&response.q_rad_s, deg),
+            sp.pitch_rate_deg_s,
+        ),
+        stats(
+            "normal acceleration",
+            "g",
+            &reference.nz_g,
+            &response.nz_g,
+            sp.normal_acceleration_g,
+        ),
+    ];
+    if alpha.is_some() {
+        channels.push(stats(
+            "angle of attack",
+            "deg",
+            &scaled(&reference.alpha_rad, deg),
+            &scaled(&response.alpha_rad, deg),
+            tol.record.angle_of_attack_deg,
+        ));
+    }
+    if airspeed.is_some() {
+        channels.push(stats(
+            "airspeed",
+            "m/s",
+            &reference.airspeed_mps,
+            &response.airspeed_mps,
+            tol.record.airspeed_kt * KT_MPS,
+        ));
+    }
+
+    // Phugoid checks, when there is a long enough free response.
+    let mut checks = Vec::new();
+    let mut phugoid_pass = true;
+    let mut phugoid = None;
+    if airspeed.is_some() {
+        let peak = du.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let last_input = du
+            .iter()
+            .rposition(|v| v.abs() > 0.01 * peak && peak > 0.0)
+            .map_or(0, |k| k + 1);
+        let delay = modes(&model.a)
+            .ok()
+            .map(|m| m.short_period.eigenvalues[0].0)
+            .filter(|s| *s < 0.0)
+            .map_or(10.0, |s| (4.0 / -s).clamp(2.0, 20.0));
+        let start_t = t[last_input.min(n - 1)] + delay;
+        let k0 = t.partition_point(|&x| x < start_t - 1e-9).min(n);
+        let fits = fit_damped_sinusoid(&t[k0..], &reference.airspeed_mps[k0..])
+            .map_err(|e| renamed(e, "the recorded airspeed"))
+            .and_then(|rf| {
+                fit_damped_sinusoid(&t[k0..], &response.airspeed_mps[k0..])
+                    .map_err(|e| renamed(e, "the model airspeed"))
+                    .map(|mf| (rf, mf))
+            });
+        match fits {
+            Ok((rf, mf)) => {
+                if rf.cycles < 3.0 {
+                    notes.push(format!(
+                        "the free response after the input holds {:.1} phugoid cycles; Part 60 asks for three (or enough to determine the amplitude time)",
+                        rf.cycles
+                    ));
+                }
+                let mut c = phugoid_checks(&rf, &mf, tol, &mut notes);
+                phugoid_pass = c[0].passed & decide(&mut c, 1, 2);
+                checks.extend(c);
+                phugoid = Some(PhugoidCrossCheck {
+                    fit_start_s: t[k0],
+                    reference_fit: rf,
+                    model_fit: mf,
+                    reference_eigen: None,
+                    model_eigen: modes(&model.a).ok().map(|m| summary(&m.phugoid)),
+                });
+            }
+            Err(e) => notes.push(format!(
+                "phugoid checks skipped: the free response from t = {start_t:.1} s (last elevator activity + {delay:.1} s) cannot be measured: {e}"
+            )),
+        }
+    }
+
+    notes.push(format!(
+        "short-period checks: the largest difference over the whole record ({:.2}..{:.2} s)",
+        t[0],
+        t[n - 1]
+    ));
+    let (sp_checks, sp_pass) = short_period_checks(&reference, &response, tol, 0..n);
+    checks.extend(sp_checks);
+
+    let mut traces = Vec::new();
+    traces.push(overlay("record elevator", "deg", t, &du, &du, deg, 0.0));
+    for c in sp_channels(&reference, &response, tol) {
+        traces.push(overlay(
+            &format!("record {}", c.quantity),
+            c.unit,
+            t,
+            c.reference,
+            c.model,
+            c.scale,
+            c.tolerance,
+        ));
+    }
+    if alpha.is_some() {
+        traces.push(overlay(
+            "record angle of attack",
+            "deg",
+            t,
+            &reference.alpha_rad,
+            &response.alpha_rad,
+            deg,
+            tol.record.angle_of_attack_deg,
+        ));
+    }
+    if airspeed.is_some() {
+        traces.push(overlay(
+            "record airspeed",
+            "m/s",
+            t,
+            &reference.airspeed_mps,
+            &response.airspeed_mps,
+            1.0,
+            tol.record.airspeed_kt * KT_MPS,
+        ));
+    }
+    Ok(Validation {
+        tolerances: tol.name.clone(),
+        passed: phugoid_pass && sp_pass,
+        checks,
+        traces,
+        channels,
+        notes,
+        phugoid,
+    })
+}
