@@ -1,1 +1,80 @@
-//! placeholder
+//! # ident-ls: equation-error least squares of longitudinal derivatives from flight data
+//!
+//! The estimation of Zhao et al. (2013, Section 3, eqs. 3-8), done as flight-test centres do it
+//! (NASA SIDPAC, DLR FVSysID): for each equation, the output `z` and the regressor matrix `H`
+//! are built from one or several manoeuvres (rows stacked), `z = H theta + v` is solved by QR
+//! (faer, never the normal equations), and each parameter gets its ordinary standard error and
+//! the one corrected for coloured residuals (Morelli 1999, SIDPAC `r_colores`), the honest one
+//! on real data. Diagnostics per equation: R^2, residual RMS, the condition number of the
+//! column-scaled `H`, the regressor correlation matrix and the VIFs; near-collinear regressors
+//! (closed-loop data) give warnings with the numbers, exactly collinear ones an error naming them.
+//!
+//! * [`units`]: canonical [`Signal`]s, [`Unit`]s and their conversion to SI.
+//! * [`data`]: [`Manoeuvre`] (checked, uniform time) and [`read_csv`].
+//! * [`diff`]: the smoothed differentiator for `qdot`, `alphadot`, `Vdot` ([`Differentiation`]).
+//! * [`solve`]: [`least_squares`] / [`least_squares_segments`] returning [`LsSolution`], shared by
+//!   every estimator.
+//! * [`model`]: [`EquationSpec`]s (dimensional `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, and
+//!   coefficient `CZ`, `CX`, `Cm` forms), [`build_regression`] and [`estimate`].
+//! * [`linear`]: [`Estimates::to_linear_model`] assembles the identified
+//!   [`aero_model::LinearModel`].
+//!
+//! Parameter names are the equation name, `_` and the regressor's short name (`Z_alpha`,
+//! `M_q`, `M_de`, `Z_0`, `Cm_qhat`); values are SI per rad whatever the input units.
+//!
+//! ```
+//! use ident_ls::{estimate, EquationSpec, EstimationSpec, Manoeuvre, OutputKind, Regressor, Signal};
+//! use std::collections::BTreeMap;
+//!
+//! // A pitch equation qdot = M_alpha alpha + M_q q + M_de de + M_0, noise-free.
+//! let n = 200;
+//! let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.02).collect();
+//! let alpha: Vec<f64> = t.iter().map(|t| 0.03 + 0.01 * (1.3 * t).sin()).collect();
+//! let q: Vec<f64> = t.iter().map(|t| 0.02 * (2.1 * t).cos()).collect();
+//! let de: Vec<f64> = t.iter().map(|t| 0.05 * (0.7 * t).sin() - 0.02).collect();
+//! let qdot: Vec<f64> = (0..n)
+//!     .map(|i| -4.0 * alpha[i] - 1.5 * q[i] - 6.0 * de[i] + 0.1)
+//!     .collect();
+//! let signals = BTreeMap::from([
+//!     (Signal::Alpha, alpha), (Signal::Q, q), (Signal::Elevator, de), (Signal::Qdot, qdot),
+//! ]);
+//! let m = Manoeuvre::new("synthetic", t, signals)?;
+//! let spec = EstimationSpec {
+//!     equations: vec![EquationSpec {
+//!         name: "M".into(),
+//!         output: OutputKind::Qdot,
+//!         regressors: vec![Regressor::Alpha, Regressor::Q, Regressor::Elevator, Regressor::Bias],
+//!     }],
+//!     airspeed_ref_mps: None,
+//!     aircraft: None,
+//!     differentiation: Default::default(),
+//! };
+//! let est = estimate(&[m], &spec)?;
+//! assert!((est.get("M_alpha").unwrap().estimate + 4.0).abs() < 1e-9);
+//! assert!((est.get("M_de").unwrap().estimate + 6.0).abs() < 1e-9);
+//! # Ok::<(), ident_ls::IdentError>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod data;
+pub mod diff;
+pub mod error;
+pub mod linear;
+pub mod model;
+pub mod solve;
+pub mod units;
+
+pub use data::{read_csv, read_csv_bytes, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE};
+pub use diff::Differentiation;
+pub use error::{IdentError, Location};
+pub use linear::ReferenceCondition;
+pub use model::{
+    build_regression, build_regression_prepared, estimate, reference_airspeed, EquationFit,
+    EquationSpec, Estimates, EstimationSpec, MassGeometry, OutputKind, Parameter, Prepared,
+    Regression, Regressor,
+};
+pub use solve::{
+    least_squares, least_squares_segments, Diagnostics, LsSolution, COLLINEAR_CONDITION, MAX_LAG,
+    WARN_CONDITION, WARN_VIF,
+};
+pub use units::{Quantity, Signal, Unit};

@@ -1,0 +1,187 @@
+//! Smoothed numerical differentiation (Savitzky-Golay local polynomial fits).
+//!
+//! Each sample's derivative is the slope, at that sample, of a polynomial of degree
+//! [`Differentiation::poly_order`] fitted by least squares to the `2m + 1` samples around it,
+//! `m = round(half_window_s / dt)` (at least 1). The first and last `m` samples use the
+//! first / last `2m + 1` samples with the polynomial's slope evaluated off-centre (one-sided,
+//! less accurate and noisier than the interior).
+//!
+//! The interior filter is linear-phase; its gain relative to an ideal differentiator,
+//! `|H(w)| / w`, is 1 at low frequency and falls to `1/sqrt(2)` (-3 dB) at the cut-off
+//! [`Differentiation::cutoff_rad_s`]. For the quadratic (or linear) fit the low-frequency
+//! gain error is `1 - |H|/w = (w dt)^2 (3m^2 + 3m - 1) / 30 + O(w^4)`, and in the continuous
+//! limit `|H|/w = 3 (sin x - x cos x) / x^3` with `x = w m dt`, so the cut-off is close to
+//! `1.81 / (m dt)` rad/s.
+//!
+//! The [`Default`] (quadratic fit, `half_window_s = 0.05`) gives
+//! * at 25 Hz (m = 1, 3 points, the central difference): cut-off 34.8 rad/s (5.5 Hz), gain
+//!   error 0.7 % at 5 rad/s, 2.7 % at 10 rad/s;
+//! * at 50 Hz (m = 3, 7 points): cut-off 26.5 rad/s (4.2 Hz), 1.2 % at 5 rad/s, 4.7 % at 10 rad/s;
+//! * at 100 Hz (m = 5, 11 points): cut-off 33.3 rad/s (5.3 Hz), 0.7 % at 5 rad/s, 3.0 % at 10 rad/s;
+//!
+//! that is, within 5 % over the rigid-body band (up to 10 rad/s) and attenuating
+//! sensor noise above about 4-5 Hz.
+
+use crate::error::IdentError;
+use faer::linalg::solvers::SolveLstsq;
+use faer::Mat;
+use serde::Serialize;
+
+/// Settings of the smoothed differentiator (see the module documentation for its response).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Differentiation {
+    /// Half-width of the fitting window, s (`m = round(half_window_s / dt)`, at least 1,
+    /// raised if needed so that `2m + 1 > poly_order + 1`).
+    pub half_window_s: f64,
+    /// Degree of the local polynomial (2 = quadratic; 1 gives the same interior slope as 2,
+    /// 4 a flatter pass band with a higher cut-off and more noise).
+    pub poly_order: usize,
+}
+
+impl Default for Differentiation {
+    fn default() -> Self {
+        Differentiation {
+            half_window_s: 0.05,
+            poly_order: 2,
+        }
+    }
+}
+
+/// Slope weights of a degree-`p` least-squares polynomial through points `0..n` evaluated at
+/// position `at` (in samples): derivative = sum w_k y_k (per sample step).
+fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
+    let scale = (n as f64 / 2.0).max(1.0);
+    let v = Mat::<f64>::from_fn(n, p + 1, |k, j| {
+        ((k as f64 - at as f64) / scale).powi(j as i32)
+    });
+    let qr = v.qr();
+    let pinv = qr.solve_lstsq(Mat::<f64>::identity(n, n));
+    (0..n).map(|k| pinv[(1, k)] / scale).collect()
+}
+
+impl Differentiation {
+    /// Half-width `m` in samples at step `dt_s`.
+    pub fn half_width(&self, dt_s: f64) -> usize {
+        let m = if dt_s > 0.0 && self.half_window_s.is_finite() {
+            (self.half_window_s / dt_s).round().max(1.0) as usize
+        } else {
+            1
+        };
+        m.max(self.poly_order.div_ceil(2))
+    }
+
+    fn check(&self) -> Result<(), IdentError> {
+        if !(self.half_window_s.is_finite() && self.half_window_s >= 0.0) {
+            return Err(IdentError::Spec(format!(
+                "differentiation half_window_s = {} must be a finite, non-negative number of seconds",
+                self.half_window_s
+            )));
+        }
+        if self.poly_order == 0 || self.poly_order > 8 {
+            return Err(IdentError::Spec(format!(
+                "differentiation poly_order = {} must be between 1 and 8",
+                self.poly_order
+            )));
+        }
+        Ok(())
+    }
+
+    /// The interior (centred) weights, per second: `dy/dt(i) = sum_k w[k] y[i - m + k]`.
+    pub fn interior_weights(&self, dt_s: f64) -> Vec<f64> {
+        let m = self.half_width(dt_s);
+        slope_weights(2 * m + 1, self.poly_order, m)
+            .into_iter()
+            .map(|w| w / dt_s)
+            .collect()
+    }
+
+    /// The -3 dB cut-off of the interior filter's gain relative to an ideal differentiator,
+    /// rad/s, at sample step `dt_s` (found numerically on the exact discrete response).
+    pub fn cutoff_rad_s(&self, dt_s: f64) -> f64 {
+        let w = self.interior_weights(dt_s);
+        let m = (w.len() - 1) / 2;
+        let gain = |om: f64| -> f64 {
+            let h: f64 = (1..=m)
+                .map(|k| (w[m + k] - w[m - k]) * (k as f64 * om * dt_s).sin())
+                .sum();
+            h / om
+        };
+        let nyq = std::f64::consts::PI / dt_s;
+        let target = std::f64::consts::FRAC_1_SQRT_2;
+        let steps = 2000;
+        let mut lo = nyq * 1e-6;
+        for i in 1..=steps {
+            let om = nyq * i as f64 / steps as f64;
+            if gain(om) <= target {
+                let mut hi = om;
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if gain(mid) > target {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                return 0.5 * (lo + hi);
+            }
+            lo = om;
+        }
+        nyq
+    }
+
+    /// Differentiates `y` sampled at step `dt_s`.
+    pub fn differentiate(&self, y: &[f64], dt_s: f64) -> Result<Vec<f64>, IdentError> {
+        let mut out = vec![0.0; y.len()];
+        self.differentiate_into(y, dt_s, &mut out)?;
+        Ok(out)
+    }
+
+    /// Differentiates `y` into `out` (same length).
+    pub fn differentiate_into(
+        &self,
+        y: &[f64],
+        dt_s: f64,
+        out: &mut [f64],
+    ) -> Result<(), IdentError> {
+        self.check()?;
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(IdentError::Spec(format!(
+                "differentiation needs a positive sample step, got {dt_s} s"
+            )));
+        }
+        let m = self.half_width(dt_s);
+        let n = 2 * m + 1;
+        if y.len() < n {
+            return Err(IdentError::Spec(format!(
+                "differentiation over {n} points (half window {} s at dt {dt_s} s) needs at least {n} samples, got {}",
+                self.half_window_s,
+                y.len()
+            )));
+        }
+        if out.len() != y.len() {
+            return Err(IdentError::Numerical(
+                "differentiate_into: output length differs from input".into(),
+            ));
+        }
+        let inv_dt = 1.0 / dt_s;
+        let wc = slope_weights(n, self.poly_order, m);
+        let len = y.len();
+        for i in m..len - m {
+            let win = &y[i - m..i + m + 1];
+            let mut s = 0.0;
+            for (w, v) in wc.iter().zip(win) {
+                s += w * v;
+            }
+            out[i] = s * inv_dt;
+        }
+        for at in 0..m {
+            let w = slope_weights(n, self.poly_order, at);
+            let head = &y[..n];
+            out[at] = w.iter().zip(head).map(|(a, b)| a * b).sum::<f64>() * inv_dt;
+            let w_tail = slope_weights(n, self.poly_order, n - 1 - at);
+            let tail = &y[len - n..];
+            out[len - 1 - at] = w_tail.iter().zip(tail).map(|(a, b)| a * b).sum::<f64>() * inv_dt;
+        }
+        Ok(())
+    }
+}
