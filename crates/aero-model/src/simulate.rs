@@ -71,9 +71,10 @@ pub fn simulate_open_loop(
     mut noise: Option<&mut NoiseSource>,
 ) -> Result<FlightRecord, AeroError> {
     let mut rec = FlightRecord::with_capacity(de_rad.len());
+    let rate_hz = 1.0 / dt_s;
     let mut x = x0;
     for (k, &de) in de_rad.iter().enumerate() {
-        let t = k as f64 * dt_s;
+        let t = k as f64 / rate_hz;
         check_state(t, &x)?;
         let truth = sample_at(airframe, t, &x, de, de);
         let s = match noise.as_deref_mut() {

@@ -22,7 +22,8 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
 
 /// True when `err` (or any error in its chain) is an [`InputError`].
 pub fn is_input_error(err: &anyhow::Error) -> bool {
-    err.chain().any(|e| e.downcast_ref::<InputError>().is_some())
+    err.chain()
+        .any(|e| e.downcast_ref::<InputError>().is_some())
 }
 
 /// The first line of an error message, with its `InputError` text preferred.
@@ -31,5 +32,9 @@ pub fn one_line(err: &anyhow::Error) -> String {
         Some(ie) => ie.0.clone(),
         None => format!("{err:#}"),
     };
-    s.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(" ")
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
 }

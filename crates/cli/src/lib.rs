@@ -5,11 +5,24 @@
 //! (`aero-model`, `fcs-law`, `excitation`, `ident-ls`, `spectral`, `ccar60-validate`) and
 //! writes what they return. The `aeroid` binary is a thin `clap` front end over it, and
 //! `cargo xtask` calls it directly.
+//!
+//! ```
+//! use aeroid::campaign::load_campaign;
+//! let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/campaigns/table1.toml");
+//! let plan = load_campaign(&dir).unwrap();
+//! assert_eq!(plan.cases.len(), 12);
+//! ```
 #![deny(missing_docs)]
 
+pub mod campaign;
+pub mod commands;
 pub mod error;
 pub mod fsio;
 pub mod identfile;
+pub mod methods;
+pub mod pipeline;
 pub mod plot;
+pub mod recordcsv;
+pub mod tomlutil;
 
 pub use error::InputError;

@@ -1,1 +1,113 @@
-fn main() {}
+//! `aeroid`: identification of longitudinal aerodynamic derivatives of a fly-by-wire airliner.
+
+use aeroid::error::{is_input_error, one_line};
+use clap::{Parser, Subcommand};
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "aeroid",
+    version,
+    about = "Longitudinal aerodynamic parameter identification for fly-by-wire airliners"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Trim the campaign's airplane; print derivatives and modes.
+    Trim {
+        /// Campaign TOML file.
+        campaign: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the virtual flight-test record of one case as CSV.
+    Simulate {
+        /// Campaign TOML file.
+        campaign: PathBuf,
+        /// Case name.
+        #[arg(long)]
+        case: String,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Write the noise-free truth, with qdot and alphadot.
+        #[arg(long)]
+        truth: bool,
+        /// Noise seed (default: the campaign's).
+        #[arg(long)]
+        seed: Option<u64>,
+    },
+    /// Identify derivatives from flight-test records (IDENT.toml next to the CSV files).
+    Identify {
+        /// Identification TOML file.
+        ident: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Method: ls (default), output-error, ftr, iv.
+        #[arg(long)]
+        method: Option<String>,
+    },
+}
+
+fn run(cli: Cli) -> anyhow::Result<String> {
+    match cli.command {
+        Command::Trim { campaign, json } => aeroid::commands::run_trim(&campaign, json),
+        Command::Simulate {
+            campaign,
+            case,
+            out,
+            truth,
+            seed,
+        } => aeroid::commands::run_simulate(&campaign, &case, &out, truth, seed),
+        Command::Identify {
+            ident,
+            json,
+            method,
+        } => {
+            if let Some(m) = &method {
+                aeroid::methods::check_method_name(m).map_err(aeroid::error::input_error)?;
+            }
+            aeroid::identfile::run_identify(&ident, json)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(text) => {
+            let mut out = std::io::stdout().lock();
+            if out
+                .write_all(text.as_bytes())
+                .and_then(|_| out.flush())
+                .is_err()
+            {
+                return ExitCode::from(1);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("aeroid: error: {}", one_line(&e));
+            if is_input_error(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -47,9 +47,10 @@ pub fn simulate_closed_loop(
     let n = loaded_rad.len();
     let mut measured = FlightRecord::with_capacity(n);
     let mut truth = FlightRecord::with_capacity(n);
+    let rate_hz = 1.0 / dt_s;
     let mut x = trim.state;
     for (k, &loaded) in loaded_rad.iter().enumerate() {
-        let t = k as f64 * dt_s;
+        let t = k as f64 / rate_hz;
         check_state(t, &x)?;
         let de = actuator.position_rad();
         let s_true = sample_at(airframe, t, &x, de, loaded);

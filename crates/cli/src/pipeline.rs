@@ -1,0 +1,248 @@
+//! The method of the paper's Fig. 4 for one case: virtual flight test -> identification ->
+//! validation. Orchestration only: every number comes from a library crate.
+
+use crate::campaign::{CasePlan, Plan};
+use aero_model::{linearise, trim, Derivatives, FlightRecord, LinearModel, NoiseModel, Trim};
+use ccar60_validate::{validate_against_airframe, TestPlan, Validation};
+use fcs_law::{simulate_closed_loop, ClosedLoopRun};
+use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// What every case of a campaign shares: the trim and the reference linear model.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    /// The trimmed research airplane.
+    pub trim: Trim,
+    /// Its linearisation: the reference values of the derivatives.
+    pub linear: LinearModel,
+    /// The derivatives.
+    pub derivatives: Derivatives,
+}
+
+/// Trims and linearises the campaign's airplane.
+pub fn reference(plan: &Plan) -> anyhow::Result<Reference> {
+    let t = trim(&plan.aircraft, plan.trim)
+        .map_err(|e| crate::error::input_error(format!("{}: [trim]: {e}", plan.path.display())))?;
+    let linear = linearise(&t)?;
+    let derivatives = linear.derivatives();
+    Ok(Reference {
+        trim: t,
+        linear,
+        derivatives,
+    })
+}
+
+/// One parameter in a case report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterReport {
+    /// Estimate (SI, per rad).
+    pub estimate: f64,
+    /// Ordinary standard error.
+    pub std_error: f64,
+    /// Standard error corrected for coloured residuals.
+    pub std_error_colored: f64,
+    /// The linearisation's value (none for biases).
+    pub reference: Option<f64>,
+    /// `100 (estimate - reference) / reference`.
+    pub relative_error_pct: Option<f64>,
+}
+
+/// The excitation of a case, in degrees and rad/s as the campaign writes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExcitationReport {
+    /// Kind.
+    pub kind: String,
+    /// Loaded amplitude, deg.
+    pub amplitude_deg: f64,
+    /// Start frequency of a sweep, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_rad_s: Option<f64>,
+    /// End frequency of a sweep, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_rad_s: Option<f64>,
+    /// Active duration, s.
+    pub duration_s: f64,
+    /// Record length, s.
+    pub record_s: f64,
+}
+
+/// The outcome of one case and seed.
+#[derive(Debug, Clone)]
+pub struct CaseOutcome {
+    /// Case name.
+    pub name: String,
+    /// Noise seed.
+    pub seed: u64,
+    /// The excitation.
+    pub excitation: ExcitationReport,
+    /// The flight record (measured and truth).
+    pub run: ClosedLoopRun,
+    /// Identification method.
+    pub method: String,
+    /// The estimates (None when the identification failed: see `error`).
+    pub estimates: Option<Estimates>,
+    /// Parameters with their reference values.
+    pub parameters: BTreeMap<String, ParameterReport>,
+    /// The identified linear model.
+    pub model: Option<LinearModel>,
+    /// The validation.
+    pub validation: Option<Validation>,
+    /// Warnings (identification diagnostics, actuator limits).
+    pub warnings: Vec<String>,
+    /// A diagnosis when a stage failed (the case is reported, not dropped).
+    pub error: Option<String>,
+}
+
+fn excitation_report(c: &CasePlan) -> ExcitationReport {
+    use excitation::Excitation::*;
+    let (s, e) = match c.excitation {
+        Sweep {
+            start_rad_s,
+            end_rad_s,
+            ..
+        } => (Some(start_rad_s), Some(end_rad_s)),
+        _ => (None, None),
+    };
+    ExcitationReport {
+        kind: c.excitation.kind().to_string(),
+        amplitude_deg: c.excitation.amplitude().to_degrees(),
+        start_rad_s: s,
+        end_rad_s: e,
+        duration_s: c.excitation.duration_s(),
+        record_s: c.record_s,
+    }
+}
+
+/// The measured record as an identification manoeuvre (SI signals).
+pub fn manoeuvre_of(name: &str, rec: &FlightRecord) -> Result<Manoeuvre, ident_ls::IdentError> {
+    let mut s = BTreeMap::new();
+    s.insert(Signal::Airspeed, rec.airspeed_mps.clone());
+    s.insert(Signal::Alpha, rec.alpha_rad.clone());
+    s.insert(Signal::Q, rec.q_rad_s.clone());
+    s.insert(Signal::Theta, rec.theta_rad.clone());
+    s.insert(Signal::Elevator, rec.de_rad.clone());
+    s.insert(Signal::Az, rec.az_mps2.clone());
+    s.insert(Signal::Ax, rec.ax_mps2.clone());
+    s.insert(Signal::Axk, rec.axk_mps2.clone());
+    s.insert(Signal::Altitude, rec.altitude_m.clone());
+    s.insert(
+        Signal::Density,
+        rec.altitude_m
+            .iter()
+            .map(|&h| aero_model::density(h))
+            .collect(),
+    );
+    Manoeuvre::new(name.to_string(), rec.t_s.clone(), s)
+}
+
+/// The reference condition of the identified model: the trimmed flight the test starts from.
+pub fn reference_condition(plan: &Plan, r: &Reference) -> ReferenceCondition {
+    let t = &r.trim;
+    ReferenceCondition {
+        airspeed_mps: t.state.airspeed_mps,
+        flight_path_rad: t.condition.flight_path_rad,
+        alpha_rad: t.state.alpha_rad,
+        az_mps2: t.evaluation.az_mps2,
+        axk_mps2: t.evaluation.axk_mps2,
+        mean_chord_m: Some(plan.aircraft.geometry.mean_chord_m),
+        qbar_pa: Some(t.evaluation.qbar_pa),
+        mass: plan.identification.aircraft,
+    }
+}
+
+/// Runs one case with one noise seed.
+pub fn run_case(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+    seed: u64,
+    method: &str,
+    validate: bool,
+) -> anyhow::Result<CaseOutcome> {
+    let dt = plan.dt_s();
+    let mut loaded = vec![0.0; case.samples];
+    case.excitation
+        .sample_into(plan.sample_rate_hz, &mut loaded);
+    let noise = NoiseModel { seed, ..plan.noise };
+    let run = simulate_closed_loop(&r.trim, &plan.law, &loaded, dt, &noise)?;
+    let mut warnings = Vec::new();
+    if run.rate_limited_steps > 0 {
+        warnings.push(format!(
+            "the elevator actuator was rate limited on {} samples",
+            run.rate_limited_steps
+        ));
+    }
+    if run.position_limited_steps > 0 {
+        warnings.push(format!(
+            "the elevator actuator was position limited on {} samples",
+            run.position_limited_steps
+        ));
+    }
+    let mut out = CaseOutcome {
+        name: case.name.clone(),
+        seed,
+        excitation: excitation_report(case),
+        run,
+        method: method.to_string(),
+        estimates: None,
+        parameters: BTreeMap::new(),
+        model: None,
+        validation: None,
+        warnings,
+        error: None,
+    };
+    let m = match manoeuvre_of(&case.name, &out.run.measured) {
+        Ok(m) => m,
+        Err(e) => {
+            out.error = Some(format!("identification: {e}"));
+            return Ok(out);
+        }
+    };
+    let est = match crate::methods::estimate(method, &[m], &plan.identification, Some(&loaded)) {
+        Ok(e) => e,
+        Err(e) => {
+            out.error = Some(format!("identification: {e}"));
+            return Ok(out);
+        }
+    };
+    for p in &est.parameters {
+        let reference = r.derivatives.get(&p.name);
+        let rel = reference
+            .filter(|v| *v != 0.0)
+            .map(|v| 100.0 * (p.estimate - v) / v);
+        out.parameters.insert(
+            p.name.clone(),
+            ParameterReport {
+                estimate: p.estimate,
+                std_error: p.std_error,
+                std_error_colored: p.std_error_colored,
+                reference,
+                relative_error_pct: rel,
+            },
+        );
+    }
+    out.warnings.extend(est.warnings.iter().cloned());
+    let rc = reference_condition(plan, r);
+    match est.to_linear_model_with_notes(&rc) {
+        Ok((model, notes)) => {
+            out.warnings.extend(notes);
+            if validate {
+                if let Some(v) = &plan.validation {
+                    let tp = TestPlan {
+                        dt_s: dt,
+                        ..TestPlan::default()
+                    };
+                    match validate_against_airframe(&model, &r.trim, &v.tolerances, &tp) {
+                        Ok(val) => out.validation = Some(val),
+                        Err(e) => out.error = Some(format!("validation: {e}")),
+                    }
+                }
+            }
+            out.model = Some(model);
+        }
+        Err(e) => out.error = Some(format!("model assembly: {e}")),
+    }
+    out.estimates = Some(est);
+    Ok(out)
+}
