@@ -174,7 +174,7 @@ impl Problem<'_> {
         }
         let qr = h.qr();
         let r = qr.thin_R();
-        if (0..4).any(|k| !(r[(k, k)].abs() >= MIN_DIAG_R)) {
+        if (0..4).any(|k| r[(k, k)].abs().is_nan() || r[(k, k)].abs() < MIN_DIAG_R) {
             return None;
         }
         let rhs = Mat::<f64>::from_fn(m, 1, |i, _| self.y[i]);
@@ -316,7 +316,7 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     let scale = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let d = detrend(&tau, y, span);
     let d_rms = (d.iter().map(|v| v * v).sum::<f64>() / m as f64).sqrt();
-    if !(d_rms > 1e-12 * scale.max(f64::MIN_POSITIVE)) || d_rms == 0.0 {
+    if d_rms.is_nan() || d_rms <= 1e-12 * scale.max(f64::MIN_POSITIVE) {
         return Err(no_osc(
             "flat signal: nothing is left after removing a straight line".into(),
         ));
@@ -432,7 +432,7 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         .sum::<f64>()
         / m as f64)
         .sqrt();
-    if !(oscillation_rms > MIN_SIGNAL_TO_RESIDUAL * residual_rms) {
+    if oscillation_rms.is_nan() || oscillation_rms <= MIN_SIGNAL_TO_RESIDUAL * residual_rms {
         return Err(no_osc(format!(
             "the oscillatory part (rms {oscillation_rms:.3e}) is not above the fit residual (rms {residual_rms:.3e})"
         )));

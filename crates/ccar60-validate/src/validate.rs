@@ -150,7 +150,11 @@ pub struct TestPlan {
 impl Default for TestPlan {
     /// 100 Hz. Phugoid: a 2 deg, 4 s elevator pulse at 1 s, then 150 s in all (the fit from
     /// 15 s holds more than three 41-s phugoid cycles of the research airliner). Short period:
-    /// a 10 deg doublet of 2 s steps at 1 s (the shape of the paper's Fig. 10 (a)), 20 s window.
+    /// a 14 deg doublet, trailing edge up first, of 3 s steps at 1 s (the shape and size of the
+    /// paper's Fig. 10 (a)), 20 s window. The size matters: the pitch-rate tolerance
+    /// (2 deg/s) is wide against this airliner's pitch rates, so a gentle doublet cannot tell
+    /// a doubled `M_alpha` from the truth; at 14 deg the normal acceleration does, while the
+    /// nonlinearity of the airframe stays well inside the band.
     fn default() -> Self {
         TestPlan {
             dt_s: 0.01,
@@ -162,9 +166,9 @@ impl Default for TestPlan {
             phugoid_record_s: 150.0,
             phugoid_fit_delay_s: 10.0,
             short_period_input: ElevatorInput::Doublet {
-                amplitude_rad: 10f64.to_radians(),
+                amplitude_rad: -14f64.to_radians(),
                 start_s: 1.0,
-                step_s: 2.0,
+                step_s: 3.0,
             },
             short_period_window_s: 20.0,
         }
@@ -829,7 +833,7 @@ fn record_column<'a>(name: &str, col: &'a [f64], n: usize) -> Result<&'a [f64], 
     Ok(col)
 }
 
-fn optional_column<'a>(col: &'a [f64], n: usize) -> Option<&'a [f64]> {
+fn optional_column(col: &[f64], n: usize) -> Option<&[f64]> {
     (col.len() == n && col.iter().all(|v| v.is_finite())).then_some(col)
 }
 
@@ -862,7 +866,7 @@ pub fn validate_against_record(
     }
     let t = record_column("t_s", &record.t_s, n)?;
     let dt = t[1] - t[0];
-    if !(dt > 0.0) {
+    if dt.is_nan() || dt <= 0.0 {
         return Err(ValidationError::BadData {
             what: "flight record column `t_s`".into(),
             reason: "time does not increase at row 1".into(),

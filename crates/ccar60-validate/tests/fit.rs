@@ -145,7 +145,7 @@ fn refuses_what_it_cannot_fit() {
         other => panic!("expected NoOscillation ({what}), got {other:?}"),
     };
     // Too short.
-    is_no_osc(fit_damped_sinusoid(&t[..10], &vec![1.0; 10]), "too short");
+    is_no_osc(fit_damped_sinusoid(&t[..10], &[1.0; 10]), "too short");
     // Flat: a constant, and a straight line.
     is_no_osc(fit_damped_sinusoid(&t, &vec![2.5; 200]), "flat");
     let ramp: Vec<f64> = t.iter().map(|x| 1.0 - 0.3 * x).collect();

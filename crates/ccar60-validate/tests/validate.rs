@@ -1,0 +1,422 @@
+//! The objective tests end to end: self-comparison, the research airliner against its own
+//! nonlinear airframe, and models that must fail.
+
+use aero_model::{
+    linearise, modes, research_airliner, simulate_open_loop, trim, LinearModel, Trim, TrimCondition,
+};
+use ccar60_validate::{
+    compare, simulate_model_tests, validate_against_airframe, validate_against_record,
+    ElevatorInput, TestPlan, ToleranceSet, Validation, ValidationError,
+};
+
+fn airliner() -> (Trim, LinearModel) {
+    let t = trim(
+        &research_airliner(),
+        TrimCondition {
+            airspeed_mps: 68.0,
+            altitude_m: 1000.0,
+            flight_path_rad: 0.0,
+        },
+    )
+    .unwrap();
+    let l = linearise(&t).unwrap();
+    (t, l)
+}
+
+/// The default plan at 20 Hz (keeps the tests quick; the physics is the same).
+fn plan() -> TestPlan {
+    TestPlan {
+        dt_s: 0.05,
+        ..TestPlan::default()
+    }
+}
+
+fn check<'a>(v: &'a Validation, quantity: &str) -> &'a ccar60_validate::Check {
+    v.checks
+        .iter()
+        .find(|c| c.quantity == quantity)
+        .unwrap_or_else(|| panic!("no check `{quantity}` in {v:#?}"))
+}
+
+fn group_passed(v: &Validation, subject: &str) -> bool {
+    let rows: Vec<_> = v.checks.iter().filter(|c| c.subject == subject).collect();
+    assert!(!rows.is_empty());
+    // Rows without an alternative must pass; a pair passes when its deciding row passes.
+    rows.iter().all(|c| match &c.decided_by {
+        None => c.passed,
+        Some(q) => rows.iter().any(|o| &o.quantity == q && o.passed),
+    })
+}
+
+#[test]
+fn identical_responses_give_exactly_zero_error() {
+    let (_, l) = airliner();
+    let p = plan();
+    let a = simulate_model_tests(&l, &p).unwrap();
+    let b = simulate_model_tests(&l, &p).unwrap();
+    let v = compare(&a, &b, &ToleranceSet::ccar60(), &p).unwrap();
+    assert!(v.passed);
+    assert_eq!(v.checks.len(), 6);
+    for c in &v.checks {
+        assert_eq!(c.error, 0.0, "{c:?}");
+        assert_eq!(c.reference, c.model);
+        assert!(c.passed);
+    }
+}
+
+#[test]
+fn linearisation_passes_against_the_nonlinear_airframe() {
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let v = validate_against_airframe(&l, &t, &tol, &plan()).unwrap();
+    assert!(v.passed, "{}", v.render_text());
+    // Nonlinearity only: every row inside the band with a margin (the 14 deg doublet puts
+    // the normal acceleration at about 60 % of its band).
+    for c in &v.checks {
+        assert!(c.error < 0.75 * c.tolerance, "{c:?}");
+    }
+    // The model's fit agrees with the model's own eigenvalues (the cross-check), to the
+    // accuracy of a fit of a 4-state response with a single mode.
+    let p = v.phugoid.as_ref().unwrap();
+    let eig = p.model_eigen.unwrap();
+    assert!((p.model_fit.period_s / eig.period_s.unwrap() - 1.0).abs() < 2e-3);
+    assert!((p.model_fit.damping_ratio - eig.damping_ratio).abs() < 1e-3);
+    // Same grid and content as the brief's Table 2.
+    let quantities: Vec<&str> = v.checks.iter().map(|c| c.quantity.as_str()).collect();
+    assert_eq!(
+        quantities,
+        [
+            "period",
+            "time to half amplitude",
+            "damping ratio",
+            "pitch angle",
+            "pitch rate",
+            "normal acceleration"
+        ]
+    );
+    assert!(check(&v, "pitch angle").decided_by.is_some());
+    assert_eq!(
+        check(&v, "pitch angle").decided_by,
+        check(&v, "pitch rate").decided_by
+    );
+    assert!(check(&v, "normal acceleration").decided_by.is_none());
+    // Traces for the overlay plots carry the tolerance band.
+    let q = v
+        .traces
+        .iter()
+        .find(|t| t.name == "short period pitch rate")
+        .unwrap();
+    assert_eq!(q.tolerance, tol.short_period.pitch_rate_deg_s);
+    assert_eq!(q.t_s.len(), q.reference.len());
+    // JSON: the documented keys, no traces.
+    let j = serde_json::to_value(&v).unwrap();
+    for key in ["tolerances", "passed", "checks", "channels"] {
+        assert!(j.get(key).is_some(), "{key}");
+    }
+    assert!(j.get("traces").is_none());
+    for key in [
+        "subject",
+        "quantity",
+        "reference",
+        "model",
+        "error",
+        "unit",
+        "tolerance",
+        "passed",
+        "decided_by",
+    ] {
+        assert!(j["checks"][0].get(key).is_some(), "{key}");
+    }
+    // The renderings hold every row.
+    let text = v.render_text();
+    let md = v.render_markdown();
+    for q in quantities {
+        assert!(text.contains(q) && md.contains(q));
+    }
+    assert!(text.contains("PASSED") && md.starts_with("**Validation against CCAR-60"));
+}
+
+#[test]
+fn doubled_m_alpha_fails_the_short_period() {
+    let (t, mut l) = airliner();
+    l.a[2][1] *= 2.0;
+    let v = validate_against_airframe(&l, &t, &ToleranceSet::ccar60(), &plan()).unwrap();
+    assert!(!v.passed);
+    assert!(!group_passed(&v, "short period"), "{}", v.render_text());
+    // Pitch angle far off; pitch rate inside its wide band (so the pitch pair passes by the
+    // less restrictive tolerance); normal acceleration fails.
+    assert!(check(&v, "pitch angle").error > 2.0 * check(&v, "pitch angle").tolerance);
+    assert!(!check(&v, "normal acceleration").passed);
+}
+
+/// Changes `X_V` until the phugoid damping ratio (eigenvalues) moves by exactly `dz`.
+fn phugoid_damping_shifted(l: &LinearModel, dz: f64) -> LinearModel {
+    let z0 = modes(&l.a).unwrap().phugoid.damping;
+    let target = z0 + dz;
+    let zeta = |xv: f64| {
+        let mut m = l.clone();
+        m.a[0][0] = xv;
+        modes(&m.a).unwrap().phugoid.damping
+    };
+    // Secant iteration; the phugoid damping is about -X_V / (2 omega_p).
+    let w = modes(&l.a).unwrap().phugoid.omega_rad_s;
+    let (mut x0, mut x1) = (l.a[0][0], l.a[0][0] - 2.0 * w * dz);
+    let (mut f0, mut f1) = (zeta(x0) - target, zeta(x1) - target);
+    for _ in 0..50 {
+        if f1.abs() < 1e-12 {
+            break;
+        }
+        let x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
+        (x0, f0) = (x1, f1);
+        x1 = x2;
+        f1 = zeta(x1) - target;
+    }
+    let mut m = l.clone();
+    m.a[0][0] = x1;
+    m
+}
+
+#[test]
+fn phugoid_damping_changed_by_five_hundredths_fails_the_phugoid() {
+    let (t, l) = airliner();
+    let z0 = modes(&l.a).unwrap().phugoid.damping;
+    for dz in [0.05, -0.05] {
+        let m = phugoid_damping_shifted(&l, dz);
+        let z1 = modes(&m.a).unwrap().phugoid.damping;
+        assert!((z1 - z0 - dz).abs() < 1e-9, "{z0} -> {z1}");
+        let v = validate_against_airframe(&m, &t, &ToleranceSet::ccar60(), &plan()).unwrap();
+        assert!(!v.passed);
+        assert!(!group_passed(&v, "phugoid"), "{}", v.render_text());
+        let d = check(&v, "damping ratio");
+        assert!(!d.passed);
+        // The measured change is the eigenvalue change (within the reference's own 0.002).
+        assert!((d.error - 0.05).abs() < 0.005, "{d:?}");
+        if dz < 0.0 {
+            // Unstable model phugoid against a stable reference.
+            let p = v.phugoid.as_ref().unwrap();
+            assert!(p.model_fit.sigma_per_s > 0.0);
+            assert!(check(&v, "time to half amplitude").error > 100.0);
+        }
+    }
+}
+
+#[test]
+fn a_smaller_damping_change_passes_by_the_damping_ratio() {
+    // 0.01 moves the time to half amplitude by about 25 % (fails 10 %) but the damping ratio
+    // stays within 0.02: the less restrictive tolerance decides.
+    let (t, l) = airliner();
+    let m = phugoid_damping_shifted(&l, 0.01);
+    let v = validate_against_airframe(&m, &t, &ToleranceSet::ccar60(), &plan()).unwrap();
+    let th = check(&v, "time to half amplitude");
+    assert!(!th.passed, "{th:?}");
+    assert_eq!(th.decided_by.as_deref(), Some("damping ratio"));
+    assert!(check(&v, "damping ratio").passed);
+    assert!(group_passed(&v, "phugoid"));
+    assert!(v.passed, "{}", v.render_text());
+}
+
+#[test]
+fn plan_errors_name_the_field() {
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let mut p = plan();
+    p.dt_s = 0.0;
+    match validate_against_airframe(&l, &t, &tol, &p) {
+        Err(ValidationError::InvalidPlan { key, .. }) => assert_eq!(key, "dt_s"),
+        other => panic!("{other:?}"),
+    }
+    let mut p = plan();
+    p.phugoid_record_s = 10.0;
+    match validate_against_airframe(&l, &t, &tol, &p) {
+        Err(ValidationError::InvalidPlan { key, .. }) => assert_eq!(key, "phugoid_record_s"),
+        other => panic!("{other:?}"),
+    }
+    let mut p = plan();
+    p.short_period_input = ElevatorInput::Doublet {
+        amplitude_rad: f64::NAN,
+        start_s: 1.0,
+        step_s: 2.0,
+    };
+    match validate_against_airframe(&l, &t, &tol, &p) {
+        Err(ValidationError::InvalidPlan { key, .. }) => {
+            assert_eq!(key, "short_period_input.amplitude_rad")
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut bad = tol.clone();
+    bad.short_period.pitch_rate_deg_s = -1.0;
+    match validate_against_airframe(&l, &t, &bad, &plan()) {
+        Err(ValidationError::InvalidTolerance { key, .. }) => {
+            assert_eq!(key, "short_period.pitch_rate_deg_s")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn elevator_inputs_have_the_documented_shape() {
+    let d = ElevatorInput::Doublet {
+        amplitude_rad: 0.1,
+        start_s: 1.0,
+        step_s: 2.0,
+    };
+    assert_eq!(d.value_at(0.5), 0.0);
+    assert_eq!(d.value_at(1.0), 0.1);
+    assert_eq!(d.value_at(2.9), 0.1);
+    assert_eq!(d.value_at(3.0), -0.1);
+    assert_eq!(d.value_at(4.9), -0.1);
+    assert_eq!(d.value_at(5.0), 0.0);
+    assert_eq!(d.end_s(), 5.0);
+    let s: f64 = d.samples(0.01, 700).iter().sum();
+    assert!(s.abs() < 1e-9, "a doublet has zero mean");
+    let p = ElevatorInput::Pulse {
+        amplitude_rad: -0.05,
+        start_s: 2.0,
+        width_s: 3.0,
+    };
+    assert_eq!(p.value_at(1.99), 0.0);
+    assert_eq!(p.value_at(2.0), -0.05);
+    assert_eq!(p.value_at(5.0), 0.0);
+    assert_eq!(p.end_s(), 5.0);
+}
+
+fn record_of(t: &Trim, input: &ElevatorInput, len_s: f64, dt: f64) -> aero_model::FlightRecord {
+    let n = (len_s / dt).round() as usize + 1;
+    let de: Vec<f64> = input
+        .samples(dt, n)
+        .iter()
+        .map(|d| t.elevator_rad + d)
+        .collect();
+    simulate_open_loop(&t.airframe, t.state, &de, dt, None).unwrap()
+}
+
+#[test]
+fn record_validation_with_a_free_phugoid() {
+    let (t, l) = airliner();
+    let plan = TestPlan::default();
+    let rec = record_of(&t, &plan.phugoid_input, 150.0, 0.05);
+    let v = validate_against_record(&l, &rec, &ToleranceSet::ccar60()).unwrap();
+    assert!(v.passed, "{}", v.render_text());
+    assert_eq!(v.checks.len(), 6);
+    let names: Vec<&str> = v.channels.iter().map(|c| c.channel.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "pitch angle",
+            "pitch rate",
+            "normal acceleration",
+            "angle of attack",
+            "airspeed"
+        ]
+    );
+    for c in &v.channels {
+        assert!(c.theil_u >= 0.0 && c.theil_u < 0.2, "{c:?}");
+        assert!((0.0..=1.0).contains(&c.fraction_out_of_band));
+        assert_eq!(c.max_exceedance, 0.0, "{c:?}");
+        assert!(c.rms_error.is_finite());
+    }
+    // The phugoid of the record is measured from the end of the input.
+    let p = v.phugoid.as_ref().unwrap();
+    assert!(p.fit_start_s > plan.phugoid_input.end_s());
+}
+
+#[test]
+fn record_validation_of_itself_is_exact() {
+    // A record made by the linear model itself (absolute values = y_ref + deviations) matches
+    // exactly: Theil U = 0, no exceedance, zero short-period errors.
+    let (t, l) = airliner();
+    let dt = 0.05;
+    let n = 400;
+    let du = TestPlan::default().short_period_input.samples(dt, n);
+    let r = l.simulate(dt, [0.0; 4], &du);
+    let mut rec = aero_model::FlightRecord::with_capacity(n);
+    for k in 0..n {
+        let y = &r.outputs[k];
+        let s = aero_model::Sample {
+            t_s: k as f64 * dt,
+            airspeed_mps: l.y_ref[0] + y[0],
+            alpha_rad: l.y_ref[1] + y[1],
+            q_rad_s: l.y_ref[2] + y[2],
+            theta_rad: l.y_ref[3] + y[3],
+            nz_g: l.y_ref[7] + y[7],
+            de_rad: t.elevator_rad + du[k],
+            ..Default::default()
+        };
+        rec.push(&s);
+    }
+    let v = validate_against_record(&l, &rec, &ToleranceSet::ccar60()).unwrap();
+    assert!(v.passed);
+    for c in v.checks.iter().filter(|c| c.subject == "short period") {
+        assert!(c.error < 1e-9, "{c:?}");
+    }
+    for c in &v.channels {
+        assert!(c.theil_u < 1e-9 && c.max_exceedance == 0.0, "{c:?}");
+    }
+}
+
+#[test]
+fn short_record_skips_the_phugoid_with_a_note() {
+    let (t, l) = airliner();
+    let rec = record_of(&t, &TestPlan::default().short_period_input, 20.0, 0.05);
+    let v = validate_against_record(&l, &rec, &ToleranceSet::ccar60()).unwrap();
+    assert!(v.phugoid.is_none());
+    assert!(v.checks.iter().all(|c| c.subject == "short period"));
+    assert_eq!(v.checks.len(), 3);
+    assert!(
+        v.notes
+            .iter()
+            .any(|n| n.starts_with("phugoid checks skipped")),
+        "{:?}",
+        v.notes
+    );
+    assert!(v.passed, "{}", v.render_text());
+    // Never NaN: every number of the result is finite.
+    for c in &v.channels {
+        assert!(c.theil_u.is_finite() && c.rms_error.is_finite() && c.max_exceedance.is_finite());
+    }
+    serde_json::to_string(&v).unwrap();
+    for c in &v.checks {
+        assert!(c.error.is_finite() && c.reference.is_finite() && c.model.is_finite());
+    }
+}
+
+#[test]
+fn record_errors_name_the_column_and_row() {
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let mut rec = record_of(&t, &TestPlan::default().short_period_input, 10.0, 0.05);
+    rec.t_s[57] += 0.01;
+    match validate_against_record(&l, &rec, &tol) {
+        Err(ValidationError::BadData { what, reason }) => {
+            assert!(
+                what.contains("t_s") && reason.contains("row 57"),
+                "{what}: {reason}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut rec = record_of(&t, &TestPlan::default().short_period_input, 10.0, 0.05);
+    rec.q_rad_s[12] = f64::NAN;
+    match validate_against_record(&l, &rec, &tol) {
+        Err(ValidationError::BadData { what, reason }) => {
+            assert!(
+                what.contains("q_rad_s") && reason.contains("row 12"),
+                "{what}: {reason}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut rec = record_of(&t, &TestPlan::default().short_period_input, 10.0, 0.05);
+    rec.nz_g.pop();
+    assert!(matches!(
+        validate_against_record(&l, &rec, &tol),
+        Err(ValidationError::BadData { .. })
+    ));
+    // Optional columns: without airspeed and alpha the record still validates.
+    let mut rec = record_of(&t, &TestPlan::default().short_period_input, 10.0, 0.05);
+    rec.airspeed_mps.clear();
+    rec.alpha_rad.clear();
+    let v = validate_against_record(&l, &rec, &tol).unwrap();
+    assert_eq!(v.channels.len(), 3);
+    assert!(v.notes.iter().any(|n| n.contains("no usable airspeed")));
+}
