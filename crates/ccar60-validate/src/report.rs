@@ -174,7 +174,11 @@ impl Validation {
                     cells: [
                         c.subject.clone(),
                         c.quantity.clone(),
-                        format!("+-{}", with_unit(c.tolerance, &c.unit)),
+                        if c.unit.is_empty() {
+                            format!("+-{}", c.tolerance)
+                        } else {
+                            format!("+-{} {}", c.tolerance, c.unit)
+                        },
                         with_unit(c.error, &c.unit),
                         if c.passed {
                             "pass".into()
@@ -229,10 +233,10 @@ impl Validation {
         }
         for c in &self.channels {
             out.push(format!(
-                "channel {} [{}]: band +-{}, max exceedance {}, out of band {:.1} %, Theil U {}, rms error {}",
+                "channel {} [{}]: band +-{:.4}, max exceedance {}, out of band {:.1} %, Theil U {}, rms error {}",
                 c.channel,
                 c.unit,
-                fmt_num(c.tolerance),
+                c.tolerance,
                 fmt_num(c.max_exceedance),
                 100.0 * c.fraction_out_of_band,
                 fmt_num(c.theil_u),

@@ -330,8 +330,7 @@ fn record_validation_of_itself_is_exact() {
     let du = TestPlan::default().short_period_input.samples(dt, n);
     let r = l.simulate(dt, [0.0; 4], &du);
     let mut rec = aero_model::FlightRecord::with_capacity(n);
-    for k in 0..n {
-        let y = &r.outputs[k];
+    for (k, (y, d)) in r.outputs.iter().zip(&du).enumerate() {
         let s = aero_model::Sample {
             t_s: k as f64 * dt,
             airspeed_mps: l.y_ref[0] + y[0],
@@ -339,7 +338,7 @@ fn record_validation_of_itself_is_exact() {
             q_rad_s: l.y_ref[2] + y[2],
             theta_rad: l.y_ref[3] + y[3],
             nz_g: l.y_ref[7] + y[7],
-            de_rad: t.elevator_rad + du[k],
+            de_rad: t.elevator_rad + d,
             ..Default::default()
         };
         rec.push(&s);
