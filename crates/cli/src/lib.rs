@@ -20,9 +20,13 @@ pub mod error;
 pub mod fsio;
 pub mod identfile;
 pub mod methods;
+pub mod paper;
 pub mod pipeline;
 pub mod plot;
 pub mod recordcsv;
+pub mod report;
+pub mod runcmd;
+pub mod spectra;
 pub mod tomlutil;
 
 pub use error::InputError;

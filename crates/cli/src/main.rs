@@ -44,6 +44,26 @@ enum Command {
         #[arg(long)]
         seed: Option<u64>,
     },
+    /// Run every case of a campaign: virtual flight test, identification, validation.
+    Run {
+        /// Campaign TOML file.
+        campaign: PathBuf,
+        /// Output directory for report.json, report.md and per-case records and plots.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Noise seeds per case (seed, seed+1, ...).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Identification method: ls (default), output-error, ftr, iv.
+        #[arg(long)]
+        method: Option<String>,
+    },
     /// Identify derivatives from flight-test records (IDENT.toml next to the CSV files).
     Identify {
         /// Identification TOML file.
@@ -67,6 +87,17 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             truth,
             seed,
         } => aeroid::commands::run_simulate(&campaign, &case, &out, truth, seed),
+        Command::Run { campaign, out, json, seeds, quiet, method } => {
+            use std::io::IsTerminal;
+            let opts = aeroid::runcmd::RunOptions {
+                out,
+                seeds,
+                quiet: quiet || !std::io::stderr().is_terminal(),
+                method,
+                validate: true,
+            };
+            aeroid::runcmd::run_command(&campaign, json, &opts)
+        }
         Command::Identify {
             ident,
             json,
