@@ -59,8 +59,11 @@
 pub mod data;
 pub mod diff;
 pub mod error;
+pub mod ftr;
+pub mod iv;
 pub mod linear;
 pub mod model;
+pub mod output_error;
 pub mod solve;
 pub mod units;
 
@@ -72,6 +75,10 @@ pub use model::{
     build_regression, build_regression_prepared, estimate, reference_airspeed, EquationFit,
     EquationSpec, Estimates, EstimationSpec, MassGeometry, OutputKind, Parameter, Prepared,
     Regression, Regressor,
+};
+pub use output_error::{
+    estimate_output_error, output_error, InitialState, InputInterpolation, NoiseCovariance,
+    OutputErrorFit, OutputErrorOptions, Sensitivities,
 };
 pub use solve::{
     least_squares, least_squares_segments, Diagnostics, LsSolution, COLLINEAR_CONDITION, MAX_LAG,

@@ -1,0 +1,173 @@
+//! The golden test of the project: output error on the real ATTAS elevator 3-2-1-1 records
+//! reproduces the published output-error estimates (Jategaonkar 2015, test case 11, copied in
+//! tests/data/attas/README.md) within 0.5 % for every parameter.
+
+use ident_ls::{
+    output_error, read_csv, ColumnSpec, EquationSpec, EstimationSpec, InitialState,
+    InputInterpolation, Manoeuvre, NoiseCovariance, OutputErrorOptions, OutputKind, Regressor,
+    Sensitivities, Signal, Unit,
+};
+use std::path::PathBuf;
+
+fn manoeuvres() -> Vec<Manoeuvre> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/attas");
+    let c = |signal, column: &str, unit: &str| ColumnSpec {
+        signal,
+        column: column.to_string(),
+        unit: Unit::parse(unit).unwrap(),
+    };
+    let cols = vec![
+        c(Signal::Airspeed, "vtas_mps", "m/s"),
+        c(Signal::Alpha, "alpha_deg", "deg"),
+        c(Signal::Q, "q_dps", "deg/s"),
+        c(Signal::Elevator, "de_deg", "deg"),
+        c(Signal::Qdot, "qdot_dps2", "deg/s^2"),
+    ];
+    ["attas_elv1.csv", "attas_elv2.csv"]
+        .iter()
+        .map(|f| read_csv(&dir.join(f), "t_s", &cols).unwrap())
+        .collect()
+}
+
+fn spec() -> EstimationSpec {
+    let regs = vec![
+        Regressor::Alpha,
+        Regressor::Q,
+        Regressor::Elevator,
+        Regressor::Bias,
+    ];
+    EstimationSpec {
+        equations: vec![
+            EquationSpec {
+                name: "Z".into(),
+                output: OutputKind::Alphadot,
+                regressors: regs.clone(),
+            },
+            EquationSpec {
+                name: "M".into(),
+                output: OutputKind::Qdot,
+                regressors: regs,
+            },
+        ],
+        airspeed_ref_mps: None,
+        aircraft: None,
+        differentiation: Default::default(),
+    }
+}
+
+/// Published output-error values (tests/data/attas/README.md, Jategaonkar 2015 test case 11).
+const PUBLISHED: [(&str, f64); 8] = [
+    ("Z_0", -0.00899),
+    ("Z_alpha", -0.48336),
+    ("Z_q", 0.10420),
+    ("Z_de", 0.67632),
+    ("M_0", 0.47523),
+    ("M_alpha", -4.92651),
+    ("M_q", -2.00573),
+    ("M_de", -7.20806),
+];
+
+fn run(opts: &OutputErrorOptions) -> ident_ls::OutputErrorFit {
+    let fit = output_error(&manoeuvres(), &spec(), opts).unwrap();
+    eprintln!(
+        "{opts:?}: {} iterations, converged {}, det R {:.6e}",
+        fit.iterations, fit.converged, fit.det_r
+    );
+    for (name, published) in PUBLISHED {
+        let p = fit.estimates.get(name).unwrap();
+        eprintln!(
+            "{name:8} OE {:>10.5} +- {:.5} (coloured {:.5})   published {published:>9.5}   {:+.3} %",
+            p.estimate,
+            p.std_error,
+            p.std_error_colored,
+            100.0 * (p.estimate / published - 1.0)
+        );
+    }
+    fit
+}
+
+#[test]
+fn attas_output_error_reproduces_published_estimates() {
+    let opts = OutputErrorOptions {
+        join_manoeuvres: true,
+        initial_state: InitialState::FirstSample,
+        ..Default::default()
+    };
+    let fit = run(&opts);
+    assert!(fit.converged);
+    for (name, published) in PUBLISHED {
+        let p = fit.estimates.get(name).unwrap();
+        let rel = (p.estimate / published - 1.0).abs();
+        assert!(
+            rel < 0.005,
+            "{name}: {} vs published {published} ({:.3} %)",
+            p.estimate,
+            100.0 * rel
+        );
+        assert!(p.std_error > 0.0 && p.std_error.is_finite());
+        assert!(p.std_error_colored >= p.std_error * 0.5);
+    }
+    assert_eq!(fit.initial_states.len(), 1);
+}
+
+/// The README: each manoeuvre started from its own first sample gives M_alpha about -4.935
+/// and M_de about -7.227.
+#[test]
+fn attas_output_error_separate_records() {
+    let fit = run(&OutputErrorOptions::default());
+    assert!(fit.converged);
+    assert_eq!(fit.initial_states.len(), 2);
+    for (name, readme) in [("M_alpha", -4.935), ("M_de", -7.227)] {
+        let v = fit.estimates.get(name).unwrap().estimate;
+        assert!(
+            (v / readme - 1.0).abs() < 1e-3,
+            "{name}: {v} vs README {readme}"
+        );
+    }
+}
+
+/// Central differences, estimated initial states and analytic sensitivities agree.
+#[test]
+fn attas_sensitivity_methods_agree() {
+    let base = OutputErrorOptions {
+        join_manoeuvres: true,
+        ..Default::default()
+    };
+    let a = run(&base);
+    let fd = run(&OutputErrorOptions {
+        sensitivities: Sensitivities::CentralDifference,
+        ..base.clone()
+    });
+    for (p, q) in a.estimates.parameters.iter().zip(&fd.estimates.parameters) {
+        assert!(
+            (p.estimate - q.estimate).abs() < 1e-3 * p.std_error,
+            "{}",
+            p.name
+        );
+        assert!((p.std_error / q.std_error - 1.0).abs() < 1e-4, "{}", p.name);
+    }
+    let est = run(&OutputErrorOptions {
+        initial_state: InitialState::Estimated,
+        ..base
+    });
+    assert_eq!(est.initial_state_std_errors.len(), 1);
+    // Estimating x0 can only lower the cost.
+    assert!(est.det_r <= a.det_r * (1.0 + 1e-9));
+}
+
+/// Prints the table of docs/methods.md (run with --nocapture).
+#[test]
+fn attas_output_error_variants() {
+    for join in [true, false] {
+        for cov in [NoiseCovariance::Full, NoiseCovariance::Diagonal] {
+            for interp in [InputInterpolation::StepAverage, InputInterpolation::Linear] {
+                run(&OutputErrorOptions {
+                    join_manoeuvres: join,
+                    noise_covariance: cov,
+                    input_interpolation: interp,
+                    ..Default::default()
+                });
+            }
+        }
+    }
+}
