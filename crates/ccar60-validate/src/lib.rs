@@ -48,5 +48,6 @@ pub use report::{ChannelStats, Check, ModeSummary, PhugoidCrossCheck, Trace, Val
 pub use tolerance::{PhugoidTolerances, RecordBands, ShortPeriodTolerances, ToleranceSet};
 pub use validate::{
     compare, simulate_airframe_tests, simulate_model_tests, validate_against_airframe,
-    validate_against_record, ElevatorInput, Response, TestPlan, TestResponses,
+    validate_against_record, validate_against_responses, ElevatorInput, Response, TestPlan,
+    TestResponses, MAX_FIT_SAMPLES,
 };

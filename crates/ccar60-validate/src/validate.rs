@@ -624,9 +624,9 @@ pub fn compare(
     let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
     let t = &reference.phugoid.t_s;
     let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
-    let rf = fit_damped_sinusoid(&t[k0..], &reference.phugoid.airspeed_mps[k0..])
+    let rf = fit_decimated(&t[k0..], &reference.phugoid.airspeed_mps[k0..])
         .map_err(|e| renamed(e, "reference phugoid airspeed"))?;
-    let mf = fit_damped_sinusoid(&t[k0..], &model.phugoid.airspeed_mps[k0..])
+    let mf = fit_decimated(&t[k0..], &model.phugoid.airspeed_mps[k0..])
         .map_err(|e| renamed(e, "model phugoid airspeed"))?;
     if rf.cycles < 3.0 {
         notes.push(format!(
@@ -763,12 +763,28 @@ pub fn validate_against_airframe(
 ) -> Result<Validation, ValidationError> {
     tol.validate()?;
     plan.validate()?;
-    check_model(model)?;
     let reference = simulate_airframe_tests(trim, plan)?;
+    let reference_linear = aero_model::linearise(trim).ok();
+    validate_against_responses(model, &reference, reference_linear.as_ref(), tol, plan)
+}
+
+/// As [`validate_against_airframe`], with the reference airframe's responses to `plan`
+/// computed once beforehand by [`simulate_airframe_tests`] (a campaign validates many
+/// identified models against the same airframe). `reference_linear`, the linearisation of
+/// the reference, gives the eigenvalue cross-check.
+pub fn validate_against_responses(
+    model: &LinearModel,
+    reference: &TestResponses,
+    reference_linear: Option<&LinearModel>,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+) -> Result<Validation, ValidationError> {
+    tol.validate()?;
+    plan.validate()?;
+    check_model(model)?;
     let response = simulate_model_tests(model, plan)?;
-    let mut v = compare(&reference, &response, tol, plan)?;
-    let reference_eigen = aero_model::linearise(trim)
-        .ok()
+    let mut v = compare(reference, &response, tol, plan)?;
+    let reference_eigen = reference_linear
         .and_then(|l| modes(&l.a).ok())
         .map(|m| summary(&m.phugoid));
     let model_eigen = modes(&model.a).ok().map(|m| summary(&m.phugoid));
@@ -1009,10 +1025,10 @@ pub fn validate_against_record(
             .map_or(10.0, |s| (4.0 / -s).clamp(2.0, 20.0));
         let start_t = t[last_input.min(n - 1)] + delay;
         let k0 = t.partition_point(|&x| x < start_t - 1e-9).min(n);
-        let fits = fit_damped_sinusoid(&t[k0..], &reference.airspeed_mps[k0..])
+        let fits = fit_decimated(&t[k0..], &reference.airspeed_mps[k0..])
             .map_err(|e| renamed(e, "the recorded airspeed"))
             .and_then(|rf| {
-                fit_damped_sinusoid(&t[k0..], &response.airspeed_mps[k0..])
+                fit_decimated(&t[k0..], &response.airspeed_mps[k0..])
                     .map_err(|e| renamed(e, "the model airspeed"))
                     .map(|mf| (rf, mf))
             });
@@ -1093,4 +1109,19 @@ pub fn validate_against_record(
         notes,
         phugoid,
     })
+}
+
+/// Most samples handed to the damped-sinusoid fit. A phugoid (period ~40 s) sampled at 100 Hz
+/// is heavily oversampled; every k-th sample is kept so that at most this many remain, the
+/// same for reference and model, which keeps the estimator's work independent of the rate.
+pub const MAX_FIT_SAMPLES: usize = 400;
+
+fn fit_decimated(t: &[f64], y: &[f64]) -> Result<crate::fit::SinusoidFit, ValidationError> {
+    let step = y.len().div_ceil(MAX_FIT_SAMPLES).max(1);
+    if step == 1 {
+        return fit_damped_sinusoid(t, y);
+    }
+    let td: Vec<f64> = t.iter().step_by(step).copied().collect();
+    let yd: Vec<f64> = y.iter().step_by(step).copied().collect();
+    fit_damped_sinusoid(&td, &yd)
 }

@@ -3,7 +3,9 @@
 
 use crate::campaign::{CasePlan, Plan};
 use aero_model::{linearise, trim, Derivatives, FlightRecord, LinearModel, NoiseModel, Trim};
-use ccar60_validate::{validate_against_airframe, TestPlan, Validation};
+use ccar60_validate::{
+    simulate_airframe_tests, validate_against_responses, TestPlan, TestResponses, Validation,
+};
 use fcs_law::{simulate_closed_loop, ClosedLoopRun};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
 use serde::Serialize;
@@ -18,6 +20,10 @@ pub struct Reference {
     pub linear: LinearModel,
     /// The derivatives.
     pub derivatives: Derivatives,
+    /// The validation test plan.
+    pub test_plan: TestPlan,
+    /// The airframe's responses to the validation inputs (law cut off), computed once.
+    pub airframe_tests: Option<TestResponses>,
 }
 
 /// Trims and linearises the campaign's airplane.
@@ -26,10 +32,20 @@ pub fn reference(plan: &Plan) -> anyhow::Result<Reference> {
         .map_err(|e| crate::error::input_error(format!("{}: [trim]: {e}", plan.path.display())))?;
     let linear = linearise(&t)?;
     let derivatives = linear.derivatives();
+    let test_plan = TestPlan {
+        dt_s: plan.dt_s(),
+        ..TestPlan::default()
+    };
+    let airframe_tests = match &plan.validation {
+        Some(_) => Some(simulate_airframe_tests(&t, &test_plan)?),
+        None => None,
+    };
     Ok(Reference {
         trim: t,
         linear,
         derivatives,
+        test_plan,
+        airframe_tests,
     })
 }
 
@@ -228,12 +244,14 @@ pub fn run_case(
         Ok((model, notes)) => {
             out.warnings.extend(notes);
             if validate {
-                if let Some(v) = &plan.validation {
-                    let tp = TestPlan {
-                        dt_s: dt,
-                        ..TestPlan::default()
-                    };
-                    match validate_against_airframe(&model, &r.trim, &v.tolerances, &tp) {
+                if let (Some(v), Some(reference_tests)) = (&plan.validation, &r.airframe_tests) {
+                    match validate_against_responses(
+                        &model,
+                        reference_tests,
+                        Some(&r.linear),
+                        &v.tolerances,
+                        &r.test_plan,
+                    ) {
                         Ok(val) => out.validation = Some(val),
                         Err(e) => out.error = Some(format!("validation: {e}")),
                     }
