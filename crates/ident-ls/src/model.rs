@@ -519,7 +519,7 @@ pub fn build_regression_prepared(
                 };
                 let y = need(pm, sig, eq, &out_name)?;
                 for (i, (yv, qb)) in y.iter().zip(qbar).enumerate() {
-                    if !(*qb > 0.0) {
+                    if qb.is_nan() || *qb <= 0.0 {
                         return Err(IdentError::data(
                             &pm.manoeuvre.name,
                             Some("qbar"),
@@ -558,7 +558,7 @@ pub fn build_regression_prepared(
                     let q = need(pm, Signal::Q, eq, &rname)?;
                     let v = need(pm, Signal::Airspeed, eq, &rname)?;
                     for i in 0..n {
-                        if !(v[i] > 0.0) {
+                        if v[i].is_nan() || v[i] <= 0.0 {
                             return Err(IdentError::data(
                                 &pm.manoeuvre.name,
                                 Some("airspeed"),

@@ -22,7 +22,6 @@
 //! [`LsSolution::colored_fallback`] says so.
 
 use crate::error::IdentError;
-use faer::linalg::solvers::{DenseSolveCore, SolveLstsq};
 use faer::{Mat, MatRef, Par};
 use serde::Serialize;
 
@@ -214,22 +213,17 @@ pub fn least_squares_segments(
             "least squares `{equation}`: non-finite output value"
         )));
     }
-    // Column scaling to unit norm.
+    // Columns as contiguous vectors (one copy), then scaling to unit norm.
+    let cols: Vec<Vec<f64>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
     for (j, nj) in norms.iter_mut().enumerate() {
-        let col = h.col(j);
-        let mut s = 0.0;
-        for i in 0..n_rows {
-            let v = col[i];
-            if !v.is_finite() {
-                return Err(IdentError::Numerical(format!(
-                    "least squares `{equation}`: non-finite value in regressor {}",
-                    names[j]
-                )));
-            }
-            s += v * v;
+        if cols[j].iter().any(|v| !v.is_finite()) {
+            return Err(IdentError::Numerical(format!(
+                "least squares `{equation}`: non-finite value in regressor {}",
+                names[j]
+            )));
         }
-        *nj = s.sqrt();
+        *nj = dot(&cols[j], &cols[j]).sqrt();
         if *nj == 0.0 {
             return Err(IdentError::Collinear {
                 equation: equation.to_string(),
@@ -238,12 +232,65 @@ pub fn least_squares_segments(
             });
         }
     }
-    let hs = Mat::<f64>::from_fn(n_rows, p, |i, j| h[(i, j)] / norms[j]);
-    let qr = hs.qr();
-    let r = qr.thin_R();
+    // Scale every column to RMS 2^200 (a uniform, exact factor away from unit norm: the same
+    // condition number). faer's Householder norms keep a `x * sqrt(min_positive)`
+    // accumulator whose squares are subnormal, and very slow, for entries below 1; the large
+    // scale keeps every intermediate normal (down to the collinearity limit 1e-10).
+    let big = 2f64.powi(200);
+    let root_n = (n_rows as f64).sqrt();
+    for nj in norms.iter_mut() {
+        *nj /= root_n * big;
+    }
+    let z_scale = {
+        let rms = dot(z, z).sqrt() / root_n;
+        if rms > 0.0 {
+            rms / big
+        } else {
+            1.0 / big
+        }
+    };
+    // QR (Householder, faer, in place) of the augmented [H_s | z]: its R holds R (p x p) and
+    // Q'z (column p), so one factorisation gives theta_s = R^-1 Q'z without forming Q.
+    let mut hz = Mat::<f64>::zeros(n_rows, p + 1);
+    for (j, c) in cols.iter().enumerate() {
+        let inv = 1.0 / norms[j];
+        hz.col_mut(j)
+            .iter_mut()
+            .zip(c)
+            .for_each(|(d, v)| *d = *v * inv);
+    }
+    hz.col_mut(p)
+        .iter_mut()
+        .zip(z)
+        .for_each(|(d, v)| *d = *v / z_scale);
+    {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::linalg::qr::no_pivoting::factor;
+        let bs = factor::recommended_block_size::<f64>(n_rows, p + 1)
+            .min(p + 1)
+            .max(1);
+        let mut q_coeff = Mat::<f64>::zeros(bs, p + 1);
+        let mut buf = MemBuffer::new(factor::qr_in_place_scratch::<f64>(
+            n_rows,
+            p + 1,
+            bs,
+            Par::Seq,
+            Default::default(),
+        ));
+        factor::qr_in_place(
+            hz.as_mut(),
+            q_coeff.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+    }
+    // The upper triangle of hz is R_aug (below it: the Householder vectors).
+    let r_aug = Mat::<f64>::from_fn(p + 1, p + 1, |i, j| if j >= i { hz[(i, j)] } else { 0.0 });
+    drop(hz);
+    let r = r_aug.get(..p, ..p);
     // Condition number from the singular values of the small p x p factor R.
-    let r_owned = r.to_owned();
-    let svd = r_owned
+    let svd = r
         .svd()
         .map_err(|e| IdentError::Numerical(format!("SVD of R failed: {e:?}")))?;
     let s = svd.S().column_vector();
@@ -254,7 +301,7 @@ pub fn least_squares_segments(
     } else {
         f64::INFINITY
     };
-    if !(cond <= COLLINEAR_CONDITION) {
+    if cond.is_nan() || cond > COLLINEAR_CONDITION {
         let v = svd.V();
         let col = v.col(p - 1);
         let vmax = (0..p).map(|j| col[j].abs()).fold(0.0, f64::max);
@@ -268,30 +315,32 @@ pub fn least_squares_segments(
             condition_number: cond,
         });
     }
-    let zc = Mat::<f64>::from_fn(n_rows, 1, |i, _| z[i]);
-    let theta_s = qr.solve_lstsq(&zc);
-    let theta: Vec<f64> = (0..p).map(|j| theta_s[(j, 0)] / norms[j]).collect();
+    let mut r_inv = Mat::<f64>::zeros(p, p);
+    faer::linalg::triangular_inverse::invert_upper_triangular(r_inv.as_mut(), r, Par::Seq);
+    let theta: Vec<f64> = (0..p)
+        .map(|j| (j..p).map(|k| r_inv[(j, k)] * r_aug[(k, p)]).sum::<f64>() * z_scale / norms[j])
+        .collect();
     // Residuals.
     let mut residuals = z.to_vec();
-    for (j, &tj) in theta.iter().enumerate() {
-        let col = h.col(j);
-        for (i, ri) in residuals.iter_mut().enumerate() {
-            *ri -= col[i] * tj;
-        }
+    for (c, &tj) in cols.iter().zip(&theta) {
+        residuals.iter_mut().zip(c).for_each(|(r, v)| *r -= v * tj);
     }
-    let rss: f64 = residuals.iter().map(|v| v * v).sum();
+    let rss: f64 = dot(&residuals, &residuals);
     let dof = (n_rows - p) as f64;
     let s2 = rss / dof;
     let zmean = z.iter().sum::<f64>() / n_rows as f64;
     let sst: f64 = z.iter().map(|v| (v - zmean) * (v - zmean)).sum();
     let r_squared = if sst > 0.0 { 1.0 - rss / sst } else { f64::NAN };
     // (Hs'Hs)^-1 = R^-1 R^-T.
-    let mut r_inv = Mat::<f64>::zeros(p, p);
-    faer::linalg::triangular_inverse::invert_upper_triangular(r_inv.as_mut(), r, Par::Seq);
     let p_s = &r_inv * r_inv.transpose();
     // Coloured-residual middle matrix in scaled coordinates.
     let (acov, max_lag, lag_truncated) = residual_autocovariance(&residuals, segments, dof);
-    let mid = colored_middle(hs.as_ref(), &acov, segments);
+    let mut mid = colored_middle(&cols, &acov, segments);
+    for a in 0..p {
+        for c in 0..p {
+            mid[(a, c)] /= norms[a] * norms[c];
+        }
+    }
     let cov_cs = &p_s * &mid * &p_s;
     let hth_inv = Mat::<f64>::from_fn(p, p, |i, j| p_s[(i, j)] / (norms[i] * norms[j]));
     let cov = Mat::<f64>::from_fn(p, p, |i, j| s2 * hth_inv[(i, j)]);
@@ -309,7 +358,7 @@ pub fn least_squares_segments(
             }
         })
         .collect();
-    let diagnostics = regressor_diagnostics(h, names)?;
+    let diagnostics = diagnostics_of_columns(&cols, names);
     Ok(LsSolution {
         names: names.to_vec(),
         theta,
@@ -342,9 +391,7 @@ pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<
         for &len in segments {
             let seg = &v[start..start + len];
             if len > k {
-                for t in 0..len - k {
-                    s += seg[t] * seg[t + k];
-                }
+                s += dot(&seg[..len - k], &seg[k..]);
             }
             start += len;
         }
@@ -352,7 +399,7 @@ pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<
     };
     let r0 = lag_cov(0);
     let mut acov = vec![r0];
-    if !(r0 > 0.0) || cap == 0 {
+    if r0.is_nan() || r0 <= 0.0 || cap == 0 {
         return (acov, 0, false);
     }
     let n: usize = segments.iter().sum();
@@ -392,39 +439,61 @@ pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<
     (acov, l, truncated)
 }
 
-/// `sum_i sum_j h_i R(i-j) h_j'` within segments, as `H' G` with `G = H` filtered by `R`.
-fn colored_middle(hs: MatRef<'_, f64>, acov: &[f64], segments: &[usize]) -> Mat<f64> {
-    let p = hs.ncols();
-    let l = acov.len() - 1;
+/// Dot product with four accumulators (vectorisable; deterministic order).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// `sum_i sum_j h_i R(i-j) h_j'` within segments, as `H' G` with `G = H` filtered by `R`
+/// (`cols` are the columns of `H`).
+fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Mat<f64> {
+    let p = cols.len();
+    let n: usize = segments.iter().sum();
     let mut mid = Mat::<f64>::zeros(p, p);
-    let mut g = vec![0.0; hs.nrows()];
+    let mut g = vec![0.0; n];
     for c in 0..p {
-        let col = hs.col(c);
+        let col = &cols[c];
         let mut start = 0;
         for &len in segments {
-            for t in 0..len {
-                let i = start + t;
-                let mut s = acov[0] * col[i];
-                let kmax = l.min(len - 1);
-                for (k, &rk) in acov.iter().enumerate().take(kmax + 1).skip(1) {
-                    if t >= k {
-                        s += rk * col[i - k];
-                    }
-                    if t + k < len {
-                        s += rk * col[i + k];
-                    }
+            let hseg = &col[start..start + len];
+            let gseg = &mut g[start..start + len];
+            let r0 = acov[0];
+            gseg.iter_mut().zip(hseg).for_each(|(gi, hi)| *gi = r0 * hi);
+            for (k, &rk) in acov.iter().enumerate().skip(1) {
+                if k >= len {
+                    break;
                 }
-                g[i] = s;
+                // g[t] += rk h[t-k] (t >= k) and g[t] += rk h[t+k] (t + k < len).
+                gseg[k..]
+                    .iter_mut()
+                    .zip(&hseg[..len - k])
+                    .for_each(|(gi, hi)| *gi += rk * hi);
+                gseg[..len - k]
+                    .iter_mut()
+                    .zip(&hseg[k..])
+                    .for_each(|(gi, hi)| *gi += rk * hi);
             }
             start += len;
         }
         for a in 0..p {
-            let ca = hs.col(a);
-            let mut s = 0.0;
-            for (i, gi) in g.iter().enumerate() {
-                s += ca[i] * gi;
-            }
-            mid[(a, c)] = s;
+            mid[(a, c)] = dot(&cols[a], &g);
         }
     }
     // Symmetrise (rounding).
@@ -438,24 +507,34 @@ fn colored_middle(hs: MatRef<'_, f64>, acov: &[f64], segments: &[usize]) -> Mat<
     mid
 }
 
+/// Column `j` of `h` as a vector (a slice copy when the column is contiguous).
+fn column(h: MatRef<'_, f64>, j: usize) -> Vec<f64> {
+    let c = h.col(j);
+    match c.try_as_col_major() {
+        Some(cm) => cm.as_slice().to_vec(),
+        None => c.iter().copied().collect(),
+    }
+}
+
 /// Correlation matrix and VIFs of the non-constant columns of `h`.
-pub fn regressor_diagnostics(
-    h: MatRef<'_, f64>,
-    names: &[String],
-) -> Result<Diagnostics, IdentError> {
-    let n = h.nrows();
+pub fn regressor_diagnostics(h: MatRef<'_, f64>, names: &[String]) -> Diagnostics {
+    let cols: Vec<Vec<f64>> = (0..h.ncols()).map(|j| column(h, j)).collect();
+    diagnostics_of_columns(&cols, names)
+}
+
+fn diagnostics_of_columns(cols: &[Vec<f64>], names: &[String]) -> Diagnostics {
     let mut idx = Vec::new();
-    let mut means = Vec::new();
+    let mut centred: Vec<Vec<f64>> = Vec::new();
     let mut sds = Vec::new();
-    for j in 0..h.ncols() {
-        let col = h.col(j);
-        let mean = (0..n).map(|i| col[i]).sum::<f64>() / n as f64;
-        let ss: f64 = (0..n).map(|i| (col[i] - mean).powi(2)).sum();
-        let scale = (0..n).map(|i| col[i].abs()).fold(0.0, f64::max);
-        let sd = ss.sqrt();
+    for (j, col) in cols.iter().enumerate() {
+        let n = col.len();
+        let mean = col.iter().sum::<f64>() / n as f64;
+        let c: Vec<f64> = col.iter().map(|v| v - mean).collect();
+        let sd = dot(&c, &c).sqrt();
+        let scale = col.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if sd > 1e-12 * scale * (n as f64).sqrt() && sd > 0.0 {
             idx.push(j);
-            means.push(mean);
+            centred.push(c);
             sds.push(sd);
         }
     }
@@ -463,12 +542,7 @@ pub fn regressor_diagnostics(
     let mut corr = Mat::<f64>::zeros(q, q);
     for a in 0..q {
         for b in a..q {
-            let ca = h.col(idx[a]);
-            let cb = h.col(idx[b]);
-            let s: f64 = (0..n)
-                .map(|i| (ca[i] - means[a]) * (cb[i] - means[b]))
-                .sum();
-            let r = s / (sds[a] * sds[b]);
+            let r = dot(&centred[a], &centred[b]) / (sds[a] * sds[b]);
             corr[(a, b)] = r;
             corr[(b, a)] = r;
         }
@@ -478,15 +552,51 @@ pub fn regressor_diagnostics(
     } else if q == 1 {
         vec![1.0]
     } else {
-        let lu = corr.partial_piv_lu();
-        let inv = lu.inverse();
-        (0..q).map(|j| inv[(j, j)]).collect()
+        small_inverse_diagonal(&corr)
     };
     let max_vif = vif.iter().copied().fold(1.0, f64::max);
-    Ok(Diagnostics {
+    Diagnostics {
         regressors: idx.iter().map(|&j| names[j].clone()).collect(),
         correlation: mat_to_rows(corr.as_ref()),
         vif,
         max_vif,
-    })
+    }
+}
+
+/// Diagonal of the inverse of a small symmetric positive-definite matrix (Gauss-Jordan with
+/// partial pivoting; `q` is the number of regressors, at most a few).
+fn small_inverse_diagonal(m: &Mat<f64>) -> Vec<f64> {
+    let q = m.nrows();
+    let mut a: Vec<Vec<f64>> = (0..q)
+        .map(|i| {
+            let mut row: Vec<f64> = (0..q).map(|j| m[(i, j)]).collect();
+            row.extend((0..q).map(|j| if i == j { 1.0 } else { 0.0 }));
+            row
+        })
+        .collect();
+    for col in 0..q {
+        let piv = (col..q)
+            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        let d = a[col][col];
+        if d == 0.0 {
+            return vec![f64::INFINITY; q];
+        }
+        for v in a[col].iter_mut() {
+            *v /= d;
+        }
+        let pivot_row = a[col].clone();
+        for (i, row) in a.iter_mut().enumerate() {
+            if i != col {
+                let f = row[col];
+                if f != 0.0 {
+                    row.iter_mut()
+                        .zip(&pivot_row)
+                        .for_each(|(x, p)| *x -= f * p);
+                }
+            }
+        }
+    }
+    (0..q).map(|j| a[j][q + j]).collect()
 }

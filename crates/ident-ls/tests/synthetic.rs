@@ -232,7 +232,7 @@ fn az_over_v0_recovers_the_az_output_row() {
         aircraft: None,
         differentiation: Default::default(),
     };
-    let est = estimate(&[rec.manoeuvre.clone()], &spec).unwrap();
+    let est = estimate(std::slice::from_ref(&rec.manoeuvre), &spec).unwrap();
     let mean_v = rec
         .manoeuvre
         .signal(Signal::Airspeed)
