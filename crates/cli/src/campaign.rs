@@ -2,7 +2,7 @@
 
 use crate::error::input_error;
 use crate::fsio::read_text;
-use crate::tomlutil::{key_error, parse};
+use crate::tomlutil::{fmt_value, key_error, key_error_nth, parse};
 use aero_model::{
     ActuatorData, AeroCoefficients, Aircraft, Channel, Geometry, Limits, MassProperties,
     NoiseModel, Propulsion, TrimCondition,
@@ -90,12 +90,107 @@ struct LimitsFile {
     alpha_max_deg: f64,
 }
 
+/// Longest name (campaign, aircraft, case) accepted, in characters.
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// A name must be non-empty, at most [`MAX_NAME_CHARS`] long and on one line: names go into
+/// reports, directory names and one-line errors.
+fn check_name(name: &str) -> Result<(), String> {
+    if name.trim().is_empty() {
+        return Err("the name is empty".into());
+    }
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Err(format!(
+            "the name is {n} characters long (at most {MAX_NAME_CHARS})"
+        ));
+    }
+    if name.chars().any(char::is_control) {
+        return Err("the name contains a control character (newline, tab...)".into());
+    }
+    Ok(())
+}
+
+/// Physically plausible ranges of the aircraft file's values, in the file's units (checked
+/// after `Aircraft::validate`, which rejects non-finite and non-positive values): a value
+/// outside them is a unit mistake or a typo, not an airplane.
+const AIRCRAFT_RANGES: [(&str, &str, f64, f64); 8] = [
+    ("mass", "mass_kg", 100.0, 2.0e6),
+    ("mass", "iyy_kg_m2", 10.0, 1.0e10),
+    ("geometry", "wing_area_m2", 1.0, 2000.0),
+    ("geometry", "mean_chord_m", 0.1, 50.0),
+    ("actuator", "time_constant_s", 1e-4, 5.0),
+    ("actuator", "rate_limit_deg_s", 0.1, 1000.0),
+    ("actuator", "position_limit_deg", 0.1, 90.0),
+    ("limits", "alpha_max_deg", 1.0, 45.0),
+];
+
+fn check_aircraft_ranges(path: &Path, text: &str, f: &AircraftFile) -> anyhow::Result<()> {
+    let value = |key: &str| match key {
+        "mass_kg" => Some(f.mass.mass_kg),
+        "iyy_kg_m2" => Some(f.mass.iyy_kg_m2),
+        "wing_area_m2" => Some(f.geometry.wing_area_m2),
+        "mean_chord_m" => Some(f.geometry.mean_chord_m),
+        "time_constant_s" => Some(f.actuator.time_constant_s),
+        "rate_limit_deg_s" => Some(f.actuator.rate_limit_deg_s),
+        "position_limit_deg" => Some(f.actuator.position_limit_deg),
+        "alpha_max_deg" => f.limits.as_ref().map(|l| l.alpha_max_deg),
+        _ => None,
+    };
+    for (section, key, lo, hi) in AIRCRAFT_RANGES {
+        let Some(v) = value(key) else { continue };
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(key_error(
+                path,
+                text,
+                section,
+                key,
+                format!(
+                    "{} is not a plausible value (expected {}..{})",
+                    fmt_value(v),
+                    fmt_value(lo),
+                    fmt_value(hi)
+                ),
+            ));
+        }
+    }
+    if !(f.propulsion.thrust_angle_deg.is_finite() && f.propulsion.thrust_angle_deg.abs() <= 30.0) {
+        return Err(key_error(
+            path,
+            text,
+            "propulsion",
+            "thrust_angle_deg",
+            format!(
+                "{} is not a plausible value (expected -30..30)",
+                fmt_value(f.propulsion.thrust_angle_deg)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Reads and validates an aircraft file.
 pub fn load_aircraft(path: &Path) -> anyhow::Result<Aircraft> {
     let text = read_text(path)?;
     let f: AircraftFile = parse(path, &text)?;
+    check_name(&f.name).map_err(|m| key_error(path, &text, "", "name", m))?;
+    for (key, v) in [
+        ("rate_limit_deg_s", f.actuator.rate_limit_deg_s),
+        ("position_limit_deg", f.actuator.position_limit_deg),
+    ] {
+        // Checked here, in the file's unit (Aircraft::validate would quote rad).
+        if !(v.is_finite() && v > 0.0) {
+            return Err(key_error(
+                path,
+                &text,
+                "actuator",
+                key,
+                format!("{} must be a finite positive number", fmt_value(v)),
+            ));
+        }
+    }
     let ac = Aircraft {
-        name: f.name,
+        name: f.name.clone(),
         mass: MassProperties {
             mass_kg: f.mass.mass_kg,
             iyy_kg_m2: f.mass.iyy_kg_m2,
@@ -133,6 +228,7 @@ pub fn load_aircraft(path: &Path) -> anyhow::Result<Aircraft> {
         limits: Limits {
             alpha_max_rad: f
                 .limits
+                .as_ref()
                 .map(|l| l.alpha_max_deg)
                 .unwrap_or(15.0)
                 .to_radians(),
@@ -147,6 +243,7 @@ pub fn load_aircraft(path: &Path) -> anyhow::Result<Aircraft> {
         };
         return Err(key_error(path, &text, section, key, e));
     }
+    check_aircraft_ranges(path, &text, &f)?;
     Ok(ac)
 }
 
@@ -449,10 +546,17 @@ pub fn equations_from_files(
     Ok(out)
 }
 
-fn excitation_from(path: &Path, text: &str, c: &CaseFile) -> anyhow::Result<Excitation> {
+fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> anyhow::Result<Excitation> {
     let e = &c.excitation;
     let err = |key: &str, msg: String| {
-        key_error(path, text, "case", key, format!("case `{}`: {msg}", c.name))
+        key_error_nth(
+            path,
+            text,
+            "case",
+            ci,
+            key,
+            format!("case `{}`: {msg}", c.name),
+        )
     };
     let need = |v: Option<f64>, key: &str| {
         v.ok_or_else(|| err(key, format!("excitation kind `{}` needs `{key}`", e.kind)))
@@ -524,7 +628,7 @@ fn excitation_from(path: &Path, text: &str, c: &CaseFile) -> anyhow::Result<Exci
             "amplitude_deg",
             format!(
                 "amplitude {} deg is not a physical elevator amplitude",
-                e.amplitude_deg
+                fmt_value(e.amplitude_deg)
             ),
         ));
     }
@@ -625,11 +729,18 @@ pub fn load_tolerances(path: &Path) -> anyhow::Result<ccar60_validate::Tolerance
 pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
     let text = read_text(path)?;
     let f: CampaignFile = parse(path, &text)?;
+    check_name(&f.name).map_err(|m| key_error(path, &text, "", "name", m))?;
     let num = |section: &str, key: &str, v: f64, ok: bool, why: &str| -> anyhow::Result<()> {
         if v.is_finite() && ok {
             Ok(())
         } else {
-            Err(key_error(path, &text, section, key, format!("{v} {why}")))
+            Err(key_error(
+                path,
+                &text,
+                section,
+                key,
+                format!("{} {why}", fmt_value(v)),
+            ))
         }
     };
     num(
@@ -775,46 +886,95 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
     }
     let mut cases = Vec::with_capacity(f.case.len());
     let mut names = std::collections::BTreeSet::new();
-    for c in &f.case {
-        if !names.insert(c.name.clone()) {
-            return Err(key_error(
+    let mut slugs = BTreeMap::new();
+    for (ci, c) in f.case.iter().enumerate() {
+        check_name(&c.name).map_err(|m| {
+            key_error_nth(
                 path,
                 &text,
                 "case",
+                ci,
+                "name",
+                format!("case {}: {m}", ci + 1),
+            )
+        })?;
+        if !names.insert(c.name.clone()) {
+            return Err(key_error_nth(
+                path,
+                &text,
+                "case",
+                ci,
                 "name",
                 format!("case `{}` is given twice", c.name),
             ));
         }
-        if !(c.record_s.is_finite() && c.record_s > 0.0 && c.record_s <= 3600.0) {
-            return Err(key_error(
+        // Cases are written to directories named after them: two names must not share one.
+        let slug = crate::runcmd::slug(&c.name, 0, 1);
+        if slug.is_empty() {
+            return Err(key_error_nth(
                 path,
                 &text,
                 "case",
-                "record_s",
+                ci,
+                "name",
                 format!(
-                    "case `{}`: record length {} s must lie in (0, 3600]",
-                    c.name, c.record_s
+                    "case `{}`: the name needs a letter or digit (it names the case's output directory)",
+                    c.name
                 ),
             ));
         }
-        let excitation = excitation_from(path, &text, c)?;
+        if let Some(other) = slugs.insert(slug.clone(), c.name.clone()) {
+            return Err(key_error_nth(
+                path,
+                &text,
+                "case",
+                ci,
+                "name",
+                format!(
+                    "cases `{other}` and `{}` would share the output directory `{slug}`",
+                    c.name
+                ),
+            ));
+        }
+        if !(c.record_s.is_finite() && c.record_s > 0.0 && c.record_s <= 3600.0) {
+            return Err(key_error_nth(
+                path,
+                &text,
+                "case",
+                ci,
+                "record_s",
+                format!(
+                    "case `{}`: record length {} s must lie in (0, 3600]",
+                    c.name,
+                    fmt_value(c.record_s)
+                ),
+            ));
+        }
+        let excitation = excitation_from(path, &text, ci, c)?;
         excitation
             .check_sample_rate(f.sample_rate_hz)
             .map_err(|x| {
-                key_error(
+                // The sample rate is the campaign's; the frequency that breaks it is the case's.
+                let key = match x.field() {
+                    "sample_rate_hz" => "excitation",
+                    k => k,
+                };
+                key_error_nth(
                     path,
                     &text,
                     "case",
-                    x.field(),
+                    ci,
+                    key,
                     format!("case `{}`: {x}", c.name),
                 )
             })?;
         let samples = (c.record_s * f.sample_rate_hz).round() as usize;
         if samples < 10 {
-            return Err(key_error(
+            return Err(key_error_nth(
                 path,
                 &text,
                 "case",
+                ci,
                 "record_s",
                 format!("case `{}`: {samples} samples are too few", c.name),
             ));

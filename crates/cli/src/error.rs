@@ -32,9 +32,58 @@ pub fn one_line(err: &anyhow::Error) -> String {
         Some(ie) => ie.0.clone(),
         None => format!("{err:#}"),
     };
-    s.lines()
+    let line = s
+        .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join(" ")
+        .join(" ");
+    abbreviate_long_words(&line)
+}
+
+/// Longest word (run of non-blank characters) that [`one_line`] prints in full.
+pub const MAX_WORD_CHARS: usize = 256;
+
+/// Replaces every word longer than [`MAX_WORD_CHARS`] characters (a 1 MB key or value
+/// echoed by a parser) by its first 64 characters, `...` and its length, so that an error
+/// stays one readable line.
+pub fn abbreviate_long_words(line: &str) -> String {
+    if line.len() <= MAX_WORD_CHARS {
+        return line.to_string();
+    }
+    let mut out = String::with_capacity(line.len().min(4096));
+    for (i, word) in line.split(' ').enumerate() {
+        if i > 0 {
+            out.push(' ');
+        }
+        let n = word.chars().count();
+        if n > MAX_WORD_CHARS {
+            out.extend(word.chars().take(64));
+            out.push_str(&format!("...({n} characters)"));
+        } else {
+            out.push_str(word);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_words_are_abbreviated_and_the_rest_kept() {
+        let long = "x".repeat(1_000_000);
+        let e = input_error(format!(
+            "f.toml:1: unknown field `{long}`, expected `a`\nsecond"
+        ));
+        let l = one_line(&e);
+        assert!(l.starts_with("f.toml:1: unknown field `xxx"), "{l}");
+        assert!(
+            l.contains(" characters)") && l.ends_with("expected `a` second"),
+            "{l}"
+        );
+        assert!(l.len() < 200, "{}", l.len());
+        assert_eq!(one_line(&input_error("a\n b ")), "a b");
+    }
 }

@@ -22,6 +22,24 @@ pub fn parse<T: DeserializeOwned>(path: &Path, text: &str) -> anyhow::Result<T> 
             .filter(|l| !l.is_empty())
             .collect::<Vec<_>>()
             .join(" ");
+        // Serde's messages do not name the key of a wrong type: quote the line.
+        let quoted = e
+            .span()
+            .and_then(|s| text.get(..s.start.min(text.len())))
+            .map(|before| {
+                let start = before.rfind('\n').map_or(0, |i| i + 1);
+                let src = text[start..].lines().next().unwrap_or("").trim();
+                if src.chars().count() > 80 {
+                    format!("{}...", src.chars().take(60).collect::<String>())
+                } else {
+                    src.to_string()
+                }
+            })
+            .filter(|src| !src.is_empty() && msg.starts_with("invalid"));
+        let msg = match quoted {
+            Some(src) => format!("{msg} (in `{src}`)"),
+            None => msg,
+        };
         match line {
             Some(l) => input_error(format!("{}:{l}: {msg}", path.display())),
             None => input_error(format!("{}: {msg}", path.display())),
@@ -66,6 +84,62 @@ pub fn line_of_key(text: &str, section: &str, key: &str) -> Option<usize> {
     None
 }
 
+/// As [`line_of_key`], inside the `nth` (0-based) table headed `[section]` or
+/// `[[section]]`: the line of a key of the third `[[case]]`, not the first.
+pub fn line_of_key_nth(text: &str, section: &str, nth: usize, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    let mut seen: Option<usize> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
+            if current == section {
+                seen = Some(seen.map_or(0, |n| n + 1));
+            }
+            continue;
+        }
+        if current != section || seen != Some(nth) {
+            continue;
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        if k.trim() == key || (line.contains('{') && line.contains(&format!("{key} "))) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// As [`key_error`] for a key of the `nth` (0-based) `[[section]]` table.
+pub fn key_error_nth(
+    path: &Path,
+    text: &str,
+    section: &str,
+    nth: usize,
+    key: &str,
+    msg: impl std::fmt::Display,
+) -> anyhow::Error {
+    match line_of_key_nth(text, section, nth, key) {
+        Some(l) => input_error(format!("{}:{l}: `{section}.{key}`: {msg}", path.display())),
+        None => input_error(format!("{}: `{section}.{key}`: {msg}", path.display())),
+    }
+}
+
+/// A number for an error message: the shortest round-trip form, in exponent notation when
+/// it is huge or tiny (`1e308`, not 309 digits).
+pub fn fmt_value(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// "FILE:LINE: key `section.key` ..." with the line when it can be found.
 pub fn key_error(
     path: &Path,
@@ -82,5 +156,21 @@ pub fn key_error(
     match line_of_key(text, section, key) {
         Some(l) => input_error(format!("{}:{l}: `{full}`: {msg}", path.display())),
         None => input_error(format!("{}: `{full}`: {msg}", path.display())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_found_in_the_right_array_table() {
+        let t = "[[case]]\nname = \"a\"\nrecord_s = 1\n[[case]]\nname = \"b\"\nrecord_s = 2\n";
+        assert_eq!(line_of_key_nth(t, "case", 0, "record_s"), Some(3));
+        assert_eq!(line_of_key_nth(t, "case", 1, "record_s"), Some(6));
+        assert_eq!(line_of_key_nth(t, "case", 2, "record_s"), None);
+        assert_eq!(fmt_value(1e308), "1e308");
+        assert_eq!(fmt_value(-0.5), "-0.5");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
     }
 }
