@@ -21,7 +21,10 @@
 //! `omega_sp` (the peak of `|sum_j c_j e^{-i x j}| / x` over `x = omega * step`, found
 //! numerically from the step levels), the pulse lasts one doublet step, the sine is at
 //! `omega_sp` for the sweep's duration, and the sweep is the designed one. All start at
-//! `ranking_lead_s`.
+//! `ranking_lead_s`, and every ranking record ends with the sweep (`lead + duration`, as the
+//! recommended case's record ends with its sweep and the paper's `T = 50/50 s` runs do), or
+//! 10 s after the multisteps if that is later: the abrupt end of a sweep cut at full
+//! amplitude is then not part of the comparison, as it is not part of the flight record.
 
 use crate::compare::{
     compare_signals, spectra_on_grid, CompareOptions, SpectraOnGrid, SpectralComparison,
@@ -287,11 +290,26 @@ pub struct DesignCurves {
     pub runs: Vec<CandidateRun>,
 }
 
+/// The reading of eq. 10 the design used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Eq10Reading {
+    /// `k` in `|A1| = k |A2|`.
+    pub k: f64,
+    /// dB or linear falls.
+    pub scale: FallScale,
+    /// Falls measured from the peak or from the low end.
+    pub reference: FallReference,
+    /// The response range, rad/s.
+    pub range_rad_s: [f64; 2],
+}
+
 /// The result of [`design`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Design {
     /// The campaign's law (amplitude search).
     pub law: &'static str,
+    /// How eq. 10 was applied.
+    pub eq10: Eq10Reading,
     /// Open-loop modes of the linear model.
     pub modes: DesignModes,
     /// Eqs. 10-13.
@@ -795,8 +813,10 @@ pub fn design(
             duration_s,
         },
     ];
-    let rank_end = shapes.iter().map(|e| e.end_s()).fold(0.0, f64::max) + 10.0;
-    let rank_record = (rank_end / round).ceil() * round;
+    // The record ends with the sweep (as in the recommended case, record = duration, and the
+    // paper's T = 50/50 s runs), and at least 10 s after the multisteps end.
+    let steps_end = shapes[1..4].iter().map(|e| e.end_s()).fold(0.0, f64::max) + 10.0;
+    let rank_record = (lead + duration_s).max(steps_end);
     let n_rank = (rank_record / dt).round() as usize;
     let unit_energy: Vec<f64> = shapes
         .iter()
@@ -821,22 +841,33 @@ pub fn design(
         };
         let mut e_ref = a_ref * a_ref * unit_energy[0];
         let mut attempt = 0;
+        let mut first_reason = String::new();
         let (entries, law_runs) = loop {
             let mut entries = Vec::new();
             let mut law_runs = Vec::new();
             let mut too_big = false;
+            let mut why = String::new();
             for (shape, &e1) in shapes.iter().zip(&unit_energy) {
                 let amp = (e_ref / e1).sqrt();
                 let ex = shape.with_amplitude(amp);
                 let st = match run(trim, rl, &ex, n_rank, dt) {
                     Ok(s) => s,
-                    Err(_) => {
+                    Err(e) => {
                         too_big = true;
+                        why = format!("the {} diverged ({e})", ex.kind());
                         break;
                     }
                 };
                 if st.max_dalpha_rad > lim || st.rate_limited + st.position_limited > 0 {
                     too_big = true;
+                    why = format!(
+                        "the {} at {:.2} deg reached {:.2} deg of angle of attack with {} rate- and {} position-limited samples",
+                        ex.kind(),
+                        amp.to_degrees(),
+                        st.max_dalpha_rad.to_degrees(),
+                        st.rate_limited,
+                        st.position_limited
+                    );
                     break;
                 }
                 let c = compare_signals(&st.loaded, &st.final_, dt, &cmp_opts)?;
@@ -868,6 +899,9 @@ pub fn design(
             if !too_big {
                 break (entries, law_runs);
             }
+            if attempt == 0 {
+                first_reason = why;
+            }
             attempt += 1;
             if attempt > 8 {
                 return Err(SpectralError::Design {
@@ -879,8 +913,8 @@ pub fn design(
         };
         if attempt > 0 {
             notes.push(format!(
-                "signal type: under the {} law the common loaded energy was reduced {}x (amplitude /{}) to keep every candidate within {:.1} deg of angle of attack and inside the actuator limits",
-                rl.name(), 4usize.pow(attempt), 2usize.pow(attempt), options.ranking_alpha_limit_deg
+                "signal type: under the {} law the common loaded energy was reduced {}x (amplitude /{}) to keep every candidate within {:.1} deg of angle of attack and inside the actuator limits (at the sweep's {:.2} deg, {})",
+                rl.name(), 4usize.pow(attempt), 2usize.pow(attempt), options.ranking_alpha_limit_deg, a_ref.to_degrees(), first_reason
             ));
         }
         let mut entries = entries;
@@ -906,6 +940,12 @@ pub fn design(
 
     Ok(Design {
         law: law.name(),
+        eq10: Eq10Reading {
+            k: options.k,
+            scale: options.fall_scale,
+            reference: options.fall_reference,
+            range_rad_s: options.response_range_rad_s,
+        },
         modes: DesignModes {
             short_period: sp,
             phugoid: ph,

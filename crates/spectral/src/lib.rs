@@ -55,7 +55,7 @@ pub use compare::{
 pub use complex::Complex;
 pub use design::{
     design, multistep_peak, AmplitudeSearch, CandidateRun, Design, DesignCurves, DesignModes,
-    DesignOptions, ModeSummary, OmegaHighTable, RankEntry, Recommended, TermOmegaHigh,
+    DesignOptions, Eq10Reading, ModeSummary, OmegaHighTable, RankEntry, Recommended, TermOmegaHigh,
 };
 pub use error::SpectralError;
 pub use response::{
