@@ -1,0 +1,124 @@
+//! Ctrl-C during `aeroid run --out DIR`: exit status 130 (or 0 if it finished first), and
+//! every file left in DIR complete: no temporary files, report.json parses when present.
+#![cfg(unix)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_aeroid");
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn campaign(dir: &Path) -> PathBuf {
+    let text = format!(
+        r#"name = "interrupt"
+aircraft = "{}"
+sample_rate_hz = 50.0
+[trim]
+airspeed_mps = 68.0
+altitude_m = 1000.0
+[fcs]
+law = "fbw"
+[sensors]
+seed = 3
+[sensors.noise]
+alpha_deg = 0.05
+q_dps = 0.05
+az_mps2 = 0.05
+[[case]]
+name = "sweep"
+record_s = 20.0
+excitation = {{ kind = "sweep", amplitude_deg = 10.0, start_rad_s = 2.5, end_rad_s = 0.3, duration_s = 20.0 }}
+[[case]]
+name = "doublet"
+record_s = 10.0
+excitation = {{ kind = "doublet", amplitude_deg = 3.0, step_s = 1.0 }}
+"#,
+        repo()
+            .join("configs/aircraft/research-airliner.toml")
+            .display()
+    );
+    let p = dir.join("campaign.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            walk(&p, out);
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn interrupted_run_leaves_only_complete_files() {
+    let d = tempfile::tempdir().unwrap();
+    let c = campaign(d.path());
+    let out = d.path().join("out");
+    let mut child = Command::new(BIN)
+        .args(["run", c.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--seeds", "50", "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args(["-INT", &pid]).status();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no exit after SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        matches!(status.code(), Some(130) | Some(0)),
+        "status {status:?} (killed by the signal: is aeroid::interrupt::install() called in main?) {stderr}"
+    );
+    if status.code() == Some(130) {
+        assert!(stderr.contains("interrupted"), "{stderr}");
+    }
+    let mut files = Vec::new();
+    walk(&out, &mut files);
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy();
+        assert!(
+            !name.contains(".tmp"),
+            "temporary file left: {}",
+            f.display()
+        );
+        let bytes = std::fs::read(f).unwrap();
+        assert!(!bytes.is_empty(), "empty file {}", f.display());
+        if name == "report.json" {
+            serde_json::from_slice::<serde_json::Value>(&bytes)
+                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        }
+        if name == "record.csv" {
+            let text = String::from_utf8(bytes).unwrap();
+            let n = text.lines().next().unwrap().split(',').count();
+            assert!(text.ends_with('\n'), "{} is cut", f.display());
+            assert!(text.lines().all(|l| l.split(',').count() == n));
+        }
+    }
+    // A run that finished has its report; an interrupted one never has half a report.
+    if status.code() == Some(0) {
+        assert!(out.join("report.json").is_file());
+    }
+}
