@@ -28,5 +28,6 @@ pub mod report;
 pub mod runcmd;
 pub mod spectra;
 pub mod tomlutil;
+pub mod validatecmd;
 
 pub use error::InputError;

@@ -64,6 +64,34 @@ enum Command {
         #[arg(long)]
         method: Option<String>,
     },
+    /// Design the excitation (Section 4 of the paper): signal type, sweep band, amplitude, duration.
+    Design {
+        /// Campaign TOML file.
+        campaign: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the SVG figures (Fig. 7, 8, 9 of the paper) into this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// Validate an identified model against CCAR-60 objective tests.
+    Validate {
+        /// Campaign TOML file (with --case), or an identification TOML file (with --against).
+        file: PathBuf,
+        /// Case of the campaign to identify and validate.
+        #[arg(long)]
+        case: Option<String>,
+        /// Measured flight record (CSV) to validate the identified model against.
+        #[arg(long)]
+        against: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the overlay plots (SVG) into this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// Identify derivatives from flight-test records (IDENT.toml next to the CSV files).
     Identify {
         /// Identification TOML file.
@@ -98,6 +126,12 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             };
             aeroid::runcmd::run_command(&campaign, json, &opts)
         }
+        Command::Design { campaign, json, plots } => aeroid::validatecmd::run_design(&campaign, json, plots.as_deref()),
+        Command::Validate { file, case, against, json, plots } => match (case, against) {
+            (Some(c), None) => aeroid::validatecmd::run_validate_case(&file, &c, json, plots.as_deref()),
+            (None, Some(csv)) => aeroid::validatecmd::run_validate_against(&file, &csv, json, plots.as_deref()),
+            _ => Err(aeroid::error::input_error("validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)")),
+        },
         Command::Identify {
             ident,
             json,
