@@ -16,9 +16,11 @@
 
 pub mod campaign;
 pub mod commands;
+pub mod designcmd;
 pub mod error;
 pub mod fsio;
 pub mod identfile;
+pub mod interrupt;
 pub mod methods;
 pub mod paper;
 pub mod pipeline;
