@@ -34,6 +34,9 @@
 //! equal) at harmonic frequencies, the transforms are exact and FTR recovers a noise-free
 //! model to rounding.
 
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
 use crate::model::{

@@ -19,6 +19,9 @@
 //! rule as [`crate::solve`]). The condition number, VIFs and correlations reported are those
 //! of `H_hat`: the excitation must move the regressors independently.
 
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
 use crate::model::{build_regression, EquationFit, Estimates, EstimationSpec, Parameter};

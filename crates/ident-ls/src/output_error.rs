@@ -48,6 +48,9 @@
 //! number is that of the column-scaled whitened sensitivity matrix; VIFs and correlations are
 //! those of the measured regressors, as in equation error), and `solutions` is empty.
 
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
 use crate::model::{

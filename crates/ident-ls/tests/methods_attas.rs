@@ -171,3 +171,48 @@ fn attas_output_error_variants() {
         }
     }
 }
+
+/// LS, FTR and output error side by side (the table of docs/methods.md; --nocapture).
+/// FTR and LS agree with output error in sign for every derivative.
+#[test]
+fn attas_methods_side_by_side() {
+    let m = manoeuvres();
+    let ls = ident_ls::estimate(&m, &spec()).unwrap();
+    let ftr = ident_ls::ftr::estimate_ftr(&m, &spec(), &Default::default()).unwrap();
+    let band = ident_ls::ftr::ftr_frequencies(&m, &Default::default()).unwrap();
+    let joined = run(&OutputErrorOptions {
+        join_manoeuvres: true,
+        ..Default::default()
+    });
+    let separate = run(&OutputErrorOptions::default());
+    let x0 = run(&OutputErrorOptions {
+        initial_state: InitialState::Estimated,
+        ..Default::default()
+    });
+    eprintln!("FTR band {:.3} .. {:.3} Hz", band[0], band[band.len() - 1]);
+    eprintln!("| parameter | published OE | OE joined | OE separate | OE separate, x0 estimated | LS | FTR |");
+    for (name, published) in PUBLISHED {
+        let g = |e: &ident_ls::Estimates| {
+            let p = e.get(name).unwrap();
+            format!("{:.5} ({:.5})", p.estimate, p.std_error_colored)
+        };
+        eprintln!(
+            "| {name} | {published:.5} | {} | {} | {} | {} | {} |",
+            g(&joined.estimates),
+            g(&separate.estimates),
+            g(&x0.estimates),
+            g(&ls),
+            g(&ftr)
+        );
+        if name.ends_with("_0") {
+            continue;
+        }
+        for e in [&ls, &ftr] {
+            assert_eq!(
+                e.get(name).unwrap().estimate.signum(),
+                published.signum(),
+                "{name}"
+            );
+        }
+    }
+}

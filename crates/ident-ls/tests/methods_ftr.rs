@@ -196,7 +196,7 @@ fn ftr_errors() {
         frequencies_hz: Some(vec![60.0]),
         ..Default::default()
     };
-    let e = estimate_ftr(&[m.clone()], &spec("M", OutputKind::Qdot), &bad).unwrap_err();
+    let e = estimate_ftr(std::slice::from_ref(&m), &spec("M", OutputKind::Qdot), &bad).unwrap_err();
     assert!(e.to_string().contains("Nyquist"), "{e}");
     let mut only_bias = spec("M", OutputKind::Qdot);
     only_bias.equations[0].regressors = vec![Regressor::Bias];

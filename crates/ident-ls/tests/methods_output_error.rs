@@ -178,7 +178,7 @@ fn output_error_rejects_non_state_outputs() {
     let m = record(1, 0.002, 0.004);
     let mut s = spec();
     s.equations[0].output = OutputKind::AzOverV0;
-    let e = output_error(&[m.clone()], &s, &OutputErrorOptions::default()).unwrap_err();
+    let e = output_error(std::slice::from_ref(&m), &s, &OutputErrorOptions::default()).unwrap_err();
     assert!(e.to_string().contains("state derivatives"), "{e}");
     let mut s = spec();
     s.equations[1].output = OutputKind::Alphadot;
