@@ -1,9 +1,38 @@
-//! Spectra plots of a case (loaded vs final elevator), via the spectral crate.
+//! Spectra plots of a case (loaded signal vs final deflection), computed by the spectral crate.
 
 use crate::pipeline::{CaseOutcome, Reference};
+use crate::plot::{write_svg, Figure, Panel, Series};
 use std::path::Path;
 
-/// Writes the amplitude spectra of the loaded signal and the final deflection.
-pub fn write_spectra_plot(_path: &Path, _o: &CaseOutcome, _r: &Reference) -> anyhow::Result<()> {
-    Ok(())
+/// Writes the amplitude spectra |F(omega)| (deg s, chosen-frequency transform on a log grid
+/// over 0.1-10 rad/s) of the loaded signal and of the final deflection, with omega_p and
+/// omega_sp of the open-loop airplane marked.
+pub fn write_spectra_plot(path: &Path, o: &CaseOutcome, r: &Reference) -> anyhow::Result<()> {
+    let rec = &o.run.truth;
+    let dt = match rec.dt_s() {
+        Some(d) => d,
+        None => return Ok(()),
+    };
+    let de0 = r.trim.elevator_rad;
+    let loaded: Vec<f64> = rec.de_loaded_rad.iter().map(|v| v.to_degrees()).collect();
+    let fin: Vec<f64> = rec.de_rad.iter().map(|v| (v - de0).to_degrees()).collect();
+    let grid = spectral::log_grid(0.1, 10.0, 300)?;
+    let fl = spectral::amplitude_at(&loaded, dt, &grid)?;
+    let ff = spectral::amplitude_at(&fin, dt, &grid)?;
+    let mut panel = Panel::new("elevator amplitude spectra", "omega / rad/s", "|F| / deg s")
+        .log_x(true)
+        .series(Series::solid("loaded signal", &grid, &fl))
+        .series(Series::solid("final deflection", &grid, &ff));
+    if let Ok(m) = aero_model::modes(&r.linear.a) {
+        panel = panel
+            .vline(m.phugoid.omega_rad_s, "omega_p")
+            .vline(m.short_period.omega_rad_s, "omega_sp")
+            .vline(3.0 * m.short_period.omega_rad_s, "3 omega_sp");
+    }
+    let fig = Figure::new(format!(
+        "{} (seed {}): spectra of the loaded and final elevator signals",
+        o.name, o.seed
+    ))
+    .panel(panel);
+    write_svg(path, &fig)
 }
