@@ -288,7 +288,10 @@ fn markdown(t: &Table1Json, reference: &BTreeMap<String, f64>, failures: &[Strin
         let _ = writeln!(s);
     }
     let _ = writeln!(s, "\n## The paper's conclusions on our numbers\n");
-    let _ = writeln!(s, "The discussion of these verdicts is in [table1-discussion.md](table1-discussion.md).\n");
+    let _ = writeln!(
+        s,
+        "The discussion of these verdicts is in [table1-discussion.md](table1-discussion.md).\n"
+    );
     let _ = writeln!(s, "Rows are compared by the root-mean-square relative error over the seeds, the worst of the five parameters unless the conclusion names one.\n");
     for c in &t.conclusions {
         let _ = writeln!(
