@@ -66,8 +66,7 @@ fn mutate_number(text: &str, which: usize, value: &str) -> String {
         let l = match line.split_once('=') {
             Some((k, v))
                 if !line.trim_start().starts_with('#')
-                    && v.trim()
-                        .split_whitespace()
+                    && v.split_whitespace()
                         .next()
                         .is_some_and(|w| w.parse::<f64>().is_ok()) =>
             {
