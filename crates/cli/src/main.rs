@@ -140,7 +140,10 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             if let Some(m) = &method {
                 aeroid::methods::check_method_name(m).map_err(aeroid::error::input_error)?;
             }
-            aeroid::identfile::run_identify(&ident, json)
+            match method.as_deref() {
+                None | Some("ls") => aeroid::identfile::run_identify(&ident, json),
+                Some(m) => aeroid::methods::run_identify_with_method(&ident, json, m),
+            }
         }
     }
 }

@@ -63,10 +63,21 @@ pub struct Paper {
 
 impl Paper {
     /// The Table 1 row whose sweep matches (start, end, amplitude, duration, record).
-    pub fn row_for(&self, start: f64, end: f64, amp_deg: f64, dur: f64, rec: f64) -> Option<(usize, &Table1Row)> {
+    pub fn row_for(
+        &self,
+        start: f64,
+        end: f64,
+        amp_deg: f64,
+        dur: f64,
+        rec: f64,
+    ) -> Option<(usize, &Table1Row)> {
         let close = |a: f64, b: f64| (a - b).abs() < 1e-6 * (1.0 + b.abs());
         self.table1.row.iter().enumerate().find(|(_, r)| {
-            close(r.start_rad_s, start) && close(r.end_rad_s, end) && close(r.amplitude_deg, amp_deg) && close(r.sweep_s, dur) && close(r.record_s, rec)
+            close(r.start_rad_s, start)
+                && close(r.end_rad_s, end)
+                && close(r.amplitude_deg, amp_deg)
+                && close(r.sweep_s, dur)
+                && close(r.record_s, rec)
         })
     }
 }
@@ -86,5 +97,7 @@ pub fn load(path: &Path) -> anyhow::Result<Paper> {
 /// bundled ones; None when neither can be read.
 pub fn load_for(campaign: &Path) -> Option<Paper> {
     let near = campaign.parent().map(|d| d.join("../paper/tables.toml"));
-    near.filter(|p| p.is_file()).and_then(|p| load(&p).ok()).or_else(|| load(&bundled_path()).ok())
+    near.filter(|p| p.is_file())
+        .and_then(|p| load(&p).ok())
+        .or_else(|| load(&bundled_path()).ok())
 }

@@ -181,7 +181,32 @@ pub fn run_case(
     case.excitation
         .sample_into(plan.sample_rate_hz, &mut loaded);
     let noise = NoiseModel { seed, ..plan.noise };
-    let run = simulate_closed_loop(&r.trim, &plan.law, &loaded, dt, &noise)?;
+    let run = match simulate_closed_loop(&r.trim, &plan.law, &loaded, dt, &noise) {
+        Ok(run) => run,
+        Err(e) => {
+            // A diverging flight (an unstable airframe flown open loop) is a diagnosis of this
+            // case, not the end of the campaign.
+            let empty = aero_model::FlightRecord::default();
+            return Ok(CaseOutcome {
+                name: case.name.clone(),
+                seed,
+                excitation: excitation_report(case),
+                run: ClosedLoopRun {
+                    measured: empty.clone(),
+                    truth: empty,
+                    rate_limited_steps: 0,
+                    position_limited_steps: 0,
+                },
+                method: method.to_string(),
+                estimates: None,
+                parameters: BTreeMap::new(),
+                model: None,
+                validation: None,
+                warnings: Vec::new(),
+                error: Some(format!("virtual flight test: {e}")),
+            });
+        }
+    };
     let mut warnings = Vec::new();
     if run.rate_limited_steps > 0 {
         warnings.push(format!(

@@ -26,7 +26,11 @@ pub fn stats(v: &[f64]) -> Option<Stats> {
     }
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
-    let std = if v.len() > 1 { (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
+    let std = if v.len() > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
     let rms = (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
     Some(Stats { mean, std, rms })
 }
@@ -45,14 +49,26 @@ pub fn group(report: &Report) -> Vec<(&str, Vec<&CaseSummary>)> {
 
 /// Relative-error statistics of one parameter over the seeds of a case.
 pub fn param_stats(cases: &[&CaseSummary], param: &str) -> Option<Stats> {
-    let v: Vec<f64> = cases.iter().filter_map(|c| c.parameters.get(param).and_then(|p| p.relative_error_pct)).collect();
+    let v: Vec<f64> = cases
+        .iter()
+        .filter_map(|c| c.parameters.get(param).and_then(|p| p.relative_error_pct))
+        .collect();
     stats(&v)
 }
 
-fn paper_row<'a>(paper: Option<&'a Paper>, c: &CaseSummary) -> Option<(usize, &'a crate::paper::Table1Row)> {
+fn paper_row<'a>(
+    paper: Option<&'a Paper>,
+    c: &CaseSummary,
+) -> Option<(usize, &'a crate::paper::Table1Row)> {
     let p = paper?;
     let e = &c.excitation;
-    p.row_for(e.start_rad_s?, e.end_rad_s?, e.amplitude_deg, e.duration_s, e.record_s)
+    p.row_for(
+        e.start_rad_s?,
+        e.end_rad_s?,
+        e.amplitude_deg,
+        e.duration_s,
+        e.record_s,
+    )
 }
 
 fn cell(s: Option<Stats>, n: usize) -> String {
@@ -69,8 +85,28 @@ pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
     let mut s = String::new();
     let groups = group(report);
     let seeds = groups.first().map(|g| g.1.len()).unwrap_or(1);
-    let _ = writeln!(s, "campaign {}  (law {}, method {}, {} case(s) x {} seed(s))", report.campaign, report.law, report.cases.first().map(|c| c.method.as_str()).unwrap_or("ls"), groups.len(), seeds);
-    let _ = writeln!(s, "relative error of the identified derivatives, %  (ours{} | paper)", if seeds > 1 { ": mean±std over seeds" } else { "" });
+    let _ = writeln!(
+        s,
+        "campaign {}  (law {}, method {}, {} case(s) x {} seed(s))",
+        report.campaign,
+        report.law,
+        report
+            .cases
+            .first()
+            .map(|c| c.method.as_str())
+            .unwrap_or("ls"),
+        groups.len(),
+        seeds
+    );
+    let _ = writeln!(
+        s,
+        "relative error of the identified derivatives, %  (ours{} | paper)",
+        if seeds > 1 {
+            ": mean±std over seeds"
+        } else {
+            ""
+        }
+    );
     let w = if seeds > 1 { 12 } else { 7 };
     let mut head = format!("{:<44}", "case");
     for p in TABLE1_PARAMS {
@@ -84,22 +120,47 @@ pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
         let mut line = format!("{:<44}", truncate(name, 44));
         for (i, p) in TABLE1_PARAMS.iter().enumerate() {
             let ours = cell(param_stats(cs, p), cs.len());
-            let theirs = pr.map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i])).unwrap_or_else(|| "-".into());
+            let theirs = pr
+                .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
+                .unwrap_or_else(|| "-".into());
             let _ = write!(line, " {:>w$} {:>6}", ours, theirs, w = w);
         }
-        let validated: Vec<bool> = cs.iter().filter_map(|c| c.validation.as_ref().map(|v| v.passed)).collect();
+        let validated: Vec<bool> = cs
+            .iter()
+            .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
+            .collect();
         let v = if validated.is_empty() {
             "-".to_string()
         } else {
-            format!("{}/{} pass", validated.iter().filter(|b| **b).count(), validated.len())
+            format!(
+                "{}/{} pass",
+                validated.iter().filter(|b| **b).count(),
+                validated.len()
+            )
         };
         let _ = write!(line, "  {v:>9}");
         let _ = writeln!(s, "{line}");
         for c in cs.iter().filter(|c| c.error.is_some()) {
-            let _ = writeln!(s, "    seed {}: {}", c.seed, c.error.as_deref().unwrap_or(""));
+            let _ = writeln!(
+                s,
+                "    seed {}: {}",
+                c.seed,
+                c.error.as_deref().unwrap_or("")
+            );
         }
     }
-    let _ = writeln!(s, "\nreference (linearisation at trim): {}", TABLE1_PARAMS.iter().map(|p| format!("{p} = {:.4}", report.reference.get(*p).copied().unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        s,
+        "\nreference (linearisation at trim): {}",
+        TABLE1_PARAMS
+            .iter()
+            .map(|p| format!(
+                "{p} = {:.4}",
+                report.reference.get(*p).copied().unwrap_or(f64::NAN)
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     s
 }
 
@@ -127,18 +188,44 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
         let pr = paper_row(paper, cs[0]);
         let _ = write!(s, "| {name} |");
         for (i, p) in TABLE1_PARAMS.iter().enumerate() {
-            let theirs = pr.map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i])).unwrap_or_else(|| "-".into());
+            let theirs = pr
+                .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
+                .unwrap_or_else(|| "-".into());
             let _ = write!(s, " {} | {} |", cell(param_stats(cs, p), cs.len()), theirs);
         }
-        let validated: Vec<bool> = cs.iter().filter_map(|c| c.validation.as_ref().map(|v| v.passed)).collect();
-        let _ = writeln!(s, " {}/{} |", validated.iter().filter(|b| **b).count(), validated.len());
+        let validated: Vec<bool> = cs
+            .iter()
+            .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
+            .collect();
+        let _ = writeln!(
+            s,
+            " {}/{} |",
+            validated.iter().filter(|b| **b).count(),
+            validated.len()
+        );
     }
-    let _ = writeln!(s, "\nReference values: {}\n", TABLE1_PARAMS.iter().map(|p| format!("{p} = {:.4}", report.reference.get(*p).copied().unwrap_or(f64::NAN))).collect::<Vec<_>>().join(", "));
+    let _ = writeln!(
+        s,
+        "\nReference values: {}\n",
+        TABLE1_PARAMS
+            .iter()
+            .map(|p| format!(
+                "{p} = {:.4}",
+                report.reference.get(*p).copied().unwrap_or(f64::NAN)
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     for c in &report.cases {
         let _ = writeln!(s, "## {} (seed {})\n", c.name, c.seed);
         let _ = writeln!(s, "{}", identification_markdown(c));
         if let Some(v) = &c.validation {
-            let _ = writeln!(s, "### Validation ({})\n\n{}", v.tolerances, v.render_markdown());
+            let _ = writeln!(
+                s,
+                "### Validation ({})\n\n{}",
+                v.tolerances,
+                v.render_markdown()
+            );
         }
     }
     s
@@ -147,7 +234,11 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
 /// The identification table of one case (Markdown).
 pub fn identification_markdown(c: &CaseSummary) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "Method `{}`; largest angle-of-attack excursion {:.2} deg.\n", c.method, c.alpha_excursion_deg);
+    let _ = writeln!(
+        s,
+        "Method `{}`; largest angle-of-attack excursion {:.2} deg.\n",
+        c.method, c.alpha_excursion_deg
+    );
     let _ = writeln!(s, "| parameter | estimate | std error | std error (coloured) | reference | relative error % |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
     for (n, p) in &c.parameters {
@@ -157,15 +248,26 @@ pub fn identification_markdown(c: &CaseSummary) -> String {
             p.estimate,
             p.std_error,
             p.std_error_colored,
-            p.reference.map(|v| format!("{v:.6}")).unwrap_or_else(|| "-".into()),
-            p.relative_error_pct.map(|v| format!("{v:+.2}")).unwrap_or_else(|| "-".into())
+            p.reference
+                .map(|v| format!("{v:.6}"))
+                .unwrap_or_else(|| "-".into()),
+            p.relative_error_pct
+                .map(|v| format!("{v:+.2}"))
+                .unwrap_or_else(|| "-".into())
         );
     }
     if !c.equations.is_empty() {
-        let _ = writeln!(s, "\n| equation | samples | R^2 | residual RMS | condition number | max VIF |");
+        let _ = writeln!(
+            s,
+            "\n| equation | samples | R^2 | residual RMS | condition number | max VIF |"
+        );
         let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
         for (n, e) in &c.equations {
-            let _ = writeln!(s, "| {n} | {} | {:.5} | {:.3e} | {:.1} | {:.1} |", e.samples, e.r_squared, e.residual_rms, e.condition_number, e.max_vif);
+            let _ = writeln!(
+                s,
+                "| {n} | {} | {:.5} | {:.3e} | {:.1} | {:.1} |",
+                e.samples, e.r_squared, e.residual_rms, e.condition_number, e.max_vif
+            );
         }
     }
     for w in &c.warnings {
@@ -179,11 +281,23 @@ pub fn identification_markdown(c: &CaseSummary) -> String {
 
 /// Writes one case's files into `dir/slug/`: the flight record, the identification table,
 /// the validation table and the plots.
-pub fn write_case_files(dir: &Path, slug: &str, o: &CaseOutcome, summary: &CaseSummary, r: &Reference) -> anyhow::Result<()> {
+pub fn write_case_files(
+    dir: &Path,
+    slug: &str,
+    o: &CaseOutcome,
+    summary: &CaseSummary,
+    r: &Reference,
+) -> anyhow::Result<()> {
     let d = dir.join(slug);
     std::fs::create_dir_all(&d)?;
-    crate::fsio::write_atomic(&d.join("record.csv"), crate::recordcsv::to_csv(&o.run.measured, false).as_bytes())?;
-    crate::fsio::write_atomic(&d.join("identification.md"), identification_markdown(summary).as_bytes())?;
+    crate::fsio::write_atomic(
+        &d.join("record.csv"),
+        crate::recordcsv::to_csv(&o.run.measured, false).as_bytes(),
+    )?;
+    crate::fsio::write_atomic(
+        &d.join("identification.md"),
+        identification_markdown(summary).as_bytes(),
+    )?;
     if let Some(v) = &o.validation {
         crate::fsio::write_atomic(&d.join("validation.md"), v.render_markdown().as_bytes())?;
         write_validation_plot(&d.join("validation.svg"), &o.name, v)?;
@@ -199,23 +313,50 @@ fn write_time_history_plot(path: &Path, o: &CaseOutcome, r: &Reference) -> anyho
     let de0 = r.trim.elevator_rad;
     let loaded: Vec<f64> = rec.de_loaded_rad.iter().map(|v| v.to_degrees()).collect();
     let fin: Vec<f64> = rec.de_rad.iter().map(|v| (v - de0).to_degrees()).collect();
-    let alpha: Vec<f64> = rec.alpha_rad.iter().map(|v| (v - r.trim.state.alpha_rad).to_degrees()).collect();
+    let alpha: Vec<f64> = rec
+        .alpha_rad
+        .iter()
+        .map(|v| (v - r.trim.state.alpha_rad).to_degrees())
+        .collect();
     let q: Vec<f64> = rec.q_rad_s.iter().map(|v| v.to_degrees()).collect();
     let az: Vec<f64> = rec.az_mps2.clone();
     let fig = Figure::new(format!("{} (seed {}): virtual flight test", o.name, o.seed))
         .panel(
-            Panel::new("elevator: loaded signal and final deflection", "t / s", "de - de_trim / deg")
-                .series(Series::solid("loaded", t, &loaded))
-                .series(Series::solid("final deflection", t, &fin)),
+            Panel::new(
+                "elevator: loaded signal and final deflection",
+                "t / s",
+                "de - de_trim / deg",
+            )
+            .series(Series::solid("loaded", t, &loaded))
+            .series(Series::solid("final deflection", t, &fin)),
         )
-        .panel(Panel::new("angle of attack", "t / s", "alpha - alpha_trim / deg").series(Series::solid("alpha (measured)", t, &alpha)))
-        .panel(Panel::new("pitch rate", "t / s", "q / deg/s").series(Series::solid("q (measured)", t, &q)))
-        .panel(Panel::new("normal specific force", "t / s", "a_z / m/s^2").series(Series::solid("a_z (measured)", t, &az)));
+        .panel(
+            Panel::new("angle of attack", "t / s", "alpha - alpha_trim / deg")
+                .series(Series::solid("alpha (measured)", t, &alpha)),
+        )
+        .panel(
+            Panel::new("pitch rate", "t / s", "q / deg/s").series(Series::solid(
+                "q (measured)",
+                t,
+                &q,
+            )),
+        )
+        .panel(
+            Panel::new("normal specific force", "t / s", "a_z / m/s^2").series(Series::solid(
+                "a_z (measured)",
+                t,
+                &az,
+            )),
+        );
     write_svg(path, &fig)
 }
 
 /// Fig. 10-style overlays: reference against identified model, tolerance band shaded.
-pub fn write_validation_plot(path: &Path, name: &str, v: &ccar60_validate::Validation) -> anyhow::Result<()> {
+pub fn write_validation_plot(
+    path: &Path,
+    name: &str,
+    v: &ccar60_validate::Validation,
+) -> anyhow::Result<()> {
     let bands: Vec<(Vec<f64>, Vec<f64>)> = v
         .traces
         .iter()
@@ -226,13 +367,29 @@ pub fn write_validation_plot(path: &Path, name: &str, v: &ccar60_validate::Valid
             )
         })
         .collect();
-    let mut fig = Figure::new(format!("{name}: validation ({}), reference vs identified model", v.tolerances));
+    let mut fig = Figure::new(format!(
+        "{name}: validation ({}), reference vs identified model",
+        v.tolerances
+    ));
     for (tr, (lo, hi)) in v.traces.iter().zip(&bands) {
-        let mut p = Panel::new(tr.name.clone(), "t / s", format!("{} / {}", tr.name, tr.unit))
-            .series(Series::solid("reference (research airplane)", &tr.t_s, &tr.reference))
-            .series(Series::dashed("identified model", &tr.t_s, &tr.model));
+        let mut p = Panel::new(
+            tr.name.clone(),
+            "t / s",
+            format!("{} / {}", tr.name, tr.unit),
+        )
+        .series(Series::solid(
+            "reference (research airplane)",
+            &tr.t_s,
+            &tr.reference,
+        ))
+        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
         if tr.tolerance > 0.0 {
-            p = p.band(Band::new(format!("tolerance ±{} {}", tr.tolerance, tr.unit), &tr.t_s, lo, hi));
+            p = p.band(Band::new(
+                format!("tolerance ±{} {}", tr.tolerance, tr.unit),
+                &tr.t_s,
+                lo,
+                hi,
+            ));
         }
         fig = fig.panel(p);
     }
@@ -248,7 +405,11 @@ pub fn parameter_table(report: &Report) -> BTreeMap<String, BTreeMap<String, Vec
     for c in &report.cases {
         for (p, v) in &c.parameters {
             if let Some(e) = v.relative_error_pct {
-                out.entry(c.name.clone()).or_default().entry(p.clone()).or_default().push(e);
+                out.entry(c.name.clone())
+                    .or_default()
+                    .entry(p.clone())
+                    .or_default()
+                    .push(e);
             }
         }
     }

@@ -3,7 +3,9 @@
 use crate::campaign::{load_campaign, Plan};
 use crate::error::input_error;
 use crate::fsio::write_atomic;
-use crate::pipeline::{reference, run_case, CaseOutcome, ExcitationReport, ParameterReport, Reference};
+use crate::pipeline::{
+    reference, run_case, CaseOutcome, ExcitationReport, ParameterReport, Reference,
+};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -28,7 +30,13 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        RunOptions { out: None, seeds: 1, quiet: true, method: None, validate: true }
+        RunOptions {
+            out: None,
+            seeds: 1,
+            quiet: true,
+            method: None,
+            validate: true,
+        }
     }
 }
 
@@ -90,7 +98,14 @@ pub struct Report {
 
 fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
     let alpha0 = r.trim.state.alpha_rad;
-    let exc = o.run.truth.alpha_rad.iter().map(|a| (a - alpha0).abs()).fold(0.0, f64::max).to_degrees();
+    let exc = o
+        .run
+        .truth
+        .alpha_rad
+        .iter()
+        .map(|a| (a - alpha0).abs())
+        .fold(0.0, f64::max)
+        .to_degrees();
     let equations = o
         .estimates
         .as_ref()
@@ -130,7 +145,13 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
 pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
     let mut s: String = name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     while s.contains("__") {
         s = s.replace("__", "_");
@@ -151,17 +172,23 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
     let method = opts.method.clone().unwrap_or_else(|| plan.method.clone());
     crate::methods::check_method_name(&method).map_err(input_error)?;
     let r = reference(plan)?;
-    let jobs: Vec<(usize, u64)> =
-        (0..plan.cases.len()).flat_map(|c| (0..opts.seeds).map(move |s| (c, s))).collect();
+    let jobs: Vec<(usize, u64)> = (0..plan.cases.len())
+        .flat_map(|c| (0..opts.seeds).map(move |s| (c, s)))
+        .collect();
     let bar = if opts.quiet || jobs.len() < 2 {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr());
-        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed_precise}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        let b =
+            ProgressBar::with_draw_target(Some(jobs.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed_precise}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b
     };
     if let Some(dir) = &opts.out {
-        std::fs::create_dir_all(dir).map_err(|e| input_error(format!("{}: cannot create: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| input_error(format!("{}: cannot create: {e}", dir.display())))?;
     }
     let results: Vec<anyhow::Result<CaseSummary>> = jobs
         .par_iter()
@@ -171,7 +198,13 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
             let o = run_case(plan, &r, case, seed, &method, opts.validate)?;
             let summary = summarise(&o, &r);
             if let Some(dir) = &opts.out {
-                crate::report::write_case_files(dir, &slug(&case.name, seed, opts.seeds), &o, &summary, &r)?;
+                crate::report::write_case_files(
+                    dir,
+                    &slug(&case.name, seed, opts.seeds),
+                    &o,
+                    &summary,
+                    &r,
+                )?;
             }
             bar.inc(1);
             Ok(summary)
@@ -179,8 +212,21 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
         .collect();
     bar.finish_and_clear();
     let cases = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
-    let reference_map = r.derivatives.named().iter().map(|(n, v)| (n.to_string(), *v)).collect();
-    Ok((Report { campaign: plan.name.clone(), law: plan.law.name().into(), reference: reference_map, cases }, r))
+    let reference_map = r
+        .derivatives
+        .named()
+        .iter()
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect();
+    Ok((
+        Report {
+            campaign: plan.name.clone(),
+            law: plan.law.name().into(),
+            reference: reference_map,
+            cases,
+        },
+        r,
+    ))
 }
 
 /// `aeroid run CAMPAIGN [--out DIR] [--json] [--seeds N] [--quiet]`.
@@ -191,7 +237,10 @@ pub fn run_command(path: &Path, json: bool, opts: &RunOptions) -> anyhow::Result
     let json_text = serde_json::to_string_pretty(&report)? + "\n";
     let text = crate::report::render_text(&report, paper.as_ref());
     if let Some(dir) = &opts.out {
-        write_atomic(&dir.join("report.md"), crate::report::render_markdown(&report, paper.as_ref()).as_bytes())?;
+        write_atomic(
+            &dir.join("report.md"),
+            crate::report::render_markdown(&report, paper.as_ref()).as_bytes(),
+        )?;
         write_atomic(&dir.join("report.json"), json_text.as_bytes())?;
     }
     let mut s = if json { json_text } else { text };

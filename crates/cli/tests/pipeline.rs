@@ -1,0 +1,41 @@
+//! The whole method on the research airliner: the designed in-band sweep of Table 1 (row 2,
+//! 1.50-0.15 rad/s, 20 deg, 50/50 s) identifies the five derivatives of Table 1 within 10 % of
+//! the linearisation, and its identified model passes CCAR-60; the out-of-band row 12 fails.
+
+use aeroid::campaign::load_campaign;
+use aeroid::pipeline::{reference, run_case};
+use std::path::Path;
+
+#[test]
+fn in_band_case_identifies_within_ten_percent_and_validates() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/campaigns/table1.toml");
+    let plan = load_campaign(&path).unwrap();
+    let r = reference(&plan).unwrap();
+    let row2 = &plan.cases[1];
+    assert!(row2.name.starts_with("row02"));
+    let o = run_case(&plan, &r, row2, plan.noise.seed, "ls", true).unwrap();
+    assert!(o.error.is_none(), "{:?}", o.error);
+    for p in ["Z_alpha", "M_alpha", "M_q", "Z_de", "M_de"] {
+        let rel = o.parameters[p].relative_error_pct.unwrap();
+        assert!(rel.abs() < 10.0, "{p}: {rel:+.2} %");
+    }
+    assert!(
+        o.validation.as_ref().unwrap().passed,
+        "{}",
+        o.validation.as_ref().unwrap().render_text()
+    );
+
+    let row12 = &plan.cases[11];
+    let o12 = run_case(&plan, &r, row12, plan.noise.seed, "ls", true).unwrap();
+    let v12 = o12.validation.as_ref().unwrap();
+    assert!(!v12.passed, "the out-of-band case should fail CCAR-60");
+    // and its short-period errors are clearly larger than the in-band case's
+    let worst = |v: &ccar60_validate::Validation| {
+        v.checks
+            .iter()
+            .filter(|c| c.subject == "short period")
+            .map(|c| c.error.abs() / c.tolerance)
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(v12) > 2.0 * worst(o.validation.as_ref().unwrap()));
+}
