@@ -660,7 +660,8 @@ fn identification_file_errors() {
         ("half_window_s = nan", "half_window_s"),
         ("poly_order = 0", "poly_order"),
         ("poly_order = 1000000", "poly_order"),
-        ("half_window_s = 100.0", "samples"),
+        ("half_window_s = 100.0", "half_window_s"),
+        ("half_window_s = 5.0", "samples"),
     ] {
         f.write("ident.toml", &format!("{diff}[differentiation]\n{d}\n"));
         names(&f.bad_identify(), &["ident.toml", want]);
@@ -670,7 +671,6 @@ fn identification_file_errors() {
 /// ident-ls: a huge differentiation window overflows (`attempt to multiply with overflow`
 /// at crates/ident-ls/src/diff.rs:153) instead of an error.
 #[test]
-#[ignore = "ident-ls bug: half_window_s = 1e308 panics in Differentiation::differentiate_into"]
 fn huge_differentiation_window_is_an_error() {
     let f = Fixture::new();
     let diff = IDENT.replace(
@@ -756,7 +756,6 @@ fn csv_errors() {
 
 /// ident-ls read_csv: a header naming a column twice is accepted and one of them is used.
 #[test]
-#[ignore = "ident-ls bug: a duplicated CSV header column is accepted silently"]
 fn duplicated_csv_column_is_an_error() {
     let f = Fixture::new();
     f.write("rec.csv", &good_csv(200).replacen("qdot_dps2", "de_deg", 1));

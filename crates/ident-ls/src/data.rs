@@ -241,6 +241,17 @@ pub fn read_csv_bytes(
             "empty file (no header row)",
         ));
     }
+    for (i, h) in headers.iter().enumerate() {
+        if !h.is_empty() && headers.iter().skip(i + 1).any(|g| g == h) {
+            return Err(IdentError::data(
+                file,
+                Some(h),
+                None,
+                Some(1),
+                "the header names this column twice",
+            ));
+        }
+    }
     let find = |name: &str| -> Result<usize, IdentError> {
         headers.iter().position(|h| h == name).ok_or_else(|| {
             IdentError::data(

@@ -59,6 +59,10 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
     (0..n).map(|k| pinv[(1, k)] / scale).collect()
 }
 
+/// The longest half window accepted, s (a smoothing window of minutes would remove the
+/// dynamics it is meant to differentiate).
+pub const MAX_HALF_WINDOW_S: f64 = 10.0;
+
 impl Differentiation {
     /// Half-width `m` in samples at step `dt_s`.
     pub fn half_width(&self, dt_s: f64) -> usize {
@@ -71,9 +75,11 @@ impl Differentiation {
     }
 
     fn check(&self) -> Result<(), IdentError> {
-        if !(self.half_window_s.is_finite() && self.half_window_s >= 0.0) {
+        if !(self.half_window_s.is_finite()
+            && (0.0..=MAX_HALF_WINDOW_S).contains(&self.half_window_s))
+        {
             return Err(IdentError::Spec(format!(
-                "differentiation half_window_s = {} must be a finite, non-negative number of seconds",
+                "differentiation half_window_s = {} must be a number of seconds within 0..{MAX_HALF_WINDOW_S}",
                 self.half_window_s
             )));
         }
