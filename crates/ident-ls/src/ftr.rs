@@ -433,24 +433,6 @@ fn ftr_equation(
     let _ = bias_col;
     let mut warnings = sol.collinearity_warnings(&eq.name);
     warnings.retain(|w| !w.contains("residual autocorrelation"));
-    let short = |n: &String| -> String {
-        n.strip_prefix(&format!("{}_", eq.name))
-            .unwrap_or(n)
-            .to_string()
-    };
-    let fit = EquationFit {
-        name: eq.name.clone(),
-        output: eq.output,
-        terms: eq.regressors.clone(),
-        samples: rows,
-        r_squared: sol.r_squared,
-        residual_rms: sol.residual_rms,
-        condition_number: sol.condition_number,
-        max_vif: sol.diagnostics.max_vif,
-        regressors: sol.diagnostics.regressors.iter().map(short).collect(),
-        vif: sol.diagnostics.vif.clone(),
-        correlation: sol.diagnostics.correlation.clone(),
-        max_lag: 0,
-    };
+    let fit = EquationFit::from_solution(eq, &sol, rows, 0);
     Ok(((fit, sol), params, warnings))
 }

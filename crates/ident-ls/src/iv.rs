@@ -194,7 +194,10 @@ pub fn estimate_iv(
         let s2 = rss / dof;
         let pmat = Mat::<f64>::from_fn(p, p, |a, b| sol.hth_inv[a][b]);
         let (acov, max_lag, truncated) = residual_autocovariance(&e, &reg.segments, dof);
-        let mid = colored_middle(&hhat, &acov, &reg.segments);
+        let hhat_cols: Vec<Vec<f64>> = (0..p)
+            .map(|c| (0..hhat.nrows()).map(|r| hhat[(r, c)]).collect())
+            .collect();
+        let mid = crate::solve::colored_middle(&hhat_cols, &acov, &reg.segments);
         let cov_c = &pmat * &mid * &pmat;
         sol.residual_variance = s2;
         sol.residual_rms = (rss / n as f64).sqrt();
@@ -235,25 +238,7 @@ pub fn estimate_iv(
             });
         }
         warnings.extend(sol.collinearity_warnings(&eq.name));
-        let short = |n: &String| -> String {
-            n.strip_prefix(&format!("{}_", eq.name))
-                .unwrap_or(n)
-                .to_string()
-        };
-        equations.push(EquationFit {
-            name: eq.name.clone(),
-            output: eq.output,
-            terms: eq.regressors.clone(),
-            samples: n,
-            r_squared: sol.r_squared,
-            residual_rms: sol.residual_rms,
-            condition_number: sol.condition_number,
-            max_vif: sol.diagnostics.max_vif,
-            regressors: sol.diagnostics.regressors.iter().map(short).collect(),
-            vif: sol.diagnostics.vif.clone(),
-            correlation: sol.diagnostics.correlation.clone(),
-            max_lag,
-        });
+        equations.push(EquationFit::from_solution(eq, &sol, n, max_lag));
         solutions.push(sol);
     }
     Ok(Estimates {
@@ -263,46 +248,4 @@ pub fn estimate_iv(
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
     })
-}
-
-/// `sum_i sum_j h_i R(i-j) h_j'` within segments (`H' G`, `G` the columns filtered by `R`).
-fn colored_middle(h: &Mat<f64>, acov: &[f64], segments: &[usize]) -> Mat<f64> {
-    let p = h.ncols();
-    let l = acov.len().saturating_sub(1);
-    let mut mid = Mat::<f64>::zeros(p, p);
-    let mut g = vec![0.0; h.nrows()];
-    for c in 0..p {
-        let mut start = 0;
-        for &len in segments {
-            for t in 0..len {
-                let i = start + t;
-                let mut s = acov[0] * h[(i, c)];
-                for (k, &rk) in acov.iter().enumerate().take(l.min(len - 1) + 1).skip(1) {
-                    if t >= k {
-                        s += rk * h[(i - k, c)];
-                    }
-                    if t + k < len {
-                        s += rk * h[(i + k, c)];
-                    }
-                }
-                g[i] = s;
-            }
-            start += len;
-        }
-        for a in 0..p {
-            let mut s = 0.0;
-            for (i, gi) in g.iter().enumerate() {
-                s += h[(i, a)] * gi;
-            }
-            mid[(a, c)] = s;
-        }
-    }
-    for a in 0..p {
-        for c in a + 1..p {
-            let m = 0.5 * (mid[(a, c)] + mid[(c, a)]);
-            mid[(a, c)] = m;
-            mid[(c, a)] = m;
-        }
-    }
-    mid
 }

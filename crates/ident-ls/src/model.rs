@@ -257,6 +257,38 @@ pub struct EquationFit {
     pub max_lag: usize,
 }
 
+impl EquationFit {
+    /// The fit record of equation `eq` solved by `sol`: fit statistics and the regressor
+    /// diagnostics of the solution; `samples` rows, coloured-residual lag `max_lag`.
+    pub fn from_solution(
+        eq: &EquationSpec,
+        sol: &LsSolution,
+        samples: usize,
+        max_lag: usize,
+    ) -> Self {
+        let prefix = format!("{}_", eq.name);
+        EquationFit {
+            name: eq.name.clone(),
+            output: eq.output,
+            terms: eq.regressors.clone(),
+            samples,
+            r_squared: sol.r_squared,
+            residual_rms: sol.residual_rms,
+            condition_number: sol.condition_number,
+            max_vif: sol.diagnostics.max_vif,
+            regressors: sol
+                .diagnostics
+                .regressors
+                .iter()
+                .map(|n| n.strip_prefix(&prefix).unwrap_or(n).to_string())
+                .collect(),
+            vif: sol.diagnostics.vif.clone(),
+            correlation: sol.diagnostics.correlation.clone(),
+            max_lag,
+        }
+    }
+}
+
 /// The result of [`estimate`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Estimates {
@@ -657,11 +689,6 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
                 std_error_colored: sol.std_error_colored[j],
             });
         }
-        let short = |n: &String| -> String {
-            n.strip_prefix(&format!("{}_", eq.name))
-                .unwrap_or(n)
-                .to_string()
-        };
         if !eq.regressors.contains(&Regressor::Bias) {
             warnings.push(format!(
                 "equation `{}` has no bias regressor: the signals are used as given, so they must be deviations from the reference condition (trim offsets otherwise bias the estimates)",
@@ -669,20 +696,12 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
             ));
         }
         warnings.extend(sol.collinearity_warnings(&eq.name));
-        equations.push(EquationFit {
-            name: eq.name.clone(),
-            output: eq.output,
-            terms: eq.regressors.clone(),
-            samples: sol.samples,
-            r_squared: sol.r_squared,
-            residual_rms: sol.residual_rms,
-            condition_number: sol.condition_number,
-            max_vif: sol.diagnostics.max_vif,
-            regressors: sol.diagnostics.regressors.iter().map(short).collect(),
-            vif: sol.diagnostics.vif.clone(),
-            correlation: sol.diagnostics.correlation.clone(),
-            max_lag: sol.max_lag,
-        });
+        equations.push(EquationFit::from_solution(
+            eq,
+            &sol,
+            sol.samples,
+            sol.max_lag,
+        ));
         solutions.push(sol);
     }
     Ok(Estimates {

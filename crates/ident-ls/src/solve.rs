@@ -463,7 +463,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `sum_i sum_j h_i R(i-j) h_j'` within segments, as `H' G` with `G = H` filtered by `R`
 /// (`cols` are the columns of `H`).
-fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Mat<f64> {
+pub(crate) fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Mat<f64> {
     let p = cols.len();
     let n: usize = segments.iter().sum();
     let mut mid = Mat::<f64>::zeros(p, p);
