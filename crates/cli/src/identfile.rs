@@ -37,7 +37,7 @@ use ident_ls::{
     estimate, read_csv, ColumnSpec, Differentiation, EquationSpec, Estimates, EstimationSpec,
     IdentError, Manoeuvre, MassGeometry, OutputKind, Regressor, Signal, Unit,
 };
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -94,29 +94,13 @@ struct EquationToml {
     regressors: Vec<String>,
 }
 
-/// The estimation method of an identification file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Method {
-    /// Equation-error least squares (`"ls"`).
-    Ls,
-}
-
-impl Method {
-    /// The name as written in the file.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Ls => "ls",
-        }
-    }
-}
-
 /// A checked identification file: the manoeuvres (read, converted, windowed) and the spec.
 #[derive(Debug, Clone)]
 pub struct LoadedIdent {
     /// The identification file.
     pub path: PathBuf,
     /// Estimation method.
-    pub method: Method,
+    pub method: String,
     /// The CSV files, resolved against the identification file's directory.
     pub files: Vec<PathBuf>,
     /// One manoeuvre per file, SI.
@@ -174,11 +158,13 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
         }
     })?;
     let method = match doc.method.as_deref() {
-        None | Some("ls") => Method::Ls,
+        None => "ls".to_string(),
+        Some(m) if crate::methods::METHODS.contains(&m) => m.to_string(),
         Some(other) => {
             return Err(input_error(format!(
-                "{file}: key `method`{}: unknown method `{other}` (available: ls)",
-                at(&text, "method")
+                "{file}: key `method`{}: unknown method `{other}` (methods: {})",
+                at(&text, "method"),
+                crate::methods::METHODS.join(", ")
             )))
         }
     };
@@ -312,82 +298,22 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
 /// regressors, too few samples) are input errors naming the identification file.
 pub fn run_loaded(loaded: &LoadedIdent) -> anyhow::Result<Estimates> {
     let file = loaded.path.display().to_string();
-    match loaded.method {
-        Method::Ls => estimate(&loaded.manoeuvres, &loaded.spec).map_err(|e: IdentError| {
+    match loaded.method.as_str() {
+        "ls" => estimate(&loaded.manoeuvres, &loaded.spec).map_err(|e: IdentError| {
             if e.is_input() {
                 input_error(format!("{file}: {e}"))
             } else {
                 anyhow::anyhow!("{file}: {e}")
             }
         }),
+        m => crate::methods::estimate(m, &loaded.manoeuvres, &loaded.spec, None)
+            .map_err(|e| input_error(format!("{file}: {e}"))),
     }
 }
 
-#[derive(Serialize)]
-struct JsonParameter {
-    estimate: f64,
-    std_error: f64,
-    std_error_colored: f64,
-}
-
-#[derive(Serialize)]
-struct JsonEquation {
-    samples: usize,
-    r_squared: f64,
-    residual_rms: f64,
-    condition_number: f64,
-    max_vif: f64,
-}
-
-#[derive(Serialize)]
-struct JsonReport<'a> {
-    method: &'static str,
-    parameters: BTreeMap<&'a str, JsonParameter>,
-    equations: BTreeMap<&'a str, JsonEquation>,
-    warnings: &'a [String],
-}
-
-/// The JSON report: `{"method", "parameters": {name: {estimate, std_error,
-/// std_error_colored}}, "equations": {name: {samples, r_squared, residual_rms,
-/// condition_number, max_vif}}, "warnings": [..]}` (keys sorted, no timestamps).
-pub fn json_report(method: Method, est: &Estimates) -> anyhow::Result<String> {
-    let report = JsonReport {
-        method: method.name(),
-        parameters: est
-            .parameters
-            .iter()
-            .map(|p| {
-                (
-                    p.name.as_str(),
-                    JsonParameter {
-                        estimate: p.estimate,
-                        std_error: p.std_error,
-                        std_error_colored: p.std_error_colored,
-                    },
-                )
-            })
-            .collect(),
-        equations: est
-            .equations
-            .iter()
-            .map(|e| {
-                (
-                    e.name.as_str(),
-                    JsonEquation {
-                        samples: e.samples,
-                        r_squared: e.r_squared,
-                        residual_rms: e.residual_rms,
-                        condition_number: e.condition_number,
-                        max_vif: e.max_vif,
-                    },
-                )
-            })
-            .collect(),
-        warnings: &est.warnings,
-    };
-    let mut s = serde_json::to_string_pretty(&report)?;
-    s.push('\n');
-    Ok(s)
+/// The JSON report (see [`crate::methods::json_report`], the one writer for every method).
+pub fn json_report(method: &str, est: &Estimates) -> anyhow::Result<String> {
+    crate::methods::json_report(method, est)
 }
 
 /// A number with 6 significant digits, plain when 1e-4 <= |v| < 1e6, else exponential.
@@ -447,7 +373,7 @@ pub fn text_report(loaded: &LoadedIdent, est: &Estimates) -> String {
     let mut s = format!(
         "Identification: {} (method {}: equation-error least squares)\n",
         loaded.path.display(),
-        loaded.method.name()
+        loaded.method
     );
     s.push_str(&format!(
         "{} manoeuvre(s), {samples} samples; reference airspeed V0 = {} m/s\n",
@@ -545,9 +471,13 @@ pub fn text_report(loaded: &LoadedIdent, est: &Estimates) -> String {
 /// to print (JSON or the human tables). Nothing is written.
 pub fn run_identify(path: &Path, json: bool) -> anyhow::Result<String> {
     let loaded = load(path)?;
+    if loaded.method != "ls" {
+        let m = loaded.method.clone();
+        return crate::methods::run_identify_with_method(path, json, &m);
+    }
     let est = run_loaded(&loaded)?;
     if json {
-        json_report(loaded.method, &est)
+        json_report(&loaded.method, &est)
     } else {
         Ok(text_report(&loaded, &est))
     }
@@ -562,17 +492,12 @@ mod tests {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
     }
 
-    /// Published output-error estimates (tests/data/attas/README.md, Jategaonkar 2015).
-    const PUBLISHED: [(&str, f64); 8] = [
-        ("Z_0", -0.00899),
-        ("Z_alpha", -0.48336),
-        ("Z_q", 0.10420),
-        ("Z_de", 0.67632),
-        ("M_0", 0.47523),
-        ("M_alpha", -4.92651),
-        ("M_q", -2.00573),
-        ("M_de", -7.20806),
-    ];
+    /// Published output-error estimates (tests/data/attas/published-oe.toml).
+    fn published() -> BTreeMap<String, f64> {
+        let text =
+            std::fs::read_to_string(repo().join("tests/data/attas/published-oe.toml")).unwrap();
+        toml::from_str(&text).unwrap()
+    }
 
     #[test]
     fn attas_configs_run() {
@@ -583,8 +508,8 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&json).unwrap();
         assert_eq!(v["method"], "ls");
         eprintln!("| parameter | LS (this) | std error (coloured) | published output error |");
-        for (name, oe) in PUBLISHED {
-            let p = &v["parameters"][name];
+        for (name, oe) in published() {
+            let p = &v["parameters"][&name];
             let e = p["estimate"].as_f64().unwrap();
             eprintln!(
                 "| {name} | {e:.5} | {:.5} | {oe} |",
@@ -594,7 +519,7 @@ mod tests {
         }
         for name in ["M_alpha", "M_de"] {
             let e = v["parameters"][name]["estimate"].as_f64().unwrap();
-            let oe = PUBLISHED.iter().find(|(n, _)| *n == name).unwrap().1;
+            let oe = published()[name];
             assert!(e / oe > 0.5 && e / oe < 2.0, "{name} {e} vs {oe}");
         }
         assert_eq!(v["equations"]["M"]["samples"], 1252);

@@ -301,7 +301,7 @@ proptest! {
         check(&p, || {
             let loaded = aeroid::identfile::load(&p)?;
             let est = aeroid::identfile::run_loaded(&loaded)?;
-            let json = aeroid::identfile::json_report(loaded.method, &est)?;
+            let json = aeroid::identfile::json_report(&loaded.method, &est)?;
             if json.contains("null") {
                 return Err(anyhow::anyhow!("null in the JSON report: {json}"));
             }

@@ -8,16 +8,12 @@ fn attas() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/attas/attas-ls.toml")
 }
 
-const PUBLISHED: [(&str, f64); 8] = [
-    ("Z_0", -0.00899),
-    ("Z_alpha", -0.48336),
-    ("Z_q", 0.10420),
-    ("Z_de", 0.67632),
-    ("M_0", 0.47523),
-    ("M_alpha", -4.92651),
-    ("M_q", -2.00573),
-    ("M_de", -7.20806),
-];
+/// Published output-error estimates (tests/data/attas/published-oe.toml).
+fn published() -> std::collections::BTreeMap<String, f64> {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/attas/published-oe.toml");
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
 
 #[test]
 fn every_method_gives_the_same_json_shape() {
@@ -29,7 +25,7 @@ fn every_method_gives_the_same_json_shape() {
         let s = run_identify_with_method(&attas(), true, method).unwrap();
         let v: serde_json::Value = serde_json::from_str(&s).unwrap();
         assert_eq!(v["method"], method);
-        for (name, _) in PUBLISHED {
+        for name in published().keys() {
             let p = &v["parameters"][name];
             assert!(p["estimate"].is_f64(), "{method} {name}: {s}");
             assert!(p["std_error"].as_f64().unwrap() > 0.0, "{method} {name}");
@@ -51,8 +47,23 @@ fn every_method_gives_the_same_json_shape() {
 fn output_error_on_attas_file_reproduces_published_estimates() {
     let s = run_identify_with_method(&attas(), true, "output-error").unwrap();
     let v: serde_json::Value = serde_json::from_str(&s).unwrap();
-    for (name, published) in PUBLISHED {
-        let est = v["parameters"][name]["estimate"].as_f64().unwrap();
+    for (name, published) in published() {
+        let est = v["parameters"][&name]["estimate"].as_f64().unwrap();
+        assert!(
+            (est / published - 1.0).abs() < 0.005,
+            "{name}: {est} vs published {published}"
+        );
+    }
+}
+
+#[test]
+fn the_method_key_of_an_identification_file_selects_output_error() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/attas/attas-oe.toml");
+    let s = aeroid::identfile::run_identify(&path, true).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&s).unwrap();
+    assert_eq!(v["method"], "output-error");
+    for (name, published) in published() {
+        let est = v["parameters"][&name]["estimate"].as_f64().unwrap();
         assert!(
             (est / published - 1.0).abs() < 0.005,
             "{name}: {est} vs published {published}"

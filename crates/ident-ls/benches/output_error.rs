@@ -4,8 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ident_ls::{
-    output_error, EquationSpec, EstimationSpec, Manoeuvre, OutputErrorOptions, OutputKind,
-    Regressor, Sensitivities, Signal,
+    output_error, EstimationSpec, Manoeuvre, OutputErrorOptions, OutputKind, Sensitivities, Signal,
 };
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -53,29 +52,7 @@ fn record() -> (Manoeuvre, Vec<f64>) {
 }
 
 fn spec() -> EstimationSpec {
-    let regs = vec![
-        Regressor::Alpha,
-        Regressor::Q,
-        Regressor::Elevator,
-        Regressor::Bias,
-    ];
-    EstimationSpec {
-        equations: vec![
-            EquationSpec {
-                name: "Z".into(),
-                output: OutputKind::Alphadot,
-                regressors: regs.clone(),
-            },
-            EquationSpec {
-                name: "M".into(),
-                output: OutputKind::Qdot,
-                regressors: regs,
-            },
-        ],
-        airspeed_ref_mps: None,
-        aircraft: None,
-        differentiation: Default::default(),
-    }
+    EstimationSpec::short_period(OutputKind::Alphadot)
 }
 
 fn bench(c: &mut Criterion) {

@@ -213,6 +213,38 @@ pub struct EstimationSpec {
     pub differentiation: Differentiation,
 }
 
+impl EstimationSpec {
+    /// The classical short-period model (the ATTAS README's): `Z` with output `z_output`
+    /// (`alphadot` or `az/V0`) and `M` with output `qdot`, both on alpha, q, elevator and a
+    /// bias, so the parameters are `Z_alpha, Z_q, Z_de, Z_0, M_alpha, M_q, M_de, M_0`.
+    /// V0 from the data, no aircraft data, default differentiation.
+    pub fn short_period(z_output: OutputKind) -> Self {
+        let regs = vec![
+            Regressor::Alpha,
+            Regressor::Q,
+            Regressor::Elevator,
+            Regressor::Bias,
+        ];
+        EstimationSpec {
+            equations: vec![
+                EquationSpec {
+                    name: "Z".into(),
+                    output: z_output,
+                    regressors: regs.clone(),
+                },
+                EquationSpec {
+                    name: "M".into(),
+                    output: OutputKind::Qdot,
+                    regressors: regs,
+                },
+            ],
+            airspeed_ref_mps: None,
+            aircraft: None,
+            differentiation: Differentiation::default(),
+        }
+    }
+}
+
 /// One estimated parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Parameter {

@@ -3,69 +3,16 @@
 //! tests/data/attas/README.md) within 0.5 % for every parameter.
 
 use ident_ls::{
-    output_error, read_csv, ColumnSpec, EquationSpec, EstimationSpec, InitialState,
-    InputInterpolation, Manoeuvre, NoiseCovariance, OutputErrorOptions, OutputKind, Regressor,
-    Sensitivities, Signal, Unit,
+    output_error, EstimationSpec, InitialState, InputInterpolation, NoiseCovariance,
+    OutputErrorOptions, OutputKind, Sensitivities,
 };
-use std::path::PathBuf;
 
-fn manoeuvres() -> Vec<Manoeuvre> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/attas");
-    let c = |signal, column: &str, unit: &str| ColumnSpec {
-        signal,
-        column: column.to_string(),
-        unit: Unit::parse(unit).unwrap(),
-    };
-    let cols = vec![
-        c(Signal::Airspeed, "vtas_mps", "m/s"),
-        c(Signal::Alpha, "alpha_deg", "deg"),
-        c(Signal::Q, "q_dps", "deg/s"),
-        c(Signal::Elevator, "de_deg", "deg"),
-        c(Signal::Qdot, "qdot_dps2", "deg/s^2"),
-    ];
-    ["attas_elv1.csv", "attas_elv2.csv"]
-        .iter()
-        .map(|f| read_csv(&dir.join(f), "t_s", &cols).unwrap())
-        .collect()
-}
+mod support;
+use support::{attas_manoeuvres as manoeuvres, published_oe};
 
 fn spec() -> EstimationSpec {
-    let regs = vec![
-        Regressor::Alpha,
-        Regressor::Q,
-        Regressor::Elevator,
-        Regressor::Bias,
-    ];
-    EstimationSpec {
-        equations: vec![
-            EquationSpec {
-                name: "Z".into(),
-                output: OutputKind::Alphadot,
-                regressors: regs.clone(),
-            },
-            EquationSpec {
-                name: "M".into(),
-                output: OutputKind::Qdot,
-                regressors: regs,
-            },
-        ],
-        airspeed_ref_mps: None,
-        aircraft: None,
-        differentiation: Default::default(),
-    }
+    EstimationSpec::short_period(OutputKind::Alphadot)
 }
-
-/// Published output-error values (tests/data/attas/README.md, Jategaonkar 2015 test case 11).
-const PUBLISHED: [(&str, f64); 8] = [
-    ("Z_0", -0.00899),
-    ("Z_alpha", -0.48336),
-    ("Z_q", 0.10420),
-    ("Z_de", 0.67632),
-    ("M_0", 0.47523),
-    ("M_alpha", -4.92651),
-    ("M_q", -2.00573),
-    ("M_de", -7.20806),
-];
 
 fn run(opts: &OutputErrorOptions) -> ident_ls::OutputErrorFit {
     let fit = output_error(&manoeuvres(), &spec(), opts).unwrap();
@@ -73,8 +20,8 @@ fn run(opts: &OutputErrorOptions) -> ident_ls::OutputErrorFit {
         "{opts:?}: {} iterations, converged {}, det R {:.6e}",
         fit.iterations, fit.converged, fit.det_r
     );
-    for (name, published) in PUBLISHED {
-        let p = fit.estimates.get(name).unwrap();
+    for (name, published) in published_oe() {
+        let p = fit.estimates.get(&name).unwrap();
         eprintln!(
             "{name:8} OE {:>10.5} +- {:.5} (coloured {:.5})   published {published:>9.5}   {:+.3} %",
             p.estimate,
@@ -95,8 +42,8 @@ fn attas_output_error_reproduces_published_estimates() {
     };
     let fit = run(&opts);
     assert!(fit.converged);
-    for (name, published) in PUBLISHED {
-        let p = fit.estimates.get(name).unwrap();
+    for (name, published) in published_oe() {
+        let p = fit.estimates.get(&name).unwrap();
         let rel = (p.estimate / published - 1.0).abs();
         assert!(
             rel < 0.005,
@@ -191,9 +138,9 @@ fn attas_methods_side_by_side() {
     });
     eprintln!("FTR band {:.3} .. {:.3} Hz", band[0], band[band.len() - 1]);
     eprintln!("| parameter | published OE | OE joined | OE separate | OE separate, x0 estimated | LS | FTR |");
-    for (name, published) in PUBLISHED {
+    for (name, published) in published_oe() {
         let g = |e: &ident_ls::Estimates| {
-            let p = e.get(name).unwrap();
+            let p = e.get(&name).unwrap();
             format!("{:.5} ({:.5})", p.estimate, p.std_error_colored)
         };
         eprintln!(
@@ -209,7 +156,7 @@ fn attas_methods_side_by_side() {
         }
         for e in [&ls, &ftr] {
             assert_eq!(
-                e.get(name).unwrap().estimate.signum(),
+                e.get(&name).unwrap().estimate.signum(),
                 published.signum(),
                 "{name}"
             );

@@ -2,8 +2,7 @@
 //! estimates recover the model and the Cramer-Rao bounds cover the truth (Monte Carlo).
 
 use ident_ls::{
-    output_error, EquationSpec, EstimationSpec, InitialState, Manoeuvre, OutputErrorOptions,
-    OutputKind, Regressor, Signal,
+    output_error, EstimationSpec, InitialState, Manoeuvre, OutputErrorOptions, OutputKind, Signal,
 };
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -23,29 +22,7 @@ const TRUTH: [(&str, f64); 8] = [
 ];
 
 fn spec() -> EstimationSpec {
-    let regs = vec![
-        Regressor::Alpha,
-        Regressor::Q,
-        Regressor::Elevator,
-        Regressor::Bias,
-    ];
-    EstimationSpec {
-        equations: vec![
-            EquationSpec {
-                name: "Z".into(),
-                output: OutputKind::Alphadot,
-                regressors: regs.clone(),
-            },
-            EquationSpec {
-                name: "M".into(),
-                output: OutputKind::Qdot,
-                regressors: regs,
-            },
-        ],
-        airspeed_ref_mps: None,
-        aircraft: None,
-        differentiation: Default::default(),
-    }
+    EstimationSpec::short_period(OutputKind::Alphadot)
 }
 
 fn elevator(t: f64) -> f64 {
