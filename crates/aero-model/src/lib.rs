@@ -52,6 +52,20 @@ pub use sensors::{Channel, NoiseModel, NoiseSource};
 pub use simulate::{check_state, sample_at, simulate_open_loop};
 pub use trim::{trim, Trim, TrimCondition};
 
+/// The default trim condition of the research airliner's campaigns (68 m/s, about the airspeed
+/// of the paper's Fig. 10; 1000 m ISA; level), as in `configs/campaigns/table1.toml` (the CLI's
+/// tests check that the two agree).
+pub const RESEARCH_CONDITION: TrimCondition = TrimCondition {
+    airspeed_mps: 68.0,
+    altitude_m: 1000.0,
+    flight_path_rad: 0.0,
+};
+
+/// The research airliner trimmed at [`RESEARCH_CONDITION`].
+pub fn research_trim() -> Result<Trim, AeroError> {
+    trim(&research_airliner(), RESEARCH_CONDITION)
+}
+
 /// The research airliner of the paper, with the same values as
 /// `configs/aircraft/research-airliner.toml` (the CLI's tests check that the two agree).
 /// Its derivation is in `docs/research-airliner.md`.

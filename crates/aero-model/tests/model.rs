@@ -3,11 +3,7 @@
 use aero_model::*;
 
 fn cond() -> TrimCondition {
-    TrimCondition {
-        airspeed_mps: 68.0,
-        altitude_m: 1000.0,
-        flight_path_rad: 0.0,
-    }
+    aero_model::RESEARCH_CONDITION
 }
 
 fn rms(v: &[f64]) -> f64 {

@@ -25,7 +25,7 @@
 //! use aero_model::{linearise, research_airliner, trim, TrimCondition};
 //! use ccar60_validate::{validate_against_airframe, TestPlan, ToleranceSet};
 //!
-//! let t = trim(&research_airliner(), TrimCondition { airspeed_mps: 68.0, altitude_m: 1000.0, flight_path_rad: 0.0 })?;
+//! let t = aero_model::research_trim()?;
 //! let model = linearise(&t)?; // in practice: the identified model
 //! let plan = TestPlan { dt_s: 0.05, ..TestPlan::default() };
 //! let v = validate_against_airframe(&model, &t, &ToleranceSet::ccar60(), &plan)?;

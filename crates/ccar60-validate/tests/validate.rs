@@ -1,24 +1,14 @@
 //! The objective tests end to end: self-comparison, the research airliner against its own
 //! nonlinear airframe, and models that must fail.
 
-use aero_model::{
-    linearise, modes, research_airliner, simulate_open_loop, trim, LinearModel, Trim, TrimCondition,
-};
+use aero_model::{linearise, modes, simulate_open_loop, LinearModel, Trim};
 use ccar60_validate::{
     compare, simulate_model_tests, validate_against_airframe, validate_against_record,
     ElevatorInput, TestPlan, ToleranceSet, Validation, ValidationError,
 };
 
 fn airliner() -> (Trim, LinearModel) {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .unwrap();
+    let t = aero_model::research_trim().unwrap();
     let l = linearise(&t).unwrap();
     (t, l)
 }

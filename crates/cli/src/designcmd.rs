@@ -481,7 +481,7 @@ pub fn write_plots(design: &Design, dir: &Path) -> anyhow::Result<Vec<PathBuf>> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use aero_model::{research_airliner, trim, TrimCondition};
+
     use fcs_law::{ControlLaw, FbwGains};
     use spectral::{design, DesignOptions};
     use std::sync::OnceLock;
@@ -489,15 +489,7 @@ mod tests {
     fn fbw() -> &'static Design {
         static D: OnceLock<Design> = OnceLock::new();
         D.get_or_init(|| {
-            let t = trim(
-                &research_airliner(),
-                TrimCondition {
-                    airspeed_mps: 68.0,
-                    altitude_m: 1000.0,
-                    flight_path_rad: 0.0,
-                },
-            )
-            .unwrap();
+            let t = aero_model::research_trim().unwrap();
             design(
                 &t,
                 &ControlLaw::Fbw(FbwGains::default()),

@@ -22,6 +22,7 @@ fn the_table1_campaign_holds_the_papers_twelve_rows() {
         aeroid::campaign::load_campaign(&root().join("configs/campaigns/table1.toml")).unwrap();
     let paper = aeroid::paper::load(&root().join("configs/paper/tables.toml")).unwrap();
     assert_eq!(plan.cases.len(), paper.table1.row.len());
+    assert_eq!(plan.trim, aero_model::RESEARCH_CONDITION);
     for (c, r) in plan.cases.iter().zip(&paper.table1.row) {
         match c.excitation {
             excitation::Excitation::Sweep {

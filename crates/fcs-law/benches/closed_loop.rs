@@ -1,17 +1,9 @@
-use aero_model::{research_airliner, trim, NoiseModel, TrimCondition};
+use aero_model::NoiseModel;
 use criterion::{criterion_group, criterion_main, Criterion};
 use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains};
 
 fn bench(c: &mut Criterion) {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .unwrap();
+    let t = aero_model::research_trim().unwrap();
     let dt = 0.01;
     let n = 5000;
     let loaded: Vec<f64> = (0..n)

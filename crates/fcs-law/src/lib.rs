@@ -13,7 +13,7 @@
 //! use aero_model::{research_airliner, trim, NoiseModel, TrimCondition};
 //! use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains};
 //!
-//! let t = trim(&research_airliner(), TrimCondition { airspeed_mps: 68.0, altitude_m: 1000.0, flight_path_rad: 0.0 })?;
+//! let t = aero_model::research_trim()?;
 //! // a 2 deg, 1 s doublet loaded onto the elevator module, 10 s at 100 Hz
 //! let loaded: Vec<f64> = (0..1000)
 //!     .map(|k| match k { 100..=199 => 2f64.to_radians(), 200..=299 => -2f64.to_radians(), _ => 0.0 })

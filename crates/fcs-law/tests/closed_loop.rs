@@ -1,18 +1,10 @@
 //! Closed-loop properties of the research airliner under its laws (issue: virtual flight test).
 
-use aero_model::{linearise, research_airliner, trim, Channel, NoiseModel, Trim, TrimCondition};
+use aero_model::{linearise, Channel, NoiseModel, Trim};
 use fcs_law::{simulate_closed_loop, ClosedLoopLinear, ControlLaw, FbwGains, SimpleGains};
 
 fn trimmed() -> Trim {
-    trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .unwrap()
+    aero_model::research_trim().unwrap()
 }
 
 fn rms(v: &[f64]) -> f64 {

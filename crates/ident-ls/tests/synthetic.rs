@@ -1,9 +1,7 @@
 //! Noise-free synthetic data from exact simulations of linear models: exact recovery,
 //! the assembled linear model, collinearity errors and warnings.
 
-use aero_model::{
-    linearise, modes, research_airliner, trim, Derivatives, LinearModel, Output, TrimCondition,
-};
+use aero_model::{linearise, modes, Derivatives, LinearModel, Output};
 use faer::Mat;
 use ident_ls::{
     estimate, least_squares, EquationSpec, EstimationSpec, IdentError, Manoeuvre, OutputKind,
@@ -142,15 +140,7 @@ proptest! {
 }
 
 fn airliner() -> (aero_model::Trim, LinearModel) {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .unwrap();
+    let t = aero_model::research_trim().unwrap();
     let lin = linearise(&t).unwrap();
     (t, lin)
 }

@@ -1,6 +1,6 @@
 //! Criterion benches: the whole design procedure and its spectral building blocks.
 
-use aero_model::{linearise, research_airliner, trim, TrimCondition};
+use aero_model::linearise;
 use criterion::{criterion_group, criterion_main, Criterion};
 use fcs_law::{ControlLaw, FbwGains};
 use spectral::{
@@ -10,15 +10,7 @@ use spectral::{
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .expect("trim");
+    let t = aero_model::research_trim().expect("trim");
     let law = ControlLaw::Fbw(FbwGains::default());
     let opts = DesignOptions::default();
     let mut g = c.benchmark_group("design");

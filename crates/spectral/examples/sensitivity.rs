@@ -1,17 +1,10 @@
 //! Sensitivity of eqs. 10-13 to the reading of eq. 10 (k, dB or linear, reference), for
 //! docs/design.md: `cargo run -p spectral --example sensitivity`.
-use aero_model::{linearise, research_airliner, trim, TrimCondition};
+use aero_model::linearise;
 use spectral::{fall_from, log_grid, term_responses, FallReference, FallScale};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )?;
+    let t = aero_model::research_trim()?;
     let lin = linearise(&t)?;
     let grid = log_grid(0.1, 10.0, 601)?;
     let r = term_responses(&lin, &grid)?;

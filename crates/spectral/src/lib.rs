@@ -33,7 +33,7 @@
 //! assert!((fourier_at(&x, dt, &[w0])?[0].abs() - f_peak).abs() < 1e-9);
 //!
 //! // Term responses of the research airliner over 0.1-10 rad/s (Fig. 9).
-//! let t = trim(&research_airliner(), TrimCondition { airspeed_mps: 68.0, altitude_m: 1000.0, flight_path_rad: 0.0 })?;
+//! let t = aero_model::research_trim()?;
 //! let lin = linearise(&t)?;
 //! let r = term_responses(&lin, &log_grid(0.1, 10.0, 50)?)?;
 //! let m_alpha = r.term("M_alpha").unwrap();

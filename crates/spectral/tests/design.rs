@@ -5,7 +5,7 @@
 //! high in omega_sp .. 3 omega_sp. The assertions are on the structure the paper states, not
 //! on our simulated numbers.
 
-use aero_model::{linearise, modes, research_airliner, trim, NoiseModel, Trim, TrimCondition};
+use aero_model::{linearise, modes, NoiseModel, Trim};
 use excitation::Excitation;
 use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains, SimpleGains};
 use spectral::{design, multistep_peak, Design, DesignOptions, Equation, SpectralError};
@@ -13,17 +13,7 @@ use std::sync::OnceLock;
 
 fn airliner() -> &'static Trim {
     static T: OnceLock<Trim> = OnceLock::new();
-    T.get_or_init(|| {
-        trim(
-            &research_airliner(),
-            TrimCondition {
-                airspeed_mps: 68.0,
-                altitude_m: 1000.0,
-                flight_path_rad: 0.0,
-            },
-        )
-        .unwrap()
-    })
+    T.get_or_init(|| aero_model::research_trim().unwrap())
 }
 
 fn fbw_design() -> &'static Design {

@@ -1,7 +1,7 @@
 //! Frequency responses against the closed form of a short-period-only model, and eq. 10
 //! against the closed form of a first-order lag.
 
-use aero_model::{linearise, research_airliner, trim, Derivatives, LinearModel, TrimCondition};
+use aero_model::{linearise, Derivatives, LinearModel};
 use spectral::{
     fall_from, fall_of, log_grid, state_response, term_responses, Complex, Equation, FallReference,
     FallScale,
@@ -59,15 +59,7 @@ fn short_period_terms_match_the_closed_form() {
 
 #[test]
 fn airliner_responses_solve_the_linear_system() {
-    let t = trim(
-        &research_airliner(),
-        TrimCondition {
-            airspeed_mps: 68.0,
-            altitude_m: 1000.0,
-            flight_path_rad: 0.0,
-        },
-    )
-    .unwrap();
+    let t = aero_model::research_trim().unwrap();
     let lin = linearise(&t).unwrap();
     for w in [0.1, 0.153, 0.548, 1.37, 10.0] {
         let g = state_response(&lin.a, &lin.b, w).unwrap();
