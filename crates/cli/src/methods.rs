@@ -64,6 +64,38 @@ pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOp
     }
 }
 
+/// Output error integrates state derivatives, so accelerometer equations are restated in
+/// state form: an `az/V0` equation becomes `alphadot` (same regressors; its parameters are then
+/// directly the alpha row of `A`), an `axk` equation becomes `vdot` with `theta` added as a
+/// regressor (gravity along the flight path, which `axk` does not contain). Each change is
+/// returned as a note for the report.
+pub fn state_form(spec: &EstimationSpec) -> (EstimationSpec, Vec<String>) {
+    use ident_ls::{OutputKind, Regressor};
+    let mut out = spec.clone();
+    let mut notes = Vec::new();
+    for eq in &mut out.equations {
+        match eq.output {
+            OutputKind::AzOverV0 => {
+                eq.output = OutputKind::Alphadot;
+                notes.push(format!(
+                    "output error: equation `{}` (az/V0) integrated as alphadot",
+                    eq.name
+                ));
+            }
+            OutputKind::Axk => {
+                eq.output = OutputKind::Vdot;
+                if !eq.regressors.contains(&Regressor::Theta) {
+                    eq.regressors
+                        .insert(eq.regressors.len().saturating_sub(1), Regressor::Theta);
+                }
+                notes.push(format!("output error: equation `{}` (axk) integrated as vdot, with theta as a regressor", eq.name));
+            }
+            _ => {}
+        }
+    }
+    (out, notes)
+}
+
 /// Runs the named identification method on `manoeuvres`. `loaded` is the known loaded
 /// excitation of the (single) manoeuvre, rad, one value per sample: required by `iv`,
 /// ignored by the others.
@@ -77,8 +109,15 @@ pub fn estimate(
     match method {
         "ls" => ident_ls::estimate(manoeuvres, spec).map_err(e),
         "output-error" => {
-            ident_ls::estimate_output_error(manoeuvres, spec, &output_error_options(manoeuvres))
-                .map_err(e)
+            let (state_spec, notes) = state_form(spec);
+            let mut est = ident_ls::estimate_output_error(
+                manoeuvres,
+                &state_spec,
+                &output_error_options(manoeuvres),
+            )
+            .map_err(e)?;
+            est.warnings.extend(notes);
+            Ok(est)
         }
         "ftr" => ident_ls::ftr::estimate_ftr(manoeuvres, spec, &Default::default()).map_err(e),
         "iv" => {
