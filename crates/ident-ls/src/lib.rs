@@ -61,6 +61,7 @@ pub mod diff;
 pub mod error;
 pub mod ftr;
 pub mod iv;
+mod lagsum;
 pub mod linear;
 pub mod model;
 pub mod output_error;

@@ -385,18 +385,8 @@ pub fn least_squares_segments(
 pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<f64>, usize, bool) {
     let longest = segments.iter().copied().max().unwrap_or(0);
     let cap = MAX_LAG.min(longest.saturating_sub(1));
-    let lag_cov = |k: usize| -> f64 {
-        let mut s = 0.0;
-        let mut start = 0;
-        for &len in segments {
-            let seg = &v[start..start + len];
-            if len > k {
-                s += dot(&seg[..len - k], &seg[k..]);
-            }
-            start += len;
-        }
-        s / dof
-    };
+    let products = crate::lagsum::lagged_products(v, segments, cap);
+    let lag_cov = |k: usize| -> f64 { products[k] / dof };
     let r0 = lag_cov(0);
     let mut acov = vec![r0];
     if r0.is_nan() || r0 <= 0.0 || cap == 0 {
@@ -469,29 +459,7 @@ pub(crate) fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]
     let mut mid = Mat::<f64>::zeros(p, p);
     let mut g = vec![0.0; n];
     for c in 0..p {
-        let col = &cols[c];
-        let mut start = 0;
-        for &len in segments {
-            let hseg = &col[start..start + len];
-            let gseg = &mut g[start..start + len];
-            let r0 = acov[0];
-            gseg.iter_mut().zip(hseg).for_each(|(gi, hi)| *gi = r0 * hi);
-            for (k, &rk) in acov.iter().enumerate().skip(1) {
-                if k >= len {
-                    break;
-                }
-                // g[t] += rk h[t-k] (t >= k) and g[t] += rk h[t+k] (t + k < len).
-                gseg[k..]
-                    .iter_mut()
-                    .zip(&hseg[..len - k])
-                    .for_each(|(gi, hi)| *gi += rk * hi);
-                gseg[..len - k]
-                    .iter_mut()
-                    .zip(&hseg[k..])
-                    .for_each(|(gi, hi)| *gi += rk * hi);
-            }
-            start += len;
-        }
+        crate::lagsum::filter_symmetric(&cols[c], acov, segments, &mut g);
         for a in 0..p {
             mid[(a, c)] = dot(&cols[a], &g);
         }
