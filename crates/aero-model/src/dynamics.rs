@@ -114,7 +114,10 @@ impl Airframe {
     #[inline]
     pub fn thrust_n(&self, airspeed_mps: f64) -> f64 {
         let r = (airspeed_mps / self.thrust.airspeed_trim_mps).max(1e-6);
-        self.thrust.thrust_trim_n * r.powf(self.aircraft.propulsion.thrust_speed_exponent)
+        let n = self.aircraft.propulsion.thrust_speed_exponent;
+        // integer exponents (the usual -1, 0, 1, 2) by repeated multiplication: 5x cheaper
+        let f = if n == n.trunc() && n.abs() <= 8.0 { r.powi(n as i32) } else { r.powf(n) };
+        self.thrust.thrust_trim_n * f
     }
 
     /// Evaluates the equations of motion at state `x` and elevator `de_rad`.
@@ -174,7 +177,8 @@ pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64
     let drag = qs * cd;
     let cl_no_ad = cl_static + a.cl_q * q_hat;
     // m V alphadot (1 + qS cl_ad k_hat / (m V)) = -T sin - qS cl_no_ad + m g cos(gamma) + m V q
-    let rhs = -thrust_n * sin_ae - qs * cl_no_ad + m * G0_MPS2 * gamma.cos() + m * v * x.q_rad_s;
+    let (sin_g, cos_g) = gamma.sin_cos();
+    let rhs = -thrust_n * sin_ae - qs * cl_no_ad + m * G0_MPS2 * cos_g + m * v * x.q_rad_s;
     let alphadot = rhs / (m * v + qs * a.cl_alphadot * k_hat);
     let ad_hat = alphadot * k_hat;
     let lift = qs * (cl_no_ad + a.cl_alphadot * ad_hat);
@@ -185,13 +189,13 @@ pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64
         + a.cm_alphadot * ad_hat
         + a.cm_de * de_rad;
     let qdot = (qs * c * cm + thrust_n * ac.propulsion.thrust_offset_m) / ac.mass.iyy_kg_m2;
-    let vdot = (thrust_n * cos_ae - drag) / m - G0_MPS2 * gamma.sin();
+    let vdot = (thrust_n * cos_ae - drag) / m - G0_MPS2 * sin_g;
     let (sin_a, cos_a) = alpha.sin_cos();
     let ax = (thrust_n * eps.cos() - drag * cos_a + lift * sin_a) / m;
     let az = (-thrust_n * eps.sin() - drag * sin_a - lift * cos_a) / m;
     let axk = (thrust_n * cos_ae - drag) / m;
     Evaluation {
-        xdot: [vdot, alphadot, qdot, x.q_rad_s, v * gamma.sin()],
+        xdot: [vdot, alphadot, qdot, x.q_rad_s, v * sin_g],
         ax_mps2: ax,
         az_mps2: az,
         axk_mps2: axk,

@@ -257,6 +257,28 @@ pub struct TestResponses {
     pub phugoid: Response,
     /// Short-period test.
     pub short_period: Response,
+    /// The damped-sinusoid fit of the phugoid airspeed and the fit start it was made from,
+    /// when computed once beforehand ([`TestResponses::with_phugoid_fit`]): a campaign
+    /// compares many models with one reference.
+    #[serde(skip)]
+    pub phugoid_fit: Option<(f64, crate::fit::SinusoidFit)>,
+}
+
+impl TestResponses {
+    /// Fits the phugoid airspeed once for `plan` and keeps the fit, so that [`compare`] with
+    /// these responses as the reference does not fit them again (the result is the same).
+    pub fn with_phugoid_fit(mut self, plan: &TestPlan) -> Result<Self, ValidationError> {
+        let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+        let fit = phugoid_fit(&self.phugoid, fit_start)?;
+        self.phugoid_fit = Some((fit_start, fit));
+        Ok(self)
+    }
+}
+
+fn phugoid_fit(r: &Response, fit_start: f64) -> Result<crate::fit::SinusoidFit, ValidationError> {
+    let t = &r.t_s;
+    let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
+    fit_decimated(&t[k0..], &r.airspeed_mps[k0..])
 }
 
 fn check_model(model: &LinearModel) -> Result<(), ValidationError> {
@@ -304,6 +326,7 @@ pub fn simulate_model_tests(
         .short_period_input
         .samples(plan.dt_s, plan.short_period_samples());
     Ok(TestResponses {
+        phugoid_fit: None,
         phugoid: linear_response(model, plan.dt_s, ph),
         short_period: linear_response(model, plan.dt_s, sp),
     })
@@ -343,6 +366,7 @@ pub fn simulate_airframe_tests(
         .short_period_input
         .samples(plan.dt_s, plan.short_period_samples());
     Ok(TestResponses {
+        phugoid_fit: None,
         phugoid: airframe_response(trim, plan.dt_s, ph)?,
         short_period: airframe_response(trim, plan.dt_s, sp)?,
     })
@@ -622,12 +646,15 @@ pub fn compare(
 
     // Phugoid.
     let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+    let rf = match &reference.phugoid_fit {
+        Some((start, fit)) if *start == fit_start => *fit,
+        _ => phugoid_fit(&reference.phugoid, fit_start)
+            .map_err(|e| renamed(e, "reference phugoid airspeed"))?,
+    };
+    let mf =
+        phugoid_fit(&model.phugoid, fit_start).map_err(|e| renamed(e, "model phugoid airspeed"))?;
     let t = &reference.phugoid.t_s;
     let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
-    let rf = fit_decimated(&t[k0..], &reference.phugoid.airspeed_mps[k0..])
-        .map_err(|e| renamed(e, "reference phugoid airspeed"))?;
-    let mf = fit_decimated(&t[k0..], &model.phugoid.airspeed_mps[k0..])
-        .map_err(|e| renamed(e, "model phugoid airspeed"))?;
     if rf.cycles < 3.0 {
         notes.push(format!(
             "the phugoid fit covers {:.1} reference cycles; Part 60 asks for three (or enough to determine the amplitude time)",

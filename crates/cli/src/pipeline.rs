@@ -37,7 +37,7 @@ pub fn reference(plan: &Plan) -> anyhow::Result<Reference> {
         ..TestPlan::default()
     };
     let airframe_tests = match &plan.validation {
-        Some(_) => Some(simulate_airframe_tests(&t, &test_plan)?),
+        Some(_) => Some(simulate_airframe_tests(&t, &test_plan)?.with_phugoid_fit(&test_plan)?),
         None => None,
     };
     Ok(Reference {
