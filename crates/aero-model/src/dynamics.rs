@@ -116,7 +116,11 @@ impl Airframe {
         let r = (airspeed_mps / self.thrust.airspeed_trim_mps).max(1e-6);
         let n = self.aircraft.propulsion.thrust_speed_exponent;
         // integer exponents (the usual -1, 0, 1, 2) by repeated multiplication: 5x cheaper
-        let f = if n == n.trunc() && n.abs() <= 8.0 { r.powi(n as i32) } else { r.powf(n) };
+        let f = if n == n.trunc() && n.abs() <= 8.0 {
+            r.powi(n as i32)
+        } else {
+            r.powf(n)
+        };
         self.thrust.thrust_trim_n * f
     }
 

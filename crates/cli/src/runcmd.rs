@@ -135,7 +135,10 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
         parameters: o.parameters.clone(),
         // The overlay traces were plotted with the case's files; the summary keeps only the
         // table, so that a long campaign runs in bounded memory.
-        validation: o.validation.as_ref().map(|v| ccar60_validate::Validation { traces: Vec::new(), ..v.clone() }),
+        validation: o.validation.as_ref().map(|v| ccar60_validate::Validation {
+            traces: Vec::new(),
+            ..v.clone()
+        }),
         equations,
         warnings: o.warnings.clone(),
         error: o.error.clone(),

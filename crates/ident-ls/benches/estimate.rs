@@ -73,6 +73,17 @@ fn bench(c: &mut Criterion) {
     c.bench_function("estimate_5000_two_equations_qdot_differentiated", |b| {
         b.iter(|| estimate(black_box(&md), black_box(&spec)).unwrap())
     });
+    // Scale: time must grow linearly with the record length (issue: hardening).
+    let mut g = c.benchmark_group("estimate_scale");
+    g.sample_size(10);
+    for n in [100_000usize, 1_000_000] {
+        let m = [record(n, false)];
+        g.bench_function(
+            format!("estimate_{n}_two_equations_qdot_differentiated"),
+            |b| b.iter(|| estimate(black_box(&m), black_box(&spec)).unwrap()),
+        );
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -385,8 +385,25 @@ pub fn least_squares_segments(
 pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<f64>, usize, bool) {
     let longest = segments.iter().copied().max().unwrap_or(0);
     let cap = MAX_LAG.min(longest.saturating_sub(1));
-    let products = crate::lagsum::lagged_products(v, segments, cap);
-    let lag_cov = |k: usize| -> f64 { products[k] / dof };
+    // Short lags directly (most residuals decorrelate within a few), all lags up to the cap
+    // by FFT once a longer sum is needed.
+    let products = std::cell::OnceCell::new();
+    let lag_cov = |k: usize| -> f64 {
+        if k < crate::lagsum::DIRECT_MAX_LAG {
+            let mut s = 0.0;
+            let mut start = 0;
+            for &len in segments {
+                let seg = &v[start..start + len];
+                if len > k {
+                    s += dot(&seg[..len - k], &seg[k..]);
+                }
+                start += len;
+            }
+            s / dof
+        } else {
+            products.get_or_init(|| crate::lagsum::lagged_products(v, segments, cap))[k] / dof
+        }
+    };
     let r0 = lag_cov(0);
     let mut acov = vec![r0];
     if r0.is_nan() || r0 <= 0.0 || cap == 0 {
