@@ -770,7 +770,6 @@ fn duplicated_csv_column_is_an_error() {
 /// ident-ls: a finite but huge value (1e308) overflows the regression: NaN in the JSON,
 /// or a misleading "collinear" diagnosis.
 #[test]
-#[ignore = "ident-ls bug: 1e308 in a CSV column gives NaN estimates (null in JSON)"]
 fn huge_csv_value_is_an_error() {
     let f = Fixture::new();
     f.write("rec.csv", &with_cell(7, 4, "1e308"));

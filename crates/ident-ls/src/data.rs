@@ -5,6 +5,10 @@ use crate::units::{Signal, Unit};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// Largest magnitude a CSV value may have (in the file's own units): squares of larger
+/// values overflow the least-squares sums, and no flight-test quantity comes near it.
+pub const MAX_ABS_VALUE: f64 = 1e12;
+
 /// Fewest samples a manoeuvre (or a window of one) may have.
 pub const MIN_SAMPLES: usize = 10;
 
@@ -314,6 +318,15 @@ pub fn read_csv_bytes(
                     Some(row),
                     Some(line),
                     format!("value `{s}` is not finite"),
+                ));
+            }
+            if v.abs() > MAX_ABS_VALUE {
+                return Err(IdentError::data(
+                    file,
+                    Some(name),
+                    Some(row),
+                    Some(line),
+                    format!("value `{s}` is beyond {MAX_ABS_VALUE:e}: no flight-test quantity is that large (a unit or export error?)"),
                 ));
             }
             Ok(v)
