@@ -1,0 +1,53 @@
+//! A campaign of 1 000 cases runs in bounded memory: the flight records are dropped once a
+//! case is summarised, so the peak resident memory does not grow with the number of cases.
+
+#[cfg(target_os = "linux")]
+fn peak_rss_kb() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap();
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_thousand_case_campaign_runs_in_bounded_memory() {
+    use std::fmt::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut text = format!(
+        "name = \"scale\"\naircraft = \"{}\"\nsample_rate_hz = 50.0\n[trim]\nairspeed_mps = 68.0\naltitude_m = 1000.0\n[fcs]\nlaw = \"fbw\"\n[sensors]\nseed = 1\n[sensors.noise]\nalpha_deg = 0.05\nq_dps = 0.05\naz_mps2 = 0.05\n[validation]\nenabled = false\n",
+        root.join("configs/aircraft/research-airliner.toml").display()
+    );
+    let n_cases = 1000;
+    for i in 0..n_cases {
+        // 20 s records: retained, 1000 of them would hold about 230 MB of flight records
+        let w0 = 1.0 + (i % 10) as f64 * 0.1;
+        let _ = writeln!(
+            text,
+            "[[case]]\nname = \"c{i:04}\"\nrecord_s = 20.0\nexcitation = {{ kind = \"sweep\", amplitude_deg = 20.0, start_rad_s = {w0}, end_rad_s = 0.15, duration_s = 20.0 }}"
+        );
+    }
+    let path = dir.path().join("scale.toml");
+    std::fs::write(&path, text).unwrap();
+    let plan = aeroid::campaign::load_campaign(&path).unwrap();
+    let before = peak_rss_kb();
+    let opts = aeroid::runcmd::RunOptions {
+        validate: false,
+        ..Default::default()
+    };
+    let (report, _) = aeroid::runcmd::run_plan(&plan, &opts).unwrap();
+    assert_eq!(report.cases.len(), n_cases);
+    assert!(report
+        .cases
+        .iter()
+        .all(|c| c.error.is_none() && c.parameters.contains_key("M_alpha")));
+    let grown_mb = (peak_rss_kb() - before) as f64 / 1024.0;
+    eprintln!("peak memory grew by {grown_mb:.1} MB over {n_cases} cases");
+    assert!(
+        grown_mb < 120.0,
+        "peak memory grew by {grown_mb:.0} MB over {n_cases} cases"
+    );
+}
