@@ -102,12 +102,19 @@ pub struct Airframe {
     pub aircraft: Aircraft,
     /// The throttle setting (from trim).
     pub thrust: ThrustSetting,
+    /// sin and cos of the thrust angle (fixed; kept to spare them in every evaluation).
+    thrust_angle_sin_cos: (f64, f64),
 }
 
 impl Airframe {
     /// Creates the model of `aircraft` with throttle `thrust`.
     pub fn new(aircraft: Aircraft, thrust: ThrustSetting) -> Self {
-        Airframe { aircraft, thrust }
+        let thrust_angle_sin_cos = aircraft.propulsion.thrust_angle_rad.sin_cos();
+        Airframe {
+            aircraft,
+            thrust,
+            thrust_angle_sin_cos,
+        }
     }
 
     /// Thrust at airspeed `v`, N.
@@ -128,7 +135,7 @@ impl Airframe {
     #[inline]
     pub fn evaluate(&self, x: &State, de_rad: f64) -> Evaluation {
         let thrust = self.thrust_n(x.airspeed_mps);
-        evaluate_with_thrust(&self.aircraft, x, de_rad, thrust)
+        evaluate_core(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
     }
 
     /// One fixed-step 4th-order Runge-Kutta step with the elevator held (zero-order hold).
@@ -161,6 +168,23 @@ fn axpy(x: &[f64; N_STATES], a: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
 /// an unknown, and by [`Airframe::evaluate`]).
 #[inline]
 pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64) -> Evaluation {
+    evaluate_core(
+        ac,
+        x,
+        de_rad,
+        thrust_n,
+        ac.propulsion.thrust_angle_rad.sin_cos(),
+    )
+}
+
+#[inline]
+fn evaluate_core(
+    ac: &Aircraft,
+    x: &State,
+    de_rad: f64,
+    thrust_n: f64,
+    (sin_e, cos_e): (f64, f64),
+) -> Evaluation {
     let m = ac.mass.mass_kg;
     let s = ac.geometry.wing_area_m2;
     let c = ac.geometry.mean_chord_m;
@@ -173,8 +197,9 @@ pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64
     let k_hat = c / (2.0 * v);
     let q_hat = x.q_rad_s * k_hat;
     let gamma = x.theta_rad - alpha;
-    let eps = ac.propulsion.thrust_angle_rad;
-    let (sin_ae, cos_ae) = (alpha + eps).sin_cos();
+    let (sin_a, cos_a) = alpha.sin_cos();
+    // sin/cos of alpha + eps from those of alpha and of the (constant) thrust angle
+    let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
 
     let cl_static = a.cl0 + a.cl_alpha * alpha + a.cl_alpha2 * alpha * alpha + a.cl_de * de_rad;
     let cd = a.cd0 + a.cd_k * cl_static * cl_static;
@@ -194,9 +219,8 @@ pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64
         + a.cm_de * de_rad;
     let qdot = (qs * c * cm + thrust_n * ac.propulsion.thrust_offset_m) / ac.mass.iyy_kg_m2;
     let vdot = (thrust_n * cos_ae - drag) / m - G0_MPS2 * sin_g;
-    let (sin_a, cos_a) = alpha.sin_cos();
-    let ax = (thrust_n * eps.cos() - drag * cos_a + lift * sin_a) / m;
-    let az = (-thrust_n * eps.sin() - drag * sin_a - lift * cos_a) / m;
+    let ax = (thrust_n * cos_e - drag * cos_a + lift * sin_a) / m;
+    let az = (-thrust_n * sin_e - drag * sin_a - lift * cos_a) / m;
     let axk = (thrust_n * cos_ae - drag) / m;
     Evaluation {
         xdot: [vdot, alphadot, qdot, x.q_rad_s, v * sin_g],

@@ -125,6 +125,9 @@ fn no_osc(reason: String) -> ValidationError {
 }
 
 /// The variable-projection problem on scaled parameters `u = (sigma T, omega T)`.
+/// Samples the start grid of [`fit_damped_sinusoid`] is evaluated on (at least).
+const GRID_SAMPLES: usize = 100;
+
 struct Problem<'a> {
     tau: Vec<f64>,
     y: &'a [f64],
@@ -337,6 +340,15 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
             "no cycle: the signal neither crosses its trend nor has a spectral peak".into(),
         ));
     }
+    // The start grid only picks the basin of the minimum; it is evaluated on every k-th
+    // sample (at least GRID_SAMPLES of them), the refinement below on all of them.
+    let k = (m / GRID_SAMPLES).max(1);
+    let coarse_y: Vec<f64> = y.iter().step_by(k).copied().collect();
+    let coarse = Problem {
+        tau: tau.iter().step_by(k).copied().collect(),
+        y: &coarse_y,
+        span,
+    };
     let problem = Problem { tau, y, span };
     let zetas = [-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
     let mut best: Option<([f64; 2], f64)> = None;
@@ -344,7 +356,7 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         for &z in &zetas {
             let sigma = -z * w / (1.0f64 - z * z).sqrt();
             let u = [sigma * span, w * span];
-            if let Some(sol) = problem.solve(u) {
+            if let Some(sol) = coarse.solve(u) {
                 if best.is_none_or(|(_, c)| sol.cost < c) {
                     best = Some((u, sol.cost));
                 }
