@@ -141,57 +141,86 @@ struct LinearSolution {
 }
 
 impl Problem<'_> {
-    fn basis(&self, sigma: f64, omega: f64) -> Mat<f64> {
-        let m = self.tau.len();
-        let mut h = Mat::<f64>::zeros(m, 4);
-        for (i, &t) in self.tau.iter().enumerate() {
-            let e = (sigma * t).exp();
-            let (s, c) = (omega * t).sin_cos();
-            h[(i, 0)] = e * c;
-            h[(i, 1)] = e * s;
-            h[(i, 2)] = 1.0;
-            h[(i, 3)] = t / self.span;
-        }
-        h
-    }
-
     /// Solves for the linear coefficients at scaled parameters `u`; `None` when the basis is
-    /// degenerate (zero frequency, overflow, rank deficiency).
+    /// degenerate (zero frequency, overflow, rank deficiency). The m x 4 least-squares
+    /// problem is solved by a Householder QR of the column-scaled basis (written out for
+    /// four columns: faer's blocked QR costs more than the work on matrices this narrow).
     fn solve(&self, u: [f64; 2]) -> Option<LinearSolution> {
         if !(u[0].is_finite() && u[1].is_finite()) || u[0].abs() > MAX_SIGMA_T || u[1] <= 0.0 {
             return None;
         }
         let (sigma, omega) = (u[0] / self.span, u[1] / self.span);
         let m = self.tau.len();
-        let mut h = self.basis(sigma, omega);
+        if m < 4 {
+            return None;
+        }
+        let mut basis = [vec![0.0; m], vec![0.0; m], vec![1.0; m], vec![0.0; m]];
+        for (i, &t) in self.tau.iter().enumerate() {
+            let e = (sigma * t).exp();
+            let (s, c) = (omega * t).sin_cos();
+            basis[0][i] = e * c;
+            basis[1][i] = e * s;
+            basis[3][i] = t / self.span;
+        }
         let mut norms = [0.0; 4];
+        let mut a = basis.clone();
         for (j, nj) in norms.iter_mut().enumerate() {
-            let n = (0..m).map(|i| h[(i, j)] * h[(i, j)]).sum::<f64>().sqrt();
+            let n = a[j].iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 0.0) {
                 return None;
             }
             *nj = n;
-            for i in 0..m {
-                h[(i, j)] /= n;
+            a[j].iter_mut().for_each(|v| *v /= n);
+        }
+        let mut b = self.y.to_vec();
+        let mut r = [[0.0; 4]; 4];
+        for k in 0..4 {
+            let norm = a[k][k..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm.is_finite() && norm > 0.0) {
+                return None;
+            }
+            let alpha = if a[k][k] > 0.0 { -norm } else { norm };
+            let mut v = a[k][k..].to_vec();
+            v[0] -= alpha;
+            let vv: f64 = v.iter().map(|x| x * x).sum();
+            r[k][k] = alpha;
+            if vv > 0.0 {
+                let reflect = |col: &mut [f64]| {
+                    let d: f64 = v.iter().zip(col.iter()).map(|(p, q)| p * q).sum();
+                    let f = 2.0 * d / vv;
+                    col.iter_mut().zip(&v).for_each(|(c, p)| *c -= f * p);
+                };
+                for col in a.iter_mut().skip(k + 1) {
+                    reflect(&mut col[k..]);
+                }
+                reflect(&mut b[k..]);
+            }
+            for j in k + 1..4 {
+                r[k][j] = a[j][k];
             }
         }
-        let qr = h.qr();
-        let r = qr.thin_R();
-        if (0..4).any(|k| r[(k, k)].abs().is_nan() || r[(k, k)].abs() < MIN_DIAG_R) {
+        if (0..4).any(|k| r[k][k].abs().is_nan() || r[k][k].abs() < MIN_DIAG_R) {
             return None;
         }
-        let rhs = Mat::<f64>::from_fn(m, 1, |i, _| self.y[i]);
-        let theta = qr.solve_lstsq(&rhs);
+        let mut theta = [0.0; 4];
+        for k in (0..4).rev() {
+            let mut acc = b[k];
+            for j in k + 1..4 {
+                acc -= r[k][j] * theta[j];
+            }
+            theta[k] = acc / r[k][k];
+        }
         let mut coeffs = [0.0; 4];
         for j in 0..4 {
-            coeffs[j] = theta[(j, 0)] / norms[j];
+            coeffs[j] = theta[j] / norms[j];
         }
         let mut residual = Vec::with_capacity(m);
         let mut cost = 0.0;
-        for (i, &t) in self.tau.iter().enumerate() {
-            let e = (sigma * t).exp();
-            let (s, c) = (omega * t).sin_cos();
-            let f = e * (coeffs[0] * c + coeffs[1] * s) + coeffs[2] + coeffs[3] * t / self.span;
+        for i in 0..m {
+            let f = coeffs[0] * basis[0][i]
+                + coeffs[1] * basis[1][i]
+                + coeffs[2]
+                + coeffs[3] * basis[3][i];
             let ri = self.y[i] - f;
             cost += ri * ri;
             residual.push(ri);
