@@ -91,6 +91,10 @@ enum Command {
         /// Write the overlay plots (SVG) into this directory.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Tolerance set (TOML) for --against (default: configs/tolerances/ccar60.toml's values);
+        /// a campaign names its own in [validation].
+        #[arg(long)]
+        tolerances: Option<PathBuf>,
     },
     /// Identify derivatives from flight-test records (IDENT.toml next to the CSV files).
     Identify {
@@ -127,9 +131,12 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             aeroid::runcmd::run_command(&campaign, json, &opts)
         }
         Command::Design { campaign, json, plots } => aeroid::validatecmd::run_design(&campaign, json, plots.as_deref()),
-        Command::Validate { file, case, against, json, plots } => match (case, against) {
+        Command::Validate { file, case, against, json, plots, tolerances } => match (case, against) {
+            (Some(_), None) if tolerances.is_some() => Err(aeroid::error::input_error(
+                "--tolerances applies to --against; a campaign names its tolerance set in [validation]",
+            )),
             (Some(c), None) => aeroid::validatecmd::run_validate_case(&file, &c, json, plots.as_deref()),
-            (None, Some(csv)) => aeroid::validatecmd::run_validate_against(&file, &csv, json, plots.as_deref()),
+            (None, Some(csv)) => aeroid::validatecmd::run_validate_against(&file, &csv, json, plots.as_deref(), tolerances.as_deref()),
             _ => Err(aeroid::error::input_error("validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)")),
         },
         Command::Identify {

@@ -88,6 +88,7 @@ pub fn run_validate_against(
     flight: &Path,
     json: bool,
     plots: Option<&Path>,
+    tolerances: Option<&Path>,
 ) -> anyhow::Result<String> {
     let loaded = crate::identfile::load(ident)?;
     let est = crate::identfile::run_loaded(&loaded)?;
@@ -113,7 +114,10 @@ pub fn run_validate_against(
         mass: loaded.spec.aircraft,
     };
     let model = est.to_linear_model(&rc)?;
-    let tol = ccar60_validate::ToleranceSet::ccar60();
+    let tol = match tolerances {
+        Some(p) => crate::campaign::load_tolerances(p)?,
+        None => ccar60_validate::ToleranceSet::ccar60(),
+    };
     let v = ccar60_validate::validate_against_record(&model, &rec, &tol)?;
     if let Some(dir) = plots {
         std::fs::create_dir_all(dir)
