@@ -42,58 +42,12 @@ pub fn describe(method: &str) -> &'static str {
     }
 }
 
-/// True when every manoeuvre starts one sample interval after the previous one ends (within
-/// 1 % of the interval) and all share the interval: one record split into several.
-pub fn contiguous(manoeuvres: &[Manoeuvre]) -> bool {
-    if manoeuvres.len() < 2 {
-        return false;
-    }
-    let dt = manoeuvres[0].dt_s();
-    manoeuvres.windows(2).all(|w| {
-        let (a, b) = (&w[0], &w[1]);
-        let gap = b.t_s[0] - a.t_s[a.len() - 1];
-        (b.dt_s() - dt).abs() <= 0.01 * dt && (gap - dt).abs() <= 0.01 * dt
-    })
-}
-
 /// The output-error options `estimate` uses for `manoeuvres`.
 pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOptions {
     ident_ls::OutputErrorOptions {
-        join_manoeuvres: contiguous(manoeuvres),
+        join_manoeuvres: ident_ls::output_error::contiguous(manoeuvres),
         ..Default::default()
     }
-}
-
-/// Output error integrates state derivatives, so accelerometer equations are restated in
-/// state form: an `az/V0` equation becomes `alphadot` (same regressors; its parameters are then
-/// directly the alpha row of `A`), an `axk` equation becomes `vdot` with `theta` added as a
-/// regressor (gravity along the flight path, which `axk` does not contain). Each change is
-/// returned as a note for the report.
-pub fn state_form(spec: &EstimationSpec) -> (EstimationSpec, Vec<String>) {
-    use ident_ls::{OutputKind, Regressor};
-    let mut out = spec.clone();
-    let mut notes = Vec::new();
-    for eq in &mut out.equations {
-        match eq.output {
-            OutputKind::AzOverV0 => {
-                eq.output = OutputKind::Alphadot;
-                notes.push(format!(
-                    "output error: equation `{}` (az/V0) integrated as alphadot",
-                    eq.name
-                ));
-            }
-            OutputKind::Axk => {
-                eq.output = OutputKind::Vdot;
-                if !eq.regressors.contains(&Regressor::Theta) {
-                    eq.regressors
-                        .insert(eq.regressors.len().saturating_sub(1), Regressor::Theta);
-                }
-                notes.push(format!("output error: equation `{}` (axk) integrated as vdot, with theta as a regressor", eq.name));
-            }
-            _ => {}
-        }
-    }
-    (out, notes)
 }
 
 /// Runs the named identification method on `manoeuvres`. `loaded` is the known loaded
@@ -109,7 +63,7 @@ pub fn estimate(
     match method {
         "ls" => ident_ls::estimate(manoeuvres, spec).map_err(e),
         "output-error" => {
-            let (state_spec, notes) = state_form(spec);
+            let (state_spec, notes) = ident_ls::output_error::state_form(spec);
             let mut est = ident_ls::estimate_output_error(
                 manoeuvres,
                 &state_spec,
@@ -231,7 +185,7 @@ pub fn run_identify_with_method(path: &Path, json: bool, method: &str) -> anyhow
         if method == "output-error" {
             s.push_str(&format!(
                 "Output error: {} (std error: Cramer-Rao bound)\n",
-                if contiguous(&loaded.manoeuvres) {
+                if ident_ls::output_error::contiguous(&loaded.manoeuvres) {
                     "manoeuvres contiguous in time, joined into one record started once from the first sample"
                 } else {
                     "each manoeuvre its own record, started from its first sample"

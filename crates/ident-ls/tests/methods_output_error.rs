@@ -161,3 +161,42 @@ fn output_error_rejects_non_state_outputs() {
     s.equations[1].output = OutputKind::Alphadot;
     assert!(output_error(&[m], &s, &OutputErrorOptions::default()).is_err());
 }
+
+#[test]
+fn accelerometer_equations_are_restated_in_state_form() {
+    use ident_ls::output_error::state_form;
+    let spec = EstimationSpec {
+        equations: vec![
+            EquationSpec {
+                name: "X".into(),
+                output: OutputKind::Axk,
+                regressors: vec![Regressor::Airspeed, Regressor::Alpha, Regressor::Bias],
+            },
+            EquationSpec {
+                name: "Z".into(),
+                output: OutputKind::AzOverV0,
+                regressors: vec![Regressor::Alpha, Regressor::Bias],
+            },
+            EquationSpec {
+                name: "M".into(),
+                output: OutputKind::Qdot,
+                regressors: vec![Regressor::Alpha, Regressor::Bias],
+            },
+        ],
+        ..EstimationSpec::short_period(OutputKind::Alphadot)
+    };
+    let (s, notes) = state_form(&spec);
+    assert_eq!(s.equations[0].output, OutputKind::Vdot);
+    assert_eq!(
+        s.equations[0].regressors,
+        vec![
+            Regressor::Airspeed,
+            Regressor::Alpha,
+            Regressor::Theta,
+            Regressor::Bias
+        ]
+    );
+    assert_eq!(s.equations[1].output, OutputKind::Alphadot);
+    assert_eq!(s.equations[2], spec.equations[2]);
+    assert_eq!(notes.len(), 2);
+}
