@@ -165,7 +165,7 @@ fn output_error_rejects_non_state_outputs() {
 #[test]
 fn accelerometer_equations_are_restated_in_state_form() {
     use ident_ls::output_error::state_form;
-    use ident_ls::EquationSpec;
+    use ident_ls::{EquationSpec, Regressor};
     let spec = EstimationSpec {
         equations: vec![
             EquationSpec {
