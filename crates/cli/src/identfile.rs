@@ -109,15 +109,6 @@ pub struct LoadedIdent {
     pub spec: EstimationSpec,
 }
 
-/// 1-based line of byte `offset` in `text`.
-fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
-}
-
 /// Best-effort line of `key` (a `key =` assignment, or a `[table]` header) in `text`.
 fn line_of_key(text: &str, key: &str) -> Option<usize> {
     text.lines()
@@ -139,24 +130,8 @@ fn at(text: &str, key: &str) -> String {
 /// Reads and checks an identification file and its CSV records.
 pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| input_error(format!("{file}: cannot read: {e}")))?;
-    if text.trim().is_empty() {
-        return Err(input_error(format!("{file}: the file is empty")));
-    }
-    let doc: IdentToml = toml::from_str(&text).map_err(|e| {
-        let msg = e
-            .message()
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(" ");
-        match e.span() {
-            Some(s) => input_error(format!("{file}:{}: {msg}", line_of(&text, s.start))),
-            None => input_error(format!("{file}: {msg}")),
-        }
-    })?;
+    let text = crate::fsio::read_text(path)?;
+    let doc: IdentToml = crate::tomlutil::parse(path, &text)?;
     let method = match doc.method.as_deref() {
         None => "ls".to_string(),
         Some(m) if crate::methods::METHODS.contains(&m) => m.to_string(),
