@@ -49,9 +49,16 @@ pub fn isa(altitude_m: f64) -> Atmosphere {
     }
 }
 
-/// ISA density at `altitude_m`, kg/m^3.
+/// ISA density at `altitude_m`, kg/m^3 (the density of [`isa`], computed without the
+/// pressure and speed of sound: it is evaluated in every step of a simulation).
+#[inline]
 pub fn density(altitude_m: f64) -> f64 {
-    isa(altitude_m).density_kg_m3
+    if altitude_m <= TROPOPAUSE_M {
+        let theta = (T0_K + LAPSE_K_PER_M * altitude_m) / T0_K;
+        P0_PA / (R_AIR * T0_K) * theta.powf(-G0_MPS2 / (LAPSE_K_PER_M * R_AIR) - 1.0)
+    } else {
+        isa(altitude_m).density_kg_m3
+    }
 }
 
 #[cfg(test)]
@@ -72,6 +79,14 @@ mod tests {
         assert_relative_eq!(density(5000.0), 0.7364, epsilon = 5e-4);
         assert_relative_eq!(density(11_000.0), 0.3639, epsilon = 5e-4);
         assert_relative_eq!(density(15_000.0), 0.19367, epsilon = 5e-4);
+    }
+
+    #[test]
+    fn fast_density_is_the_isa_density() {
+        for k in 0..45 {
+            let h = -500.0 + k as f64 * 500.0;
+            assert_relative_eq!(density(h), isa(h).density_kg_m3, max_relative = 1e-13);
+        }
     }
 
     #[test]

@@ -141,9 +141,17 @@ impl Airframe {
     /// One fixed-step 4th-order Runge-Kutta step with the elevator held (zero-order hold).
     #[inline]
     pub fn rk4_step(&self, x: &State, de_rad: f64, dt_s: f64) -> State {
+        let k1 = self.evaluate(x, de_rad).xdot;
+        self.rk4_step_from(x, de_rad, dt_s, &k1)
+    }
+
+    /// [`Airframe::rk4_step`] with the first stage `k1 = f(x, de)` given (a simulation that has
+    /// just evaluated the state for its record passes it on instead of evaluating it twice).
+    #[inline]
+    pub fn rk4_step_from(&self, x: &State, de_rad: f64, dt_s: f64, k1: &[f64; N_STATES]) -> State {
         let x0 = x.to_array();
         let f = |s: &[f64; N_STATES]| self.evaluate(&State::from_array(*s), de_rad).xdot;
-        let k1 = f(&x0);
+        let k1 = *k1;
         let k2 = f(&axpy(&x0, 0.5 * dt_s, &k1));
         let k3 = f(&axpy(&x0, 0.5 * dt_s, &k2));
         let k4 = f(&axpy(&x0, dt_s, &k3));

@@ -49,7 +49,7 @@ pub use matrix::expm;
 pub use modes::{modes, LongitudinalModes, Mode};
 pub use record::{FlightRecord, Sample};
 pub use sensors::{Channel, NoiseModel, NoiseSource};
-pub use simulate::{check_state, sample_at, simulate_open_loop};
+pub use simulate::{check_state, sample_at, sample_from, simulate_open_loop};
 pub use trim::{trim, Trim, TrimCondition};
 
 /// The default trim condition of the research airliner's campaigns (68 m/s, about the airspeed

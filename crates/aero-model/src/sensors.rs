@@ -96,14 +96,17 @@ impl NoiseSource {
         NoiseSource { model, rngs }
     }
 
-    /// The next noise draw of every channel (zero where the channel has no noise; each
-    /// stream still advances so that the draws stay aligned with the samples).
+    /// The next noise draw of every channel (zero where the channel has no noise).
     #[inline]
     pub fn next_draw(&mut self) -> [f64; N_CHANNELS] {
         let mut out = [0.0; N_CHANNELS];
         for (i, o) in out.iter_mut().enumerate() {
-            let z: f64 = self.rngs[i].sample(StandardNormal);
-            *o = self.model.std[i] * z;
+            // A channel without noise has a stream nobody reads: skip its draw (the other
+            // channels' streams are their own, so they do not change).
+            if self.model.std[i] != 0.0 {
+                let z: f64 = self.rngs[i].sample(StandardNormal);
+                *o = self.model.std[i] * z;
+            }
         }
         out
     }

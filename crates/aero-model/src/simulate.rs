@@ -1,6 +1,6 @@
 //! Open-loop simulation of the nonlinear model: fixed-step RK4, zero-order-hold elevator.
 
-use crate::dynamics::{Airframe, State};
+use crate::dynamics::{Airframe, Evaluation, State};
 use crate::error::AeroError;
 use crate::record::{FlightRecord, Sample};
 use crate::sensors::NoiseSource;
@@ -14,7 +14,12 @@ pub fn sample_at(
     de_rad: f64,
     de_loaded_rad: f64,
 ) -> Sample {
-    let e = airframe.evaluate(x, de_rad);
+    sample_from(t_s, x, de_rad, de_loaded_rad, &airframe.evaluate(x, de_rad))
+}
+
+/// The sample of the record at state `x` from its evaluation `e` (truth, no noise).
+#[inline]
+pub fn sample_from(t_s: f64, x: &State, de_rad: f64, de_loaded_rad: f64, e: &Evaluation) -> Sample {
     Sample {
         t_s,
         airspeed_mps: x.airspeed_mps,
@@ -76,13 +81,14 @@ pub fn simulate_open_loop(
     for (k, &de) in de_rad.iter().enumerate() {
         let t = k as f64 / rate_hz;
         check_state(t, &x)?;
-        let truth = sample_at(airframe, t, &x, de, de);
+        let e = airframe.evaluate(&x, de);
+        let truth = sample_from(t, &x, de, de, &e);
         let s = match noise.as_deref_mut() {
             Some(n) => n.measure(&truth),
             None => truth,
         };
         rec.push(&s);
-        x = airframe.rk4_step(&x, de, dt_s);
+        x = airframe.rk4_step_from(&x, de, dt_s, &e.xdot);
     }
     Ok(rec)
 }

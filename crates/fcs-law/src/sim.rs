@@ -9,7 +9,7 @@
 use crate::actuator::Actuator;
 use crate::error::FcsError;
 use crate::law::{ControlLaw, Feedback, LawState};
-use aero_model::{check_state, sample_at, FlightRecord, NoiseModel, NoiseSource, Trim};
+use aero_model::{check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, Trim};
 
 /// The result of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +53,8 @@ pub fn simulate_closed_loop(
         let t = k as f64 / rate_hz;
         check_state(t, &x)?;
         let de = actuator.position_rad();
-        let s_true = sample_at(airframe, t, &x, de, loaded);
+        let e = airframe.evaluate(&x, de);
+        let s_true = sample_from(t, &x, de, loaded, &e);
         let s_meas = sensors.measure(&s_true);
         truth.push(&s_true);
         measured.push(&s_meas);
@@ -64,7 +65,7 @@ pub fn simulate_closed_loop(
         };
         let cmd = de_trim + law.command(&mut law_state, &fb, 0.0, dt_s) + loaded;
         actuator.step(cmd);
-        x = airframe.rk4_step(&x, de, dt_s);
+        x = airframe.rk4_step_from(&x, de, dt_s, &e.xdot);
     }
     Ok(ClosedLoopRun {
         measured,
