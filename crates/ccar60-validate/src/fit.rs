@@ -19,7 +19,7 @@
 
 use crate::error::ValidationError;
 use faer::linalg::solvers::SolveLstsq;
-use faer::{Mat, Par};
+use faer::Mat;
 use realfft::RealFftPlanner;
 use serde::Serialize;
 
@@ -124,23 +124,155 @@ fn no_osc(reason: String) -> ValidationError {
     }
 }
 
-/// The variable-projection problem on scaled parameters `u = (sigma T, omega T)`.
 /// Samples the start grid of [`fit_damped_sinusoid`] is evaluated on (at least).
 const GRID_SAMPLES: usize = 100;
+/// On a uniform time grid the basis is built by complex recurrence, re-anchored by a direct
+/// evaluation every this many samples (rounding stays below 1e-14 relative).
+const ANCHOR_EVERY: usize = 32;
 
+/// The variable-projection problem on scaled parameters `u = (sigma T, omega T)`.
 struct Problem<'a> {
     tau: Vec<f64>,
     y: &'a [f64],
     span: f64,
+    /// The sample spacing when the times are uniform (within 1e-9 of it).
+    uniform_dt: Option<f64>,
 }
 
+/// The linear part at one `(sigma, omega)`: the basis, its Householder QR (column-scaled),
+/// the coefficients and the residual; enough to form the exact projected Jacobian.
 struct LinearSolution {
     coeffs: [f64; 4],
     residual: Vec<f64>,
     cost: f64,
+    /// `e^{sigma tau} cos(omega tau)` and `e^{sigma tau} sin(omega tau)`.
+    ec: Vec<f64>,
+    es: Vec<f64>,
+    /// QR of the column-scaled basis (columns divided by `norms`).
+    qr: Householder<4>,
+    norms: [f64; 4],
+}
+
+/// Applies the Householder reflection `I - 2 v v' / vv` to `col` (of the same length as `v`).
+fn reflect(v: &[f64], vv: f64, col: &mut [f64]) {
+    if vv > 0.0 {
+        let d: f64 = v.iter().zip(col.iter()).map(|(p, q)| p * q).sum();
+        let f = 2.0 * d / vv;
+        col.iter_mut().zip(v).for_each(|(c, p)| *c -= f * p);
+    }
+}
+
+/// Householder QR of a tall matrix with `N` columns, and `Q'` applied to a right-hand side.
+/// The matrices here are narrow (2 or 4 columns), where a written-out QR costs less than
+/// faer's blocked one.
+struct Householder<const N: usize> {
+    /// The triangular factor.
+    r: [[f64; N]; N],
+    /// Reflector `k` acts on rows `k..`; `vv[k]` is its squared norm (0: the identity).
+    reflectors: [Vec<f64>; N],
+    vv: [f64; N],
+    /// `Q' b`, whole.
+    qtb: Vec<f64>,
+}
+
+impl<const N: usize> Householder<N> {
+    /// Factors `cols` (each as long as `b`, at least `N`); `None` when a diagonal of `R` is not
+    /// above `min_diag` times the norm of its original column, or is not finite.
+    fn factor(mut cols: [Vec<f64>; N], mut b: Vec<f64>, min_diag: f64) -> Option<Self> {
+        let col_norms: [f64; N] =
+            std::array::from_fn(|j| cols[j].iter().map(|v| v * v).sum::<f64>().sqrt());
+        let mut r = [[0.0; N]; N];
+        let mut reflectors: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
+        let mut vv = [0.0; N];
+        for k in 0..N {
+            let norm = cols[k][k..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm.is_finite() && norm > 0.0 && norm >= min_diag * col_norms[k]) {
+                return None;
+            }
+            let alpha = if cols[k][k] > 0.0 { -norm } else { norm };
+            let mut v = cols[k][k..].to_vec();
+            v[0] -= alpha;
+            vv[k] = v.iter().map(|x| x * x).sum();
+            r[k][k] = alpha;
+            for col in cols.iter_mut().skip(k + 1) {
+                reflect(&v, vv[k], &mut col[k..]);
+            }
+            reflect(&v, vv[k], &mut b[k..]);
+            for j in k + 1..N {
+                r[k][j] = cols[j][k];
+            }
+            reflectors[k] = v;
+        }
+        Some(Householder {
+            r,
+            reflectors,
+            vv,
+            qtb: b,
+        })
+    }
+
+    /// The least-squares solution `R^-1 (Q' b)_(..N)` (back substitution).
+    fn solution(&self) -> [f64; N] {
+        let mut x = [0.0; N];
+        for k in (0..N).rev() {
+            let mut acc = self.qtb[k];
+            for j in k + 1..N {
+                acc -= self.r[k][j] * x[j];
+            }
+            x[k] = acc / self.r[k][k];
+        }
+        x
+    }
 }
 
 impl Problem<'_> {
+    fn new(tau: Vec<f64>, y: &[f64], span: f64) -> Problem<'_> {
+        let m = tau.len();
+        let dt = if m > 1 { span / (m - 1) as f64 } else { 0.0 };
+        let uniform = m > 1
+            && tau
+                .iter()
+                .enumerate()
+                .all(|(i, &t)| (t - i as f64 * dt).abs() <= 1e-9 * dt);
+        Problem {
+            tau,
+            y,
+            span,
+            uniform_dt: uniform.then_some(dt),
+        }
+    }
+
+    /// `e^{sigma tau} (cos, sin)(omega tau)` at every sample.
+    fn basis(&self, sigma: f64, omega: f64, ec: &mut [f64], es: &mut [f64]) {
+        let direct = |t: f64| {
+            let e = (sigma * t).exp();
+            let (s, c) = (omega * t).sin_cos();
+            (e * c, e * s)
+        };
+        match self.uniform_dt {
+            Some(dt) => {
+                let e = (sigma * dt).exp();
+                let (s, c) = (omega * dt).sin_cos();
+                let (step_re, step_im) = (e * c, e * s);
+                let (mut re, mut im) = (1.0, 0.0);
+                for (i, &t) in self.tau.iter().enumerate() {
+                    if i % ANCHOR_EVERY == 0 {
+                        (re, im) = direct(t);
+                    } else {
+                        (re, im) = (re * step_re - im * step_im, re * step_im + im * step_re);
+                    }
+                    ec[i] = re;
+                    es[i] = im;
+                }
+            }
+            None => {
+                for (i, &t) in self.tau.iter().enumerate() {
+                    (ec[i], es[i]) = direct(t);
+                }
+            }
+        }
+    }
+
     /// Solves for the linear coefficients at scaled parameters `u`; `None` when the basis is
     /// degenerate (zero frequency, overflow, rank deficiency). The m x 4 least-squares
     /// problem is solved by a Householder QR of the column-scaled basis (written out for
@@ -154,16 +286,17 @@ impl Problem<'_> {
         if m < 4 {
             return None;
         }
-        let mut basis = [vec![0.0; m], vec![0.0; m], vec![1.0; m], vec![0.0; m]];
-        for (i, &t) in self.tau.iter().enumerate() {
-            let e = (sigma * t).exp();
-            let (s, c) = (omega * t).sin_cos();
-            basis[0][i] = e * c;
-            basis[1][i] = e * s;
-            basis[3][i] = t / self.span;
-        }
+        let mut ec = vec![0.0; m];
+        let mut es = vec![0.0; m];
+        self.basis(sigma, omega, &mut ec, &mut es);
+        let ramp = |t: f64| t / self.span;
+        let mut a = [
+            ec.clone(),
+            es.clone(),
+            vec![1.0; m],
+            self.tau.iter().map(|&t| ramp(t)).collect(),
+        ];
         let mut norms = [0.0; 4];
-        let mut a = basis.clone();
         for (j, nj) in norms.iter_mut().enumerate() {
             let n = a[j].iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 0.0) {
@@ -172,44 +305,8 @@ impl Problem<'_> {
             *nj = n;
             a[j].iter_mut().for_each(|v| *v /= n);
         }
-        let mut b = self.y.to_vec();
-        let mut r = [[0.0; 4]; 4];
-        for k in 0..4 {
-            let norm = a[k][k..].iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(norm.is_finite() && norm > 0.0) {
-                return None;
-            }
-            let alpha = if a[k][k] > 0.0 { -norm } else { norm };
-            let mut v = a[k][k..].to_vec();
-            v[0] -= alpha;
-            let vv: f64 = v.iter().map(|x| x * x).sum();
-            r[k][k] = alpha;
-            if vv > 0.0 {
-                let reflect = |col: &mut [f64]| {
-                    let d: f64 = v.iter().zip(col.iter()).map(|(p, q)| p * q).sum();
-                    let f = 2.0 * d / vv;
-                    col.iter_mut().zip(&v).for_each(|(c, p)| *c -= f * p);
-                };
-                for col in a.iter_mut().skip(k + 1) {
-                    reflect(&mut col[k..]);
-                }
-                reflect(&mut b[k..]);
-            }
-            for j in k + 1..4 {
-                r[k][j] = a[j][k];
-            }
-        }
-        if (0..4).any(|k| r[k][k].abs().is_nan() || r[k][k].abs() < MIN_DIAG_R) {
-            return None;
-        }
-        let mut theta = [0.0; 4];
-        for k in (0..4).rev() {
-            let mut acc = b[k];
-            for j in k + 1..4 {
-                acc -= r[k][j] * theta[j];
-            }
-            theta[k] = acc / r[k][k];
-        }
+        let qr = Householder::factor(a, self.y.to_vec(), MIN_DIAG_R)?;
+        let theta = qr.solution();
         let mut coeffs = [0.0; 4];
         for j in 0..4 {
             coeffs[j] = theta[j] / norms[j];
@@ -217,10 +314,8 @@ impl Problem<'_> {
         let mut residual = Vec::with_capacity(m);
         let mut cost = 0.0;
         for i in 0..m {
-            let f = coeffs[0] * basis[0][i]
-                + coeffs[1] * basis[1][i]
-                + coeffs[2]
-                + coeffs[3] * basis[3][i];
+            let f =
+                coeffs[0] * ec[i] + coeffs[1] * es[i] + coeffs[2] + coeffs[3] * ramp(self.tau[i]);
             let ri = self.y[i] - f;
             cost += ri * ri;
             residual.push(ri);
@@ -229,26 +324,58 @@ impl Problem<'_> {
             coeffs,
             residual,
             cost,
+            ec,
+            es,
+            qr,
+            norms,
         })
     }
 
-    /// Central-difference Jacobian of the projected residual with respect to `u`.
-    fn jacobian(&self, u: [f64; 2]) -> Option<Mat<f64>> {
+    /// The exact Jacobian of the projected residual with respect to `u` (Golub and Pereyra):
+    /// `dr/du_k = -(P dPhi_k c + (Phi^+)' dPhi_k' r)`, `P` the projector onto the complement of
+    /// the basis `Phi`, formed with the Householder factors of the solution (no new basis).
+    fn jacobian(&self, sol: &LinearSolution) -> [Vec<f64>; 2] {
         let m = self.tau.len();
-        let mut jac = Mat::<f64>::zeros(m, 2);
-        for k in 0..2 {
-            let h = 1e-6 * u[k].abs().max(1.0);
-            let mut up = u;
-            let mut um = u;
-            up[k] += h;
-            um[k] -= h;
-            let rp = self.solve(up)?;
-            let rm = self.solve(um)?;
+        let [c0, c1, _, _] = sol.coeffs;
+        let r = &sol.residual;
+        std::array::from_fn(|k| {
+            // w = (dPhi/du_k) c and z = (dPhi/du_k)' r (only the two oscillatory columns move).
+            let mut w = vec![0.0; m];
+            let mut z = [0.0; 4];
             for i in 0..m {
-                jac[(i, k)] = (rp.residual[i] - rm.residual[i]) / (2.0 * h);
+                let g = self.tau[i] / self.span;
+                let (ec, es) = (sol.ec[i], sol.es[i]);
+                if k == 0 {
+                    w[i] = g * (c0 * ec + c1 * es);
+                    z[0] += g * ec * r[i];
+                    z[1] += g * es * r[i];
+                } else {
+                    w[i] = g * (c1 * ec - c0 * es);
+                    z[0] -= g * es * r[i];
+                    z[1] += g * ec * r[i];
+                }
             }
-        }
-        Some(jac)
+            // y = R^{-T} D^{-1} z (forward substitution).
+            let mut y = [0.0; 4];
+            for j in 0..4 {
+                let mut acc = z[j] / sol.norms[j];
+                for i in 0..j {
+                    acc -= sol.qr.r[i][j] * y[i];
+                }
+                y[j] = acc / sol.qr.r[j][j];
+            }
+            // Q_full [y; (Q_full' w)_(4..)] = P w + Q y.
+            let qr = &sol.qr;
+            for j in 0..4 {
+                reflect(&qr.reflectors[j], qr.vv[j], &mut w[j..]);
+            }
+            w[..4].copy_from_slice(&y);
+            for j in (0..4).rev() {
+                reflect(&qr.reflectors[j], qr.vv[j], &mut w[j..]);
+            }
+            w.iter_mut().for_each(|v| *v = -*v);
+            w
+        })
     }
 }
 
@@ -268,8 +395,12 @@ fn detrend(tau: &[f64], y: &[f64], span: f64) -> Vec<f64> {
 fn fft_peak(d: &[f64], dt: f64, span: f64) -> Option<f64> {
     let m = d.len();
     let nfft = (8 * m).next_power_of_two().max(1024);
-    let mut planner = RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(nfft);
+    thread_local! {
+        // A plan depends only on the length: one planner per thread pays the planning once.
+        static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+            std::cell::RefCell::new(RealFftPlanner::new());
+    }
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(nfft));
     let mut input = fft.make_input_vec();
     for (i, (slot, &v)) in input.iter_mut().zip(d).enumerate() {
         let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (m - 1) as f64).cos();
@@ -373,12 +504,8 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     // sample (at least GRID_SAMPLES of them), the refinement below on all of them.
     let k = (m / GRID_SAMPLES).max(1);
     let coarse_y: Vec<f64> = y.iter().step_by(k).copied().collect();
-    let coarse = Problem {
-        tau: tau.iter().step_by(k).copied().collect(),
-        y: &coarse_y,
-        span,
-    };
-    let problem = Problem { tau, y, span };
+    let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
+    let problem = Problem::new(tau, y, span);
     let zetas = [-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
     let mut best: Option<([f64; 2], f64)> = None;
     for &w in &candidates {
@@ -404,35 +531,31 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     let mut iterations = 0;
     for it in 0..200 {
         iterations = it + 1;
-        let Some(jac) = problem.jacobian(u) else {
+        let jac = problem.jacobian(&sol);
+        // J = Q [R; 0] once per iteration; each damping then solves the 4 x 2 problem
+        // [R; sqrt(lambda) D] x ~ [Q' (-r); 0] (More's form of Levenberg-Marquardt, by QR).
+        let dnorm = [0, 1].map(|k| jac[k].iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300));
+        let minus_r: Vec<f64> = sol.residual.iter().map(|v| -v).collect();
+        let Some(jqr) = Householder::factor(jac, minus_r, 0.0) else {
             break;
         };
-        let dnorm = [0, 1].map(|k| {
-            (0..m)
-                .map(|i| jac[(i, k)] * jac[(i, k)])
-                .sum::<f64>()
-                .sqrt()
-                .max(1e-300)
-        });
+        let (rj, qtb) = (jqr.r, &jqr.qtb);
         let mut accepted = None;
         while lambda < 1e16 {
             let sl = lambda.sqrt();
-            let a = Mat::<f64>::from_fn(m + 2, 2, |i, k| {
-                if i < m {
-                    jac[(i, k)]
-                } else if i - m == k {
-                    sl * dnorm[k]
-                } else {
-                    0.0
-                }
-            });
-            let b =
-                Mat::<f64>::from_fn(m + 2, 1, |i, _| if i < m { -sol.residual[i] } else { 0.0 });
-            let step = a.qr().solve_lstsq(&b);
-            let trial = [u[0] + step[(0, 0)], u[1] + step[(1, 0)]];
+            let cols = [
+                vec![rj[0][0], 0.0, sl * dnorm[0], 0.0],
+                vec![rj[0][1], rj[1][1], 0.0, sl * dnorm[1]],
+            ];
+            let Some(damped) = Householder::factor(cols, vec![qtb[0], qtb[1], 0.0, 0.0], 0.0)
+            else {
+                break;
+            };
+            let step = damped.solution();
+            let trial = [u[0] + step[0], u[1] + step[1]];
             match problem.solve(trial) {
                 Some(s) if s.cost < sol.cost => {
-                    accepted = Some((trial, s, [step[(0, 0)], step[(1, 0)]]));
+                    accepted = Some((trial, s, step));
                     lambda = (lambda / 3.0).max(1e-12);
                     break;
                 }
@@ -461,13 +584,12 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     }
     let residual_rms = (sol.cost / m as f64).sqrt();
     let [a, b, c0, c1s] = sol.coeffs;
-    let oscillation_rms = (problem
-        .tau
+    let oscillation_rms = (sol
+        .ec
         .iter()
-        .map(|&t| {
-            let e = (sigma * t).exp();
-            let (s, c) = (omega * t).sin_cos();
-            let v = e * (a * c + b * s);
+        .zip(&sol.es)
+        .map(|(ec, es)| {
+            let v = a * ec + b * es;
             v * v
         })
         .sum::<f64>()
@@ -482,17 +604,16 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     let dof = (m as f64 - 6.0).max(1.0);
     let s2 = sol.cost / dof;
     let (mut var_s, mut var_w, mut cov_sw) = (f64::NAN, f64::NAN, f64::NAN);
-    if let Some(jac) = problem.jacobian(u) {
-        let qr = jac.qr();
-        let r = qr.thin_R();
-        if r[(0, 0)].abs() > 0.0 && r[(1, 1)].abs() > 0.0 {
-            let mut r_inv = Mat::<f64>::zeros(2, 2);
-            faer::linalg::triangular_inverse::invert_upper_triangular(r_inv.as_mut(), r, Par::Seq);
-            let cov = &r_inv * r_inv.transpose();
+    let jac = problem.jacobian(&sol);
+    if let Some(Householder { r, .. }) = Householder::factor(jac, vec![0.0; m], 0.0) {
+        if r[0][0].abs() > 0.0 && r[1][1].abs() > 0.0 {
+            // (J'J)^-1 = R^-1 R^-T with R^-1 of the 2 x 2 triangle.
+            let (i00, i11) = (1.0 / r[0][0], 1.0 / r[1][1]);
+            let i01 = -r[0][1] * i00 * i11;
             let k = s2 / (span * span);
-            var_s = cov[(0, 0)] * k;
-            var_w = cov[(1, 1)] * k;
-            cov_sw = cov[(0, 1)] * k;
+            var_s = (i00 * i00 + i01 * i01) * k;
+            var_w = i11 * i11 * k;
+            cov_sw = i01 * i11 * k;
         }
     }
     let wn2 = sigma * sigma + omega * omega;
@@ -533,4 +654,72 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         amplitude_time_std_s,
         iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(m: usize, dt: f64) -> (Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..m).map(|i| i as f64 * dt).collect();
+        let y = t
+            .iter()
+            .map(|&t| {
+                (-0.03 * t).exp() * (0.4 * (0.16 * t).cos() - 0.7 * (0.16 * t).sin())
+                    + 0.1
+                    + 0.002 * t
+                    + 0.01 * (3.1 * t).sin()
+            })
+            .collect();
+        (t, y)
+    }
+
+    #[test]
+    fn exact_projected_jacobian_equals_central_differences() {
+        let (t, y) = record(300, 0.2);
+        let span = t[t.len() - 1];
+        // the same problem on a uniform grid (recurrence) and on a jittered copy (direct)
+        let jittered: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| v + if i % 2 == 1 { 1e-4 } else { 0.0 })
+            .collect();
+        for tau in [t.clone(), jittered] {
+            let p = Problem::new(tau, &y, span);
+            let u = [-0.02 * span, 0.17 * span];
+            let sol = p.solve(u).unwrap();
+            let jac = p.jacobian(&sol);
+            for k in 0..2 {
+                let h = 1e-6 * u[k].abs();
+                let (mut up, mut um) = (u, u);
+                up[k] += h;
+                um[k] -= h;
+                let (rp, rm) = (p.solve(up).unwrap(), p.solve(um).unwrap());
+                let scale = jac[k].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for i in 0..y.len() {
+                    let fd = (rp.residual[i] - rm.residual[i]) / (2.0 * h);
+                    assert!(
+                        (fd - jac[k][i]).abs() < 1e-6 * scale,
+                        "u_{k}, sample {i}: {fd} vs {}",
+                        jac[k][i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn recurrence_basis_equals_the_direct_one() {
+        let (t, y) = record(1000, 0.05);
+        let span = t[t.len() - 1];
+        let p = Problem::new(t.clone(), &y, span);
+        assert!(p.uniform_dt.is_some());
+        let (mut ec, mut es) = (vec![0.0; t.len()], vec![0.0; t.len()]);
+        p.basis(-0.05, 0.9, &mut ec, &mut es);
+        for (i, &ti) in t.iter().enumerate() {
+            let e = (-0.05 * ti).exp();
+            assert!((ec[i] - e * (0.9 * ti).cos()).abs() < 1e-14);
+            assert!((es[i] - e * (0.9 * ti).sin()).abs() < 1e-14);
+        }
+    }
 }

@@ -3,7 +3,9 @@
 //! instead of O(N L). Both work within segments (manoeuvres): no lag crosses a boundary.
 
 use realfft::num_complex::Complex;
-use realfft::RealFftPlanner;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use std::cell::RefCell;
+use std::sync::Arc;
 
 /// Kernels shorter than this are summed directly (exact and cheaper).
 pub(crate) const DIRECT_MAX_LAG: usize = 48;
@@ -12,10 +14,24 @@ fn fft_len(n: usize) -> usize {
     n.next_power_of_two().max(16)
 }
 
+thread_local! {
+    /// One planner per thread: a plan depends only on the length (and the CPU), so reusing it
+    /// changes no result, and planning (twiddles, radix choice) is paid once per length instead
+    /// of once per call.
+    static PLANNER: RefCell<RealFftPlanner<f64>> = RefCell::new(RealFftPlanner::new());
+}
+
+fn forward_plan(n: usize) -> Arc<dyn RealToComplex<f64>> {
+    PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n))
+}
+
+fn inverse_plan(n: usize) -> Arc<dyn ComplexToReal<f64>> {
+    PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n))
+}
+
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).
 pub(crate) fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
     let mut out = vec![0.0; cap + 1];
-    let mut planner = RealFftPlanner::<f64>::new();
     let mut start = 0;
     for &len in segments {
         let seg = &v[start..start + len];
@@ -28,8 +44,8 @@ pub(crate) fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<
             continue;
         }
         let n = fft_len(len + kmax + 1);
-        let fwd = planner.plan_fft_forward(n);
-        let inv = planner.plan_fft_inverse(n);
+        let fwd = forward_plan(n);
+        let inv = inverse_plan(n);
         let mut buf = vec![0.0; n];
         buf[..len].copy_from_slice(seg);
         let mut spec = fwd.make_output_vec();
@@ -51,59 +67,97 @@ pub(crate) fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<
     out
 }
 
-/// `g[t] = sum_{|k| <= L} acov[|k|] h[t+k]` within each segment (terms outside it dropped),
-/// `L = acov.len() - 1`, written into `g` (length of `h`).
-pub(crate) fn filter_symmetric(h: &[f64], acov: &[f64], segments: &[usize], g: &mut [f64]) {
+/// The quadratic forms `M[a][c] = sum_t sum_s h_a[t] acov[|t - s|] h_c[s]` over `|t - s| <= L`
+/// within each segment (no lag crosses a boundary), `L = acov.len() - 1`, for the columns
+/// `cols` (each of the segments' total length). Returned row-major, `p x p`, symmetric.
+///
+/// Short kernels are summed directly. Long ones go through the frequency domain: with the
+/// kernel laid out circularly on `n >= len + L` points, the circular convolution equals the
+/// truncated lag sum at every sample of the segment, and by Parseval
+/// `M[a][c] = (1/n) sum_f Re(H_a(f) conj(H_c(f))) K(f)` with `K` real (the kernel is
+/// symmetric). That is `p + 1` forward transforms per segment and no inverse one.
+pub(crate) fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Vec<f64> {
+    let p = cols.len();
     let l = acov.len().saturating_sub(1);
-    let mut planner = RealFftPlanner::<f64>::new();
+    let mut mid = vec![0.0; p * p];
+    let longest = segments.iter().copied().max().unwrap_or(0);
+    let mut g = vec![0.0; longest];
     let mut start = 0;
     for &len in segments {
-        let hseg = &h[start..start + len];
-        let gseg = &mut g[start..start + len];
+        let range = start..start + len;
         start += len;
         let lk = l.min(len.saturating_sub(1));
         if lk < DIRECT_MAX_LAG {
-            let r0 = acov[0];
-            gseg.iter_mut().zip(hseg).for_each(|(gi, hi)| *gi = r0 * hi);
-            for (k, &rk) in acov.iter().enumerate().take(lk + 1).skip(1) {
-                gseg[k..]
-                    .iter_mut()
-                    .zip(&hseg[..len - k])
-                    .for_each(|(gi, hi)| *gi += rk * hi);
-                gseg[..len - k]
-                    .iter_mut()
-                    .zip(&hseg[k..])
-                    .for_each(|(gi, hi)| *gi += rk * hi);
+            let g = &mut g[..len];
+            for c in 0..p {
+                let h = &cols[c][range.clone()];
+                let r0 = acov[0];
+                g.iter_mut().zip(h).for_each(|(gi, hi)| *gi = r0 * hi);
+                for (k, &rk) in acov.iter().enumerate().take(lk + 1).skip(1) {
+                    g[k..]
+                        .iter_mut()
+                        .zip(&h[..len - k])
+                        .for_each(|(gi, hi)| *gi += rk * hi);
+                    g[..len - k]
+                        .iter_mut()
+                        .zip(&h[k..])
+                        .for_each(|(gi, hi)| *gi += rk * hi);
+                }
+                for a in 0..p {
+                    mid[a * p + c] += crate::solve::dot(&cols[a][range.clone()], g);
+                }
             }
             continue;
         }
-        // Linear convolution of h with the kernel c[j] = acov[|j - lk|], j = 0..2lk.
-        let n = fft_len(len + 2 * lk + 1);
-        let fwd = planner.plan_fft_forward(n);
-        let inv = planner.plan_fft_inverse(n);
-        let mut kern = vec![0.0; n];
-        for j in 0..=2 * lk {
-            kern[j] = acov[j.abs_diff(lk)];
-        }
-        let mut ks = fwd.make_output_vec();
+        let n = fft_len(len + lk);
+        let fwd = forward_plan(n);
         let mut buf = vec![0.0; n];
-        buf[..len].copy_from_slice(hseg);
-        let mut hs = fwd.make_output_vec();
-        if fwd.process(&mut kern, &mut ks).is_err() || fwd.process(&mut buf, &mut hs).is_err() {
+        buf[0] = acov[0];
+        for k in 1..=lk {
+            buf[k] = acov[k];
+            buf[n - k] = acov[k];
+        }
+        let mut kern = fwd.make_output_vec();
+        let mut scratch = fwd.make_scratch_vec();
+        if fwd
+            .process_with_scratch(&mut buf, &mut kern, &mut scratch)
+            .is_err()
+        {
             continue;
         }
-        for (a, b) in hs.iter_mut().zip(&ks) {
-            *a *= *b;
+        let bins = kern.len();
+        let mut spectra = vec![Complex::new(0.0, 0.0); p * bins];
+        let mut failed = false;
+        for (c, spec) in spectra.chunks_exact_mut(bins).enumerate() {
+            buf[..len].copy_from_slice(&cols[c][range.clone()]);
+            buf[len..].iter_mut().for_each(|v| *v = 0.0);
+            failed |= fwd
+                .process_with_scratch(&mut buf, spec, &mut scratch)
+                .is_err();
         }
-        let mut y = inv.make_output_vec();
-        if inv.process(&mut hs, &mut y).is_err() {
+        if failed {
             continue;
         }
+        // Bins 0 and n/2 appear once in the full spectrum, the others twice (conjugate pairs).
+        let weight = |f: usize| if f == 0 || 2 * f == n { 1.0 } else { 2.0 };
         let scale = 1.0 / n as f64;
-        for (t, gi) in gseg.iter_mut().enumerate() {
-            *gi = y[t + lk] * scale;
+        for a in 0..p {
+            let ha = &spectra[a * bins..(a + 1) * bins];
+            for c in a..p {
+                let hc = &spectra[c * bins..(c + 1) * bins];
+                let mut acc = 0.0;
+                for f in 0..bins {
+                    let cross = ha[f].re * hc[f].re + ha[f].im * hc[f].im;
+                    acc += weight(f) * cross * kern[f].re;
+                }
+                mid[a * p + c] += acc * scale;
+                if c != a {
+                    mid[c * p + a] += acc * scale;
+                }
+            }
         }
     }
+    mid
 }
 
 #[cfg(test)]
@@ -147,36 +201,43 @@ mod tests {
         }
     }
 
-    #[test]
-    fn fft_filter_equals_the_direct_sum() {
-        let h = series(2500, 2);
-        let acov: Vec<f64> = (0..300).map(|k| (-(k as f64) / 40.0).exp()).collect();
-        let segs = [1000, 1500];
-        let mut g = vec![0.0; h.len()];
-        filter_symmetric(&h, &acov, &segs, &mut g);
+    /// The quadratic forms by brute force: every pair of samples of a segment.
+    fn brute_forms(cols: &[Vec<f64>], acov: &[f64], segs: &[usize]) -> Vec<f64> {
+        let p = cols.len();
+        let l = acov.len() - 1;
+        let mut m = vec![0.0; p * p];
         let mut s = 0;
-        for &len in &segs {
-            for t in [0, 1, 150, len / 2, len - 1] {
-                let mut d = 0.0;
-                for (k, &r) in acov.iter().enumerate() {
-                    if k == 0 {
-                        d += r * h[s + t];
-                        continue;
+        for &len in segs {
+            for a in 0..p {
+                for c in 0..p {
+                    let mut acc = 0.0;
+                    for t in 0..len {
+                        for u in t.saturating_sub(l)..(t + l + 1).min(len) {
+                            acc += cols[a][s + t] * acov[t.abs_diff(u)] * cols[c][s + u];
+                        }
                     }
-                    if t >= k {
-                        d += r * h[s + t - k];
-                    }
-                    if t + k < len {
-                        d += r * h[s + t + k];
-                    }
+                    m[a * p + c] += acc;
                 }
-                assert!(
-                    (g[s + t] - d).abs() < 1e-10 * (1.0 + d.abs()),
-                    "t {t}: {} vs {d}",
-                    g[s + t]
-                );
             }
             s += len;
+        }
+        m
+    }
+
+    #[test]
+    fn quadratic_forms_equal_the_brute_force_sums_long_and_short_kernels() {
+        let cols: Vec<Vec<f64>> = (0..3).map(|j| series(900, 10 + j)).collect();
+        let segs = [350, 550];
+        for lags in [5, 47, 48, 120, 349, 600] {
+            let acov: Vec<f64> = (0..lags).map(|k| (-(k as f64) / 40.0).exp()).collect();
+            let fast = quadratic_forms(&cols, &acov, &segs);
+            let slow = brute_forms(&cols, &acov, &segs);
+            for (i, (f, b)) in fast.iter().zip(&slow).enumerate() {
+                assert!(
+                    (f - b).abs() < 1e-9 * (1.0 + b.abs()),
+                    "{lags} lags, entry {i}: {f} vs {b}"
+                );
+            }
         }
     }
 }

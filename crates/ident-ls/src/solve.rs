@@ -468,28 +468,13 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
-/// `sum_i sum_j h_i R(i-j) h_j'` within segments, as `H' G` with `G = H` filtered by `R`
+/// `sum_i sum_j h_i R(i-j) h_j'` within segments (see [`crate::lagsum::quadratic_forms`])
 /// (`cols` are the columns of `H`).
 pub(crate) fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Mat<f64> {
     let p = cols.len();
-    let n: usize = segments.iter().sum();
-    let mut mid = Mat::<f64>::zeros(p, p);
-    let mut g = vec![0.0; n];
-    for c in 0..p {
-        crate::lagsum::filter_symmetric(&cols[c], acov, segments, &mut g);
-        for a in 0..p {
-            mid[(a, c)] = dot(&cols[a], &g);
-        }
-    }
-    // Symmetrise (rounding).
-    for a in 0..p {
-        for c in a + 1..p {
-            let m = 0.5 * (mid[(a, c)] + mid[(c, a)]);
-            mid[(a, c)] = m;
-            mid[(c, a)] = m;
-        }
-    }
-    mid
+    let forms = crate::lagsum::quadratic_forms(cols, acov, segments);
+    // Symmetrise (rounding of the direct sums).
+    Mat::<f64>::from_fn(p, p, |a, c| 0.5 * (forms[a * p + c] + forms[c * p + a]))
 }
 
 /// Column `j` of `h` as a vector (a slice copy when the column is contiguous).
