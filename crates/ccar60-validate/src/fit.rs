@@ -29,6 +29,9 @@ pub const MIN_SAMPLES: usize = 20;
 pub const MIN_CYCLES: f64 = 1.0;
 /// The oscillatory part must exceed the fit residual RMS by this factor.
 pub const MIN_SIGNAL_TO_RESIDUAL: f64 = 3.0;
+/// `omega T` (a tenth of the fewest cycles accepted) below which the iteration stops: a
+/// response that does not oscillate drives `omega` towards zero and would use every iteration.
+const DRIFT_OMEGA_T: f64 = 0.1 * 2.0 * std::f64::consts::PI * MIN_CYCLES;
 /// Largest `|sigma| T` accepted (keeps `e^{sigma tau}` representable and the basis well scaled).
 const MAX_SIGMA_T: f64 = 60.0;
 /// Smallest `|R_ii|` of the column-normalised basis before it is called rank deficient.
@@ -570,6 +573,11 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
             && step[1].abs() < 1e-12 * (1.0 + u[1].abs());
         u = trial;
         sol = s;
+        if u[1] < DRIFT_OMEGA_T {
+            // The fit has left the oscillations: below a tenth of a cycle per record a sinusoid
+            // is a polynomial, and the cycle check below rejects it wherever it would end.
+            break;
+        }
         if small_step || gain <= 1e-15 * sol.cost.max(f64::MIN_POSITIVE) {
             break;
         }

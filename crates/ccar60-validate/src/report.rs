@@ -14,12 +14,14 @@ pub struct Check {
     /// Reference value, in `value_unit` (for the largest-difference checks: the reference at
     /// the instant of the largest difference).
     pub reference: f64,
-    /// Model value, in `value_unit` (at the same instant for the largest-difference checks).
-    pub model: f64,
+    /// Model value, in `value_unit` (at the same instant for the largest-difference checks);
+    /// `None` when the model has no such quantity (a phugoid response that does not
+    /// oscillate has no period): the row then fails.
+    pub model: Option<f64>,
     /// The error compared with the tolerance, in `unit`: percent of the reference for the
     /// period and the amplitude time, absolute difference otherwise (largest over the window
-    /// for the short-period checks).
-    pub error: f64,
+    /// for the short-period checks); `None` with `model`.
+    pub error: Option<f64>,
     /// Unit of `error` and `tolerance` (`"%"`, `""`, `"deg"`, `"deg/s"`, `"g"`).
     pub unit: String,
     /// Unit of `reference` and `model` (`"s"`, `""`, `"deg"`, `"deg/s"`, `"g"`).
@@ -92,8 +94,9 @@ pub struct PhugoidCrossCheck {
     pub fit_start_s: f64,
     /// Damped-sinusoid fit of the reference airspeed deviation.
     pub reference_fit: SinusoidFit,
-    /// Damped-sinusoid fit of the model airspeed deviation.
-    pub model_fit: SinusoidFit,
+    /// Damped-sinusoid fit of the model airspeed deviation; `None` when the model's free
+    /// response does not oscillate (its phugoid checks then fail, and a note says why).
+    pub model_fit: Option<SinusoidFit>,
     /// Phugoid of the linearisation of the reference (virtual flight test only).
     pub reference_eigen: Option<ModeSummary>,
     /// Phugoid from the eigenvalues of the model's `A`.
@@ -139,6 +142,11 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// A value the model may not have (the period of a response that does not oscillate).
+fn opt_with_unit(v: Option<f64>, unit: &str) -> String {
+    v.map_or_else(|| "none".into(), |v| with_unit(v, unit))
+}
+
 fn with_unit(v: f64, unit: &str) -> String {
     if unit.is_empty() {
         fmt_num(v)
@@ -179,7 +187,7 @@ impl Validation {
                         } else {
                             format!("+-{} {}", c.tolerance, c.unit)
                         },
-                        with_unit(c.error, &c.unit),
+                        opt_with_unit(c.error, &c.unit),
                         if c.passed {
                             "pass".into()
                         } else {
@@ -187,7 +195,7 @@ impl Validation {
                         },
                         decided,
                         with_unit(c.reference, &c.value_unit),
-                        with_unit(c.model, &c.value_unit),
+                        opt_with_unit(c.model, &c.value_unit),
                     ],
                 }
             })
@@ -218,7 +226,10 @@ impl Validation {
                 )
             };
             out.push(f("reference", &p.reference_fit));
-            out.push(f("model", &p.model_fit));
+            match &p.model_fit {
+                Some(m) => out.push(f("model", m)),
+                None => out.push("model phugoid fit: the free response does not oscillate".into()),
+            }
             let e = |name: &str, m: &Option<ModeSummary>| {
                 m.map(|m| {
                     format!(

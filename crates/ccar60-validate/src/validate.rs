@@ -399,20 +399,75 @@ fn pct(reference: f64, model: f64) -> f64 {
     100.0 * (model - reference).abs() / reference.abs()
 }
 
-/// The phugoid rows from two fits.
+/// The model's phugoid fit, or `None` with a note when its free response does not oscillate
+/// (a failed phugoid test of the model, not an error of the validation).
+fn model_phugoid_fit(
+    fit: Result<SinusoidFit, ValidationError>,
+    name: &str,
+    notes: &mut Vec<String>,
+) -> Result<Option<SinusoidFit>, ValidationError> {
+    match fit {
+        Ok(f) => Ok(Some(f)),
+        Err(ValidationError::NoOscillation { reason, .. }) => {
+            notes.push(format!(
+                "{name} does not oscillate ({reason}): the model fails the phugoid checks"
+            ));
+            Ok(None)
+        }
+        Err(e) => Err(renamed(e, name)),
+    }
+}
+
+/// The phugoid rows from two fits; with no model fit (no oscillation) every row fails, with
+/// no model value and no error.
 fn phugoid_checks(
     r: &SinusoidFit,
-    m: &SinusoidFit,
+    m: Option<&SinusoidFit>,
     tol: &ToleranceSet,
     notes: &mut Vec<String>,
 ) -> Vec<Check> {
+    let Some(m) = m else {
+        let t = &tol.phugoid;
+        let rows = [
+            ("period", r.period_s, "%", "s", t.period_pct),
+            (
+                r.amplitude_change.quantity(),
+                r.amplitude_time_s,
+                "%",
+                "s",
+                t.time_to_half_or_double_pct,
+            ),
+            (
+                "damping ratio",
+                r.damping_ratio,
+                "",
+                "",
+                t.damping_ratio_abs,
+            ),
+        ];
+        return rows
+            .iter()
+            .map(|&(quantity, reference, unit, vu, tl)| Check {
+                subject: "phugoid".into(),
+                quantity: quantity.into(),
+                reference,
+                model: None,
+                error: None,
+                unit: unit.into(),
+                value_unit: vu.into(),
+                tolerance: tl,
+                passed: false,
+                decided_by: None,
+            })
+            .collect();
+    };
     let t = &tol.phugoid;
     let row = |quantity: &str, reference, model, error: f64, unit: &str, vu: &str, tl: f64| Check {
         subject: "phugoid".into(),
         quantity: quantity.into(),
         reference,
-        model,
-        error,
+        model: Some(model),
+        error: Some(error),
         unit: unit.into(),
         value_unit: vu.into(),
         tolerance: tl,
@@ -459,8 +514,9 @@ fn phugoid_checks(
 
 /// Marks the less restrictive of two alternative rows as deciding; returns the pair's result.
 fn decide(checks: &mut [Check], i: usize, j: usize) -> bool {
-    let ri = checks[i].error / checks[i].tolerance;
-    let rj = checks[j].error / checks[j].tolerance;
+    // A row without an error (the model lacks the quantity) never decides a pair.
+    let ratio = |c: &Check| c.error.map_or(f64::INFINITY, |e| e / c.tolerance);
+    let (ri, rj) = (ratio(&checks[i]), ratio(&checks[j]));
     let w = if rj < ri { j } else { i };
     let q = checks[w].quantity.clone();
     checks[i].decided_by = Some(q.clone());
@@ -543,8 +599,8 @@ fn short_period_checks(
                 subject: "short period".into(),
                 quantity: c.quantity.into(),
                 reference,
-                model,
-                error,
+                model: Some(model),
+                error: Some(error),
                 unit: c.unit.into(),
                 value_unit: c.unit.into(),
                 tolerance: c.tolerance,
@@ -651,8 +707,11 @@ pub fn compare(
         _ => phugoid_fit(&reference.phugoid, fit_start)
             .map_err(|e| renamed(e, "reference phugoid airspeed"))?,
     };
-    let mf =
-        phugoid_fit(&model.phugoid, fit_start).map_err(|e| renamed(e, "model phugoid airspeed"))?;
+    let mf = model_phugoid_fit(
+        phugoid_fit(&model.phugoid, fit_start),
+        "the model phugoid airspeed",
+        &mut notes,
+    )?;
     let t = &reference.phugoid.t_s;
     let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
     if rf.cycles < 3.0 {
@@ -661,7 +720,7 @@ pub fn compare(
             rf.cycles
         ));
     }
-    let mut checks = phugoid_checks(&rf, &mf, tol, &mut notes);
+    let mut checks = phugoid_checks(&rf, mf.as_ref(), tol, &mut notes);
     let phugoid_pass = checks[0].passed & decide(&mut checks, 1, 2);
 
     // Short period.
@@ -1055,9 +1114,12 @@ pub fn validate_against_record(
         let fits = fit_decimated(&t[k0..], &reference.airspeed_mps[k0..])
             .map_err(|e| renamed(e, "the recorded airspeed"))
             .and_then(|rf| {
-                fit_decimated(&t[k0..], &response.airspeed_mps[k0..])
-                    .map_err(|e| renamed(e, "the model airspeed"))
-                    .map(|mf| (rf, mf))
+                model_phugoid_fit(
+                    fit_decimated(&t[k0..], &response.airspeed_mps[k0..]),
+                    "the model airspeed",
+                    &mut notes,
+                )
+                .map(|mf| (rf, mf))
             });
         match fits {
             Ok((rf, mf)) => {
@@ -1067,7 +1129,7 @@ pub fn validate_against_record(
                         rf.cycles
                     ));
                 }
-                let mut c = phugoid_checks(&rf, &mf, tol, &mut notes);
+                let mut c = phugoid_checks(&rf, mf.as_ref(), tol, &mut notes);
                 phugoid_pass = c[0].passed & decide(&mut c, 1, 2);
                 checks.extend(c);
                 phugoid = Some(PhugoidCrossCheck {

@@ -48,8 +48,8 @@ fn identical_responses_give_exactly_zero_error() {
     assert!(v.passed);
     assert_eq!(v.checks.len(), 6);
     for c in &v.checks {
-        assert_eq!(c.error, 0.0, "{c:?}");
-        assert_eq!(c.reference, c.model);
+        assert_eq!(c.error, Some(0.0), "{c:?}");
+        assert_eq!(Some(c.reference), c.model);
         assert!(c.passed);
     }
 }
@@ -63,14 +63,15 @@ fn linearisation_passes_against_the_nonlinear_airframe() {
     // Nonlinearity only: every row inside the band with a margin (the 14 deg doublet puts
     // the normal acceleration at about 60 % of its band).
     for c in &v.checks {
-        assert!(c.error < 0.75 * c.tolerance, "{c:?}");
+        assert!(c.error.unwrap() < 0.75 * c.tolerance, "{c:?}");
     }
     // The model's fit agrees with the model's own eigenvalues (the cross-check), to the
     // accuracy of a fit of a 4-state response with a single mode.
     let p = v.phugoid.as_ref().unwrap();
     let eig = p.model_eigen.unwrap();
-    assert!((p.model_fit.period_s / eig.period_s.unwrap() - 1.0).abs() < 2e-3);
-    assert!((p.model_fit.damping_ratio - eig.damping_ratio).abs() < 1e-3);
+    let fit = p.model_fit.as_ref().unwrap();
+    assert!((fit.period_s / eig.period_s.unwrap() - 1.0).abs() < 2e-3);
+    assert!((fit.damping_ratio - eig.damping_ratio).abs() < 1e-3);
     // Same grid and content as the brief's Table 2.
     let quantities: Vec<&str> = v.checks.iter().map(|c| c.quantity.as_str()).collect();
     assert_eq!(
@@ -135,7 +136,7 @@ fn doubled_m_alpha_fails_the_short_period() {
     assert!(!group_passed(&v, "short period"), "{}", v.render_text());
     // Pitch angle far off; pitch rate inside its wide band (so the pitch pair passes by the
     // less restrictive tolerance); normal acceleration fails.
-    assert!(check(&v, "pitch angle").error > 2.0 * check(&v, "pitch angle").tolerance);
+    assert!(check(&v, "pitch angle").error.unwrap() > 2.0 * check(&v, "pitch angle").tolerance);
     assert!(!check(&v, "normal acceleration").passed);
 }
 
@@ -180,14 +181,45 @@ fn phugoid_damping_changed_by_five_hundredths_fails_the_phugoid() {
         let d = check(&v, "damping ratio");
         assert!(!d.passed);
         // The measured change is the eigenvalue change (within the reference's own 0.002).
-        assert!((d.error - 0.05).abs() < 0.005, "{d:?}");
+        assert!((d.error.unwrap() - 0.05).abs() < 0.005, "{d:?}");
         if dz < 0.0 {
             // Unstable model phugoid against a stable reference.
             let p = v.phugoid.as_ref().unwrap();
-            assert!(p.model_fit.sigma_per_s > 0.0);
-            assert!(check(&v, "time to half amplitude").error > 100.0);
+            assert!(p.model_fit.unwrap().sigma_per_s > 0.0);
+            assert!(check(&v, "time to half amplitude").error.unwrap() > 100.0);
         }
     }
+}
+
+#[test]
+fn a_model_whose_phugoid_does_not_oscillate_fails_the_phugoid_checks() {
+    // A speed damping X_V of -1 /s makes the phugoid pair real (two aperiodic roots): the
+    // model's free airspeed response has no cycle to fit. That is a failed test of the model,
+    // reported row by row, not an error of the validation.
+    let (t, l) = airliner();
+    let mut m = l.clone();
+    m.a[0][0] = -1.0;
+    assert!(modes(&m.a).unwrap().phugoid.period_s().is_none());
+    let tol = ToleranceSet::ccar60();
+    let v = validate_against_airframe(&m, &t, &tol, &plan()).unwrap();
+    assert!(!v.passed);
+    assert!(!group_passed(&v, "phugoid"));
+    let rows: Vec<_> = v.checks.iter().filter(|c| c.subject == "phugoid").collect();
+    assert_eq!(rows.len(), 3);
+    for c in rows {
+        assert!(!c.passed && c.model.is_none() && c.error.is_none(), "{c:?}");
+        assert!(c.reference.is_finite());
+    }
+    assert!(v.phugoid.as_ref().unwrap().model_fit.is_none());
+    assert!(
+        v.notes.iter().any(|n| n.contains("does not oscillate")),
+        "{:?}",
+        v.notes
+    );
+    // The report names the missing values and stays valid JSON.
+    assert!(v.render_text().contains("none"));
+    let json = serde_json::to_value(&v).unwrap();
+    assert!(json["checks"][0]["model"].is_null());
 }
 
 #[test]
@@ -336,7 +368,7 @@ fn record_validation_of_itself_is_exact() {
     let v = validate_against_record(&l, &rec, &ToleranceSet::ccar60()).unwrap();
     assert!(v.passed);
     for c in v.checks.iter().filter(|c| c.subject == "short period") {
-        assert!(c.error < 1e-9, "{c:?}");
+        assert!(c.error.unwrap() < 1e-9, "{c:?}");
     }
     for c in &v.channels {
         assert!(c.theil_u < 1e-9 && c.max_exceedance == 0.0, "{c:?}");
@@ -365,7 +397,9 @@ fn short_record_skips_the_phugoid_with_a_note() {
     }
     serde_json::to_string(&v).unwrap();
     for c in &v.checks {
-        assert!(c.error.is_finite() && c.reference.is_finite() && c.model.is_finite());
+        assert!(
+            c.error.unwrap().is_finite() && c.reference.is_finite() && c.model.unwrap().is_finite()
+        );
     }
 }
 

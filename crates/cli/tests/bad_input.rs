@@ -781,7 +781,18 @@ fn huge_csv_value_is_an_error() {
 /// Fails on a `null` (serde_json's NaN or infinity) anywhere but in the documented optional
 /// keys, and on a non-finite number.
 fn assert_numbers_finite(v: &serde_json::Value, path: &str) {
-    const OPTIONAL: [&str; 2] = ["reference", "relative_error_pct"];
+    // The documented optional keys: a parameter without a reference value, a check without an
+    // alternative, and what a model whose phugoid does not oscillate lacks (its fit, and the
+    // model value and error of its phugoid rows, and the period of a real eigenvalue pair).
+    const OPTIONAL: [&str; 7] = [
+        "reference",
+        "relative_error_pct",
+        "decided_by",
+        "model_fit",
+        "model",
+        "error",
+        "period_s",
+    ];
     match v {
         serde_json::Value::Null => {
             let key = path.rsplit('.').next().unwrap_or("");

@@ -34,7 +34,7 @@ fn in_band_case_identifies_within_ten_percent_and_validates() {
         v.checks
             .iter()
             .filter(|c| c.subject == "short period")
-            .map(|c| c.error.abs() / c.tolerance)
+            .map(|c| c.error.unwrap().abs() / c.tolerance)
             .fold(0.0, f64::max)
     };
     assert!(worst(v12) > 2.0 * worst(o.validation.as_ref().unwrap()));
