@@ -7,8 +7,12 @@ use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use std::cell::RefCell;
 use std::sync::Arc;
 
-/// Kernels shorter than this are summed directly (exact and cheaper).
+/// Lag sums of one series shorter than this are summed directly (exact and cheaper).
 pub(crate) const DIRECT_MAX_LAG: usize = 48;
+/// The quadratic forms of [`quadratic_forms`] are summed directly below this many lags: each
+/// lag costs two passes over every column there, against a fixed number of transforms by FFT
+/// (measured crossover on a 5000-sample, 5-column problem: about 12 lags).
+const FORMS_DIRECT_MAX_LAG: usize = 12;
 
 fn fft_len(n: usize) -> usize {
     n.next_power_of_two().max(16)
@@ -87,7 +91,7 @@ pub(crate) fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize
         let range = start..start + len;
         start += len;
         let lk = l.min(len.saturating_sub(1));
-        if lk < DIRECT_MAX_LAG {
+        if lk < FORMS_DIRECT_MAX_LAG {
             let g = &mut g[..len];
             for c in 0..p {
                 let h = &cols[c][range.clone()];
@@ -228,7 +232,7 @@ mod tests {
     fn quadratic_forms_equal_the_brute_force_sums_long_and_short_kernels() {
         let cols: Vec<Vec<f64>> = (0..3).map(|j| series(900, 10 + j)).collect();
         let segs = [350, 550];
-        for lags in [5, 47, 48, 120, 349, 600] {
+        for lags in [5, 12, 13, 47, 48, 120, 349, 600] {
             let acov: Vec<f64> = (0..lags).map(|k| (-(k as f64) / 40.0).exp()).collect();
             let fast = quadratic_forms(&cols, &acov, &segs);
             let slow = brute_forms(&cols, &acov, &segs);
