@@ -231,8 +231,14 @@ impl<const N: usize> Householder<N> {
 impl Problem<'_> {
     fn new(tau: Vec<f64>, y: &[f64], span: f64) -> Problem<'_> {
         let m = tau.len();
-        let dt = if m > 1 { span / (m - 1) as f64 } else { 0.0 };
+        // the spacing of these samples (a decimated grid ends before `span`)
+        let dt = if m > 1 {
+            tau[m - 1] / (m - 1) as f64
+        } else {
+            0.0
+        };
         let uniform = m > 1
+            && dt > 0.0
             && tau
                 .iter()
                 .enumerate()
@@ -722,6 +728,10 @@ mod tests {
         let span = t[t.len() - 1];
         let p = Problem::new(t.clone(), &y, span);
         assert!(p.uniform_dt.is_some());
+        // the start grid's every-k-th samples end before the span, and are uniform too
+        let coarse: Vec<f64> = t.iter().step_by(3).copied().collect();
+        let cy: Vec<f64> = y.iter().step_by(3).copied().collect();
+        assert!(Problem::new(coarse, &cy, span).uniform_dt.is_some());
         let (mut ec, mut es) = (vec![0.0; t.len()], vec![0.0; t.len()]);
         p.basis(-0.05, 0.9, &mut ec, &mut es);
         for (i, &ti) in t.iter().enumerate() {

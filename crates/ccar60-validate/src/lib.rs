@@ -47,7 +47,8 @@ pub use fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
 pub use report::{ChannelStats, Check, ModeSummary, PhugoidCrossCheck, Trace, Validation};
 pub use tolerance::{PhugoidTolerances, RecordBands, ShortPeriodTolerances, ToleranceSet};
 pub use validate::{
-    compare, simulate_airframe_tests, simulate_model_tests, validate_against_airframe,
-    validate_against_record, validate_against_responses, ElevatorInput, Response, TestPlan,
-    TestResponses, MAX_FIT_SAMPLES,
+    compare, compare_with, simulate_airframe_tests, simulate_model_tests,
+    validate_against_airframe, validate_against_record, validate_against_responses,
+    validate_against_responses_with, ElevatorInput, Response, TestPlan, TestResponses, Traces,
+    MAX_FIT_SAMPLES,
 };

@@ -682,6 +682,29 @@ pub fn compare(
     tol: &ToleranceSet,
     plan: &TestPlan,
 ) -> Result<Validation, ValidationError> {
+    compare_with(reference, model, tol, plan, Traces::Keep)
+}
+
+/// Whether a validation keeps its reference/model overlays ([`Validation::traces`]): they are
+/// what the plots draw, and copies of every sample of both tests, so a campaign that writes
+/// no plots skips them. The checks do not depend on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Traces {
+    /// Build the overlays.
+    #[default]
+    Keep,
+    /// Leave [`Validation::traces`] empty.
+    Skip,
+}
+
+/// [`compare`], with or without the overlays.
+pub fn compare_with(
+    reference: &TestResponses,
+    model: &TestResponses,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+    traces: Traces,
+) -> Result<Validation, ValidationError> {
     tol.validate()?;
     plan.validate()?;
     for (r, name) in [
@@ -747,6 +770,33 @@ pub fn compare(
     checks.extend(sp_checks);
 
     // Overlays.
+    let traces = match traces {
+        Traces::Skip => Vec::new(),
+        Traces::Keep => response_overlays(reference, model, tol),
+    };
+    Ok(Validation {
+        tolerances: tol.name.clone(),
+        passed: phugoid_pass && sp_pass,
+        checks,
+        traces,
+        channels: Vec::new(),
+        notes,
+        phugoid: Some(PhugoidCrossCheck {
+            fit_start_s: t[k0],
+            reference_fit: rf,
+            model_fit: mf,
+            reference_eigen: None,
+            model_eigen: None,
+        }),
+    })
+}
+
+/// The reference/model overlays of a virtual flight test (Fig. 10 style).
+fn response_overlays(
+    reference: &TestResponses,
+    model: &TestResponses,
+    tol: &ToleranceSet,
+) -> Vec<Trace> {
     let (rp, mp) = (&reference.phugoid, &model.phugoid);
     let (rs, ms) = (&reference.short_period, &model.short_period);
     let deg = 1f64.to_degrees();
@@ -818,21 +868,7 @@ pub fn compare(
         0.0,
     ));
 
-    Ok(Validation {
-        tolerances: tol.name.clone(),
-        passed: phugoid_pass && sp_pass,
-        checks,
-        traces,
-        channels: Vec::new(),
-        notes,
-        phugoid: Some(PhugoidCrossCheck {
-            fit_start_s: t[k0],
-            reference_fit: rf,
-            model_fit: mf,
-            reference_eigen: None,
-            model_eigen: None,
-        }),
-    })
+    traces
 }
 
 /// Virtual flight test: reference = the nonlinear airframe (`trim.airframe`, open loop: the
@@ -865,11 +901,23 @@ pub fn validate_against_responses(
     tol: &ToleranceSet,
     plan: &TestPlan,
 ) -> Result<Validation, ValidationError> {
+    validate_against_responses_with(model, reference, reference_linear, tol, plan, Traces::Keep)
+}
+
+/// [`validate_against_responses`], with or without the overlays.
+pub fn validate_against_responses_with(
+    model: &LinearModel,
+    reference: &TestResponses,
+    reference_linear: Option<&LinearModel>,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+    traces: Traces,
+) -> Result<Validation, ValidationError> {
     tol.validate()?;
     plan.validate()?;
     check_model(model)?;
     let response = simulate_model_tests(model, plan)?;
-    let mut v = compare(reference, &response, tol, plan)?;
+    let mut v = compare_with(reference, &response, tol, plan, traces)?;
     let reference_eigen = reference_linear
         .and_then(|l| modes(&l.a).ok())
         .map(|m| summary(&m.phugoid));

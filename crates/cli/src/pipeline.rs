@@ -4,7 +4,8 @@
 use crate::campaign::{CasePlan, Plan};
 use aero_model::{linearise, trim, Derivatives, FlightRecord, LinearModel, NoiseModel, Trim};
 use ccar60_validate::{
-    simulate_airframe_tests, validate_against_responses, TestPlan, TestResponses, Validation,
+    simulate_airframe_tests, validate_against_responses_with, TestPlan, TestResponses, Traces,
+    Validation,
 };
 use fcs_law::{simulate_closed_loop, ClosedLoopRun};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
@@ -26,8 +27,17 @@ pub struct Reference {
     pub airframe_tests: Option<TestResponses>,
 }
 
-/// Trims and linearises the campaign's airplane.
+/// Trims and linearises the campaign's airplane, and (when the campaign validates) simulates
+/// the airframe's validation tests.
 pub fn reference(plan: &Plan) -> anyhow::Result<Reference> {
+    let mut r = reference_without_tests(plan)?;
+    r.airframe_tests = airframe_tests(plan, &r)?;
+    Ok(r)
+}
+
+/// [`reference`] without the airframe's validation responses (`airframe_tests` is `None`):
+/// the part every case needs before its flight test.
+pub fn reference_without_tests(plan: &Plan) -> anyhow::Result<Reference> {
     let t = trim(&plan.aircraft, plan.trim)
         .map_err(|e| crate::error::input_error(format!("{}: [trim]: {e}", plan.path.display())))?;
     let linear = linearise(&t)?;
@@ -36,16 +46,23 @@ pub fn reference(plan: &Plan) -> anyhow::Result<Reference> {
         dt_s: plan.dt_s(),
         ..TestPlan::default()
     };
-    let airframe_tests = match &plan.validation {
-        Some(_) => Some(simulate_airframe_tests(&t, &test_plan)?.with_phugoid_fit(&test_plan)?),
-        None => None,
-    };
     Ok(Reference {
         trim: t,
         linear,
         derivatives,
         test_plan,
-        airframe_tests,
+        airframe_tests: None,
+    })
+}
+
+/// The airframe's responses to the validation tests, with their phugoid fit (`None` when the
+/// campaign does not validate): what every case's validation compares with.
+pub fn airframe_tests(plan: &Plan, r: &Reference) -> anyhow::Result<Option<TestResponses>> {
+    Ok(match &plan.validation {
+        Some(_) => {
+            Some(simulate_airframe_tests(&r.trim, &r.test_plan)?.with_phugoid_fit(&r.test_plan)?)
+        }
+        None => None,
     })
 }
 
@@ -167,7 +184,8 @@ pub fn reference_condition(plan: &Plan, r: &Reference) -> ReferenceCondition {
     }
 }
 
-/// Runs one case with one noise seed.
+/// Runs one case with one noise seed: [`fly_and_identify`], then (with `validate`)
+/// [`validate_case`] against `r.airframe_tests`.
 pub fn run_case(
     plan: &Plan,
     r: &Reference,
@@ -175,6 +193,51 @@ pub fn run_case(
     seed: u64,
     method: &str,
     validate: bool,
+) -> anyhow::Result<CaseOutcome> {
+    let mut out = fly_and_identify(plan, r, case, seed, method)?;
+    if validate {
+        if let Some(tests) = &r.airframe_tests {
+            validate_case(plan, r, tests, &mut out, Traces::Keep);
+        }
+    }
+    Ok(out)
+}
+
+/// The CCAR-60 validation of a case's identified model against the airframe's responses
+/// `tests` (nothing when the case has no model or the campaign does not validate); a failure
+/// of the validation itself becomes the case's diagnosis. `traces`: whether to keep the
+/// overlays (only plots need them).
+pub fn validate_case(
+    plan: &Plan,
+    r: &Reference,
+    tests: &TestResponses,
+    out: &mut CaseOutcome,
+    traces: Traces,
+) {
+    let (Some(v), Some(model)) = (&plan.validation, &out.model) else {
+        return;
+    };
+    match validate_against_responses_with(
+        model,
+        tests,
+        Some(&r.linear),
+        &v.tolerances,
+        &r.test_plan,
+        traces,
+    ) {
+        Ok(val) => out.validation = Some(val),
+        Err(e) => out.error = Some(format!("validation: {e}")),
+    }
+}
+
+/// The virtual flight test and the identification of one case with one noise seed, up to the
+/// identified model (no validation). Needs only the trim and linearisation of `r`.
+pub fn fly_and_identify(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+    seed: u64,
+    method: &str,
 ) -> anyhow::Result<CaseOutcome> {
     let dt = plan.dt_s();
     let mut loaded = vec![0.0; case.samples];
@@ -268,20 +331,6 @@ pub fn run_case(
     match est.to_linear_model_with_notes(&rc) {
         Ok((model, notes)) => {
             out.warnings.extend(notes);
-            if validate {
-                if let (Some(v), Some(reference_tests)) = (&plan.validation, &r.airframe_tests) {
-                    match validate_against_responses(
-                        &model,
-                        reference_tests,
-                        Some(&r.linear),
-                        &v.tolerances,
-                        &r.test_plan,
-                    ) {
-                        Ok(val) => out.validation = Some(val),
-                        Err(e) => out.error = Some(format!("validation: {e}")),
-                    }
-                }
-            }
             out.model = Some(model);
         }
         Err(e) => out.error = Some(format!("model assembly: {e}")),

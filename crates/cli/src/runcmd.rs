@@ -4,14 +4,17 @@ use crate::campaign::{load_campaign, Plan};
 use crate::error::input_error;
 use crate::fsio::write_atomic;
 use crate::pipeline::{
-    reference, run_case, CaseOutcome, ExcitationReport, ParameterReport, Reference,
+    airframe_tests, fly_and_identify, reference_without_tests, validate_case, CaseOutcome,
+    ExcitationReport, ParameterReport, Reference,
 };
+use ccar60_validate::{TestResponses, Traces};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// Options of a run.
 #[derive(Debug, Clone)]
@@ -146,6 +149,13 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
     }
 }
 
+/// A case of a run: finished, or flown and identified and waiting for the airframe's
+/// validation responses (with its index in the campaign).
+enum Slot {
+    Done(Box<CaseSummary>),
+    Held(Box<CaseOutcome>, usize),
+}
+
 /// A file-system-safe directory name for a case.
 pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
     let mut s: String = name
@@ -176,7 +186,14 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
     }
     let method = opts.method.clone().unwrap_or_else(|| plan.method.clone());
     crate::methods::check_method_name(&method).map_err(input_error)?;
-    let r = reference(plan)?;
+    let mut r = reference_without_tests(plan)?;
+    let validating = opts.validate && plan.validation.is_some();
+    // The validation overlays are only drawn into the case files.
+    let traces = if opts.out.is_some() {
+        Traces::Keep
+    } else {
+        Traces::Skip
+    };
     let jobs: Vec<(usize, u64)> = (0..plan.cases.len())
         .flat_map(|c| (0..opts.seeds).map(move |s| (c, s)))
         .collect();
@@ -195,28 +212,72 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
         std::fs::create_dir_all(dir)
             .map_err(|e| input_error(format!("{}: cannot create: {e}", dir.display())))?;
     }
-    let results: Vec<anyhow::Result<CaseSummary>> = jobs
-        .par_iter()
-        .map(|&(ci, si)| {
+    // Summarises a finished case and writes its files (then its records are dropped).
+    let finish = |o: CaseOutcome, ci: usize| -> anyhow::Result<CaseSummary> {
+        let summary = summarise(&o, &r);
+        if let Some(dir) = &opts.out {
             let case = &plan.cases[ci];
-            let seed = plan.noise.seed.wrapping_add(si);
-            let o = run_case(plan, &r, case, seed, &method, opts.validate)?;
-            let summary = summarise(&o, &r);
-            if let Some(dir) = &opts.out {
-                crate::report::write_case_files(
-                    dir,
-                    &slug(&case.name, seed, opts.seeds),
-                    &o,
-                    &summary,
-                    &r,
-                )?;
+            crate::report::write_case_files(
+                dir,
+                &slug(&case.name, o.seed, opts.seeds),
+                &o,
+                &summary,
+                &r,
+            )?;
+        }
+        bar.inc(1);
+        Ok(summary)
+    };
+    // The airframe's validation responses (a 150 s nonlinear simulation) are computed while
+    // the first cases fly and identify; a case that is ready before them waits in `Slot::Held`
+    // and is validated after the join, so at most a few records are held at a time. The
+    // results do not depend on which cases waited.
+    let ready: OnceLock<TestResponses> = OnceLock::new();
+    let (tests_done, slots) = rayon::join(
+        || -> anyhow::Result<()> {
+            if validating {
+                if let Some(t) = airframe_tests(plan, &r)? {
+                    let _ = ready.set(t);
+                }
             }
-            bar.inc(1);
-            Ok(summary)
+            Ok(())
+        },
+        || {
+            jobs.par_iter()
+                .map(|&(ci, si)| -> anyhow::Result<Slot> {
+                    let seed = plan.noise.seed.wrapping_add(si);
+                    let mut o = fly_and_identify(plan, &r, &plan.cases[ci], seed, &method)?;
+                    if !validating {
+                        return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
+                    }
+                    match ready.get() {
+                        Some(tests) => {
+                            validate_case(plan, &r, tests, &mut o, traces);
+                            finish(o, ci).map(|s| Slot::Done(Box::new(s)))
+                        }
+                        None => Ok(Slot::Held(Box::new(o), ci)),
+                    }
+                })
+                .collect::<Vec<_>>()
+        },
+    );
+    tests_done?;
+    let tests = ready.into_inner();
+    let results: Vec<anyhow::Result<CaseSummary>> = slots
+        .into_par_iter()
+        .map(|slot| match slot? {
+            Slot::Done(s) => Ok(*s),
+            Slot::Held(mut o, ci) => {
+                if let Some(tests) = &tests {
+                    validate_case(plan, &r, tests, &mut o, traces);
+                }
+                finish(*o, ci)
+            }
         })
         .collect();
     bar.finish_and_clear();
     let cases = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+    r.airframe_tests = tests;
     let reference_map = r
         .derivatives
         .named()

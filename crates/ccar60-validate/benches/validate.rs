@@ -1,0 +1,52 @@
+//! The per-case cost of the CCAR-60 validation in a campaign: the damped-sinusoid fit of a
+//! phugoid and the whole validation of one identified model against the airframe's responses
+//! (computed once per campaign, outside the timing).
+use aero_model::linearise;
+use ccar60_validate::{
+    fit_damped_sinusoid, simulate_airframe_tests, simulate_model_tests, validate_against_responses,
+    TestPlan, ToleranceSet,
+};
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn bench(c: &mut Criterion) {
+    let trim = aero_model::research_trim().unwrap();
+    let linear = linearise(&trim).unwrap();
+    let plan = TestPlan::default();
+    let tol = ToleranceSet::ccar60();
+    let airframe = simulate_airframe_tests(&trim, &plan)
+        .unwrap()
+        .with_phugoid_fit(&plan)
+        .unwrap();
+    // The model's free phugoid as the campaign fits it: 400 samples of the airspeed from 15 s.
+    let model = simulate_model_tests(&linear, &plan).unwrap();
+    let k0 = model.phugoid.t_s.partition_point(|&t| t < 15.0);
+    let step = (model.phugoid.t_s.len() - k0).div_ceil(400);
+    let t: Vec<f64> = model.phugoid.t_s[k0..]
+        .iter()
+        .step_by(step)
+        .copied()
+        .collect();
+    let v: Vec<f64> = model.phugoid.airspeed_mps[k0..]
+        .iter()
+        .step_by(step)
+        .copied()
+        .collect();
+    c.bench_function("phugoid_fit_400_samples", |b| {
+        b.iter(|| fit_damped_sinusoid(std::hint::black_box(&t), &v).unwrap())
+    });
+    c.bench_function("validate_one_model_against_airframe_responses", |b| {
+        b.iter(|| {
+            validate_against_responses(
+                std::hint::black_box(&linear),
+                &airframe,
+                Some(&linear),
+                &tol,
+                &plan,
+            )
+            .unwrap()
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
