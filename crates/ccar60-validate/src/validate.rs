@@ -297,18 +297,33 @@ fn check_model(model: &LinearModel) -> Result<(), ValidationError> {
     Ok(())
 }
 
+/// The model's response from zero deviation, as [`LinearModel::simulate`] computes it, written
+/// straight into the channels the tests compare.
 fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
-    let r = model.simulate(dt_s, [0.0; 4], &du);
     let n = du.len();
-    Response {
+    let dm = model.discretise(dt_s);
+    let channel = || Vec::with_capacity(n);
+    let mut r = Response {
         t_s: (0..n).map(|k| k as f64 * dt_s).collect(),
-        airspeed_mps: r.channel(Output::Airspeed),
-        alpha_rad: r.channel(Output::Alpha),
-        q_rad_s: r.channel(Output::Q),
-        theta_rad: r.channel(Output::Theta),
-        nz_g: r.channel(Output::Nz),
-        de_rad: du,
+        airspeed_mps: channel(),
+        alpha_rad: channel(),
+        q_rad_s: channel(),
+        theta_rad: channel(),
+        nz_g: channel(),
+        de_rad: Vec::new(),
+    };
+    let mut x = [0.0; 4];
+    for &u in &du {
+        let y = model.output(&x, u);
+        r.airspeed_mps.push(y[Output::Airspeed.index()]);
+        r.alpha_rad.push(y[Output::Alpha.index()]);
+        r.q_rad_s.push(y[Output::Q.index()]);
+        r.theta_rad.push(y[Output::Theta.index()]);
+        r.nz_g.push(y[Output::Nz.index()]);
+        x = dm.step(&x, u);
     }
+    r.de_rad = du;
+    r
 }
 
 /// Responses of a linear model to the plan's inputs (exact ZOH discretisation, from zero
