@@ -128,7 +128,7 @@ fn no_osc(reason: String) -> ValidationError {
 }
 
 /// Samples the start grid of [`fit_damped_sinusoid`] is evaluated on (at least).
-const GRID_SAMPLES: usize = 100;
+const GRID_SAMPLES: usize = 50;
 /// On a uniform time grid the basis is built by complex recurrence, re-anchored by a direct
 /// evaluation every this many samples (rounding stays below 1e-14 relative).
 const ANCHOR_EVERY: usize = 32;
