@@ -404,12 +404,13 @@ fn detrend(tau: &[f64], y: &[f64], span: f64) -> Vec<f64> {
 fn fft_peak(d: &[f64], dt: f64, span: f64) -> Option<f64> {
     let m = d.len();
     let nfft = (8 * m).next_power_of_two().max(1024);
-    thread_local! {
-        // A plan depends only on the length: one planner per thread pays the planning once.
-        static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
-            std::cell::RefCell::new(RealFftPlanner::new());
-    }
-    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(nfft));
+    // A plan depends only on the length: one planner for the process plans each length once.
+    static PLANNER: std::sync::LazyLock<std::sync::Mutex<RealFftPlanner<f64>>> =
+        std::sync::LazyLock::new(|| std::sync::Mutex::new(RealFftPlanner::new()));
+    let fft = PLANNER
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .plan_fft_forward(nfft);
     let mut input = fft.make_input_vec();
     for (i, (slot, &v)) in input.iter_mut().zip(d).enumerate() {
         let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (m - 1) as f64).cos();

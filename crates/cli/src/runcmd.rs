@@ -14,6 +14,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 /// Options of a run.
@@ -243,22 +244,39 @@ pub fn run_plan(plan: &Plan, opts: &RunOptions) -> anyhow::Result<(Report, Refer
             Ok(())
         },
         || {
-            jobs.par_iter()
-                .map(|&(ci, si)| -> anyhow::Result<Slot> {
-                    let seed = plan.noise.seed.wrapping_add(si);
-                    let mut o = fly_and_identify(plan, &r, &plan.cases[ci], seed, &method)?;
-                    if !validating {
-                        return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
+            // Longest records first, from one queue that every thread takes its next job
+            // from: the last jobs to finish are short, so no thread idles long at the end.
+            // Results go back into campaign order.
+            let mut order: Vec<usize> = (0..jobs.len()).collect();
+            order.sort_by_key(|&j| std::cmp::Reverse(plan.cases[jobs[j].0].samples));
+            let next = AtomicUsize::new(0);
+            let run_job = |j: usize| -> anyhow::Result<Slot> {
+                let (ci, si) = jobs[j];
+                let seed = plan.noise.seed.wrapping_add(si);
+                let mut o = fly_and_identify(plan, &r, &plan.cases[ci], seed, &method)?;
+                if !validating {
+                    return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
+                }
+                match ready.get() {
+                    Some(tests) => {
+                        validate_case(plan, &r, tests, &mut o, traces);
+                        finish(o, ci).map(|s| Slot::Done(Box::new(s)))
                     }
-                    match ready.get() {
-                        Some(tests) => {
-                            validate_case(plan, &r, tests, &mut o, traces);
-                            finish(o, ci).map(|s| Slot::Done(Box::new(s)))
-                        }
-                        None => Ok(Slot::Held(Box::new(o), ci)),
-                    }
+                    None => Ok(Slot::Held(Box::new(o), ci)),
+                }
+            };
+            let mut slots: Vec<(usize, anyhow::Result<Slot>)> = (0..rayon::current_num_threads())
+                .into_par_iter()
+                .flat_map_iter(|_| {
+                    std::iter::from_fn(|| {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        order.get(k).map(|&j| (j, run_job(j)))
+                    })
+                    .collect::<Vec<_>>()
                 })
-                .collect::<Vec<_>>()
+                .collect();
+            slots.sort_by_key(|(j, _)| *j);
+            slots.into_iter().map(|(_, s)| s).collect::<Vec<_>>()
         },
     );
     tests_done?;

@@ -4,8 +4,7 @@
 
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
-use std::cell::RefCell;
-use std::sync::Arc;
+use std::sync::{Arc, LazyLock, Mutex};
 
 /// Lag sums of one series shorter than this are summed directly (exact and cheaper).
 pub(crate) const DIRECT_MAX_LAG: usize = 48;
@@ -18,19 +17,23 @@ fn fft_len(n: usize) -> usize {
     n.next_power_of_two().max(16)
 }
 
-thread_local! {
-    /// One planner per thread: a plan depends only on the length (and the CPU), so reusing it
-    /// changes no result, and planning (twiddles, radix choice) is paid once per length instead
-    /// of once per call.
-    static PLANNER: RefCell<RealFftPlanner<f64>> = RefCell::new(RealFftPlanner::new());
+/// One planner for the process: a plan depends only on the length (and the CPU), so sharing
+/// it changes no result, and planning (twiddles, radix choice) is paid once per length instead
+/// of once per call or per thread. The lock is held only to look a plan up.
+static PLANNER: LazyLock<Mutex<RealFftPlanner<f64>>> =
+    LazyLock::new(|| Mutex::new(RealFftPlanner::new()));
+
+fn planner() -> std::sync::MutexGuard<'static, RealFftPlanner<f64>> {
+    // a panic while planning leaves the cache as it was: usable
+    PLANNER.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 fn forward_plan(n: usize) -> Arc<dyn RealToComplex<f64>> {
-    PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n))
+    planner().plan_fft_forward(n)
 }
 
 fn inverse_plan(n: usize) -> Arc<dyn ComplexToReal<f64>> {
-    PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n))
+    planner().plan_fft_inverse(n)
 }
 
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).
