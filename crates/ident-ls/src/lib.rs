@@ -18,6 +18,8 @@
 //!   coefficient `CZ`, `CX`, `Cm` forms), [`build_regression`] and [`estimate`].
 //! * [`linear`]: [`Estimates::to_linear_model`] assembles the identified
 //!   [`aero_model::LinearModel`].
+//! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
+//!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
 //! Parameter names are the equation name, `_` and the regressor's short name (`Z_alpha`,
 //! `M_q`, `M_de`, `Z_0`, `Cm_qhat`); values are SI per rad whatever the input units.
@@ -56,6 +58,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod compat;
 pub mod data;
 pub mod diff;
 pub mod error;
@@ -68,6 +71,7 @@ pub mod output_error;
 pub mod solve;
 pub mod units;
 
+pub use compat::{check_kinematics, KinematicCheck};
 pub use data::{read_csv, read_csv_bytes, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE};
 pub use diff::Differentiation;
 pub use error::{IdentError, Location};

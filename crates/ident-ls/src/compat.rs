@@ -1,0 +1,265 @@
+//! Kinematic consistency of a longitudinal record: do alpha, q, theta, the airspeed and the
+//! accelerometers obey the rigid-body kinematics together? A data-compatibility check in the
+//! spirit of flight-path reconstruction (SIDPAC's and FVSysID's compatibility checks), done
+//! before estimating derivatives, because an identification method silently absorbs whatever
+//! the sensors get wrong into the derivatives.
+//!
+//! Wings level, flat earth, body-axis specific forces `f_x`, `f_z`. Three regressions, each by
+//! QR with ordinary and coloured-residual standard errors ([`crate::least_squares_segments`]),
+//! manoeuvres stacked:
+//!
+//! ```text
+//! alphadot - q - f_zw / V - g cos(theta - alpha) / V = -x_alpha qdot / V + b_alpha
+//! thetadot - q                                       =  b_q
+//! Vdot - f_xw + g sin(theta - alpha)                 =  b_V
+//! f_zw = -f_x sin(alpha) + f_z cos(alpha),   f_xw = f_x cos(alpha) + f_z sin(alpha)
+//! ```
+//!
+//! `x_alpha` is how far ahead of the accelerometers' reference point the angle of attack is
+//! sensed (a nose-boom vane ahead of the c.g. has `x_alpha > 0`; an accelerometer aft of the
+//! vane gives the same signature); `b_alpha` a rate bias of the alpha equation (a bias of q or
+//! of `f_z / V`); `b_q` a pitch-rate bias; `b_V` an along-track specific-force bias. The
+//! derivatives `alphadot`, `thetadot`, `Vdot` come from the same smoothed differentiator the
+//! estimators use; `qdot` from the record if it has one, else differentiated.
+//!
+//! A lever arm matters for identification: with `qdot = M_alpha alpha + M_q q + M_de de + ...`,
+//! the Z derivatives identified from `alphadot` are shifted by `-(x_alpha / V0)` times their M
+//! counterparts, while those from `az / V0` are not (the ATTAS records, docs/methods.md).
+
+use crate::data::Manoeuvre;
+use crate::diff::Differentiation;
+use crate::error::IdentError;
+use crate::solve::least_squares_segments;
+use crate::units::Signal;
+use faer::Mat;
+use serde::Serialize;
+
+/// Standard gravity, m/s^2.
+const G_MPS2: f64 = 9.80665;
+
+/// A parameter of a consistency equation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompatParameter {
+    /// `x_alpha_m`, `b_alpha_rad_s`, `b_q_rad_s` or `b_v_mps2`.
+    pub name: String,
+    /// Estimate, in the unit of its name.
+    pub estimate: f64,
+    /// Ordinary standard error.
+    pub std_error: f64,
+    /// Standard error corrected for coloured residuals (the one to judge significance by).
+    pub std_error_colored: f64,
+}
+
+/// One kinematic equation of the check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompatEquation {
+    /// `"alpha"`, `"theta"` or `"airspeed"`.
+    pub name: String,
+    /// The equation, as text.
+    pub equation: String,
+    /// Its parameters.
+    pub parameters: Vec<CompatParameter>,
+    /// RMS of the kinematic residual (left-hand side) before the fit, in the equation's unit.
+    pub rms_before: f64,
+    /// RMS after removing the fitted parameters.
+    pub rms_after: f64,
+    /// The equation's unit (`rad/s` or `m/s^2`).
+    pub unit: String,
+    /// Samples used.
+    pub samples: usize,
+}
+
+/// The result of [`check_kinematics`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KinematicCheck {
+    /// The three equations (alpha, theta, airspeed).
+    pub equations: Vec<CompatEquation>,
+    /// Findings that matter for identification, each with its numbers.
+    pub warnings: Vec<String>,
+}
+
+impl KinematicCheck {
+    /// The parameter `name` of any equation.
+    pub fn get(&self, name: &str) -> Option<&CompatParameter> {
+        self.equations
+            .iter()
+            .flat_map(|e| &e.parameters)
+            .find(|p| p.name == name)
+    }
+}
+
+/// A parameter is reported as significant beyond this many coloured standard errors.
+pub const SIGNIFICANCE: f64 = 3.0;
+/// Lever arms shorter than this are not reported: installations differ by that much, and the
+/// differentiator alone leaves about 0.1 m on a noise-free record with step inputs.
+pub const MIN_LEVER_ARM_M: f64 = 0.5;
+/// Rate biases smaller than this (0.01 deg/s, a rate gyro's resolution) are not reported.
+pub const MIN_RATE_BIAS_RAD_S: f64 = 0.01 * std::f64::consts::PI / 180.0;
+/// Specific-force biases smaller than this (0.005 m/s^2, about 0.5 milli-g) are not reported.
+pub const MIN_FORCE_BIAS_MPS2: f64 = 0.005;
+
+fn signal(m: &Manoeuvre, s: Signal) -> Result<&[f64], IdentError> {
+    m.signal(s).ok_or_else(|| {
+        IdentError::Spec(format!(
+            "the kinematic check needs `{}` (manoeuvre `{}` has none)",
+            s.name(),
+            m.name
+        ))
+    })
+}
+
+/// Checks the kinematic consistency of `manoeuvres` (see the module documentation). Needs the
+/// signals alpha, q, theta, airspeed, ax and az; uses qdot when given. Errors name a missing
+/// signal; a record too short to differentiate, or non-finite data, is an error of the
+/// differentiator or of the regression.
+pub fn check_kinematics(
+    manoeuvres: &[Manoeuvre],
+    diff: &Differentiation,
+) -> Result<KinematicCheck, IdentError> {
+    if manoeuvres.is_empty() {
+        return Err(IdentError::Spec("no manoeuvres to check".into()));
+    }
+    let n: usize = manoeuvres.iter().map(|m| m.len()).sum();
+    let segments: Vec<usize> = manoeuvres.iter().map(|m| m.len()).collect();
+    let (mut za, mut qv) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut zt, mut zv) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for m in manoeuvres {
+        let dt = m.dt_s();
+        let alpha = signal(m, Signal::Alpha)?;
+        let q = signal(m, Signal::Q)?;
+        let theta = signal(m, Signal::Theta)?;
+        let v = signal(m, Signal::Airspeed)?;
+        let fx = signal(m, Signal::Ax)?;
+        let fz = signal(m, Signal::Az)?;
+        let qdot = match m.signal(Signal::Qdot) {
+            Some(qd) => qd.to_vec(),
+            None => diff.differentiate(q, dt)?,
+        };
+        let alphadot = diff.differentiate(alpha, dt)?;
+        let thetadot = diff.differentiate(theta, dt)?;
+        let vdot = diff.differentiate(v, dt)?;
+        for k in 0..m.len() {
+            let (sa, ca) = alpha[k].sin_cos();
+            let f_zw = -fx[k] * sa + fz[k] * ca;
+            let f_xw = fx[k] * ca + fz[k] * sa;
+            let gamma = theta[k] - alpha[k];
+            za.push(alphadot[k] - q[k] - f_zw / v[k] - G_MPS2 * gamma.cos() / v[k]);
+            qv.push(qdot[k] / v[k]);
+            zt.push(thetadot[k] - q[k]);
+            zv.push(vdot[k] - f_xw + G_MPS2 * gamma.sin());
+        }
+    }
+    let fit = |name: &str,
+               equation: &str,
+               unit: &str,
+               z: &[f64],
+               columns: &[(&str, &[f64], f64)]|
+     -> Result<CompatEquation, IdentError> {
+        let h = Mat::<f64>::from_fn(n, columns.len(), |i, j| columns[j].1[i]);
+        let names: Vec<String> = columns.iter().map(|c| c.0.to_string()).collect();
+        let sol = least_squares_segments(h.as_ref(), z, &names, &segments, name)?;
+        let rms = (z.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+        Ok(CompatEquation {
+            name: name.into(),
+            equation: equation.into(),
+            parameters: columns
+                .iter()
+                .enumerate()
+                .map(|(j, c)| CompatParameter {
+                    name: c.0.into(),
+                    estimate: c.2 * sol.theta[j],
+                    std_error: sol.std_error[j],
+                    std_error_colored: sol.std_error_colored[j],
+                })
+                .collect(),
+            rms_before: rms,
+            rms_after: sol.residual_rms,
+            unit: unit.into(),
+            samples: n,
+        })
+    };
+    let ones = vec![1.0; n];
+    // The lever arm enters with a minus sign: its column is qdot / V, its parameter -x.
+    let alpha_eq = fit(
+        "alpha",
+        "alphadot - q - f_zw/V - g cos(theta - alpha)/V = -x_alpha qdot/V + b_alpha",
+        "rad/s",
+        &za,
+        &[("x_alpha_m", &qv, -1.0), ("b_alpha_rad_s", &ones, 1.0)],
+    )?;
+    let theta_eq = fit(
+        "theta",
+        "thetadot - q = b_q",
+        "rad/s",
+        &zt,
+        &[("b_q_rad_s", &ones, 1.0)],
+    )?;
+    let v_eq = fit(
+        "airspeed",
+        "Vdot - f_xw + g sin(theta - alpha) = b_V",
+        "m/s^2",
+        &zv,
+        &[("b_v_mps2", &ones, 1.0)],
+    )?;
+    let mut check = KinematicCheck {
+        equations: vec![alpha_eq, theta_eq, v_eq],
+        warnings: Vec::new(),
+    };
+    let significant = |p: &CompatParameter| p.estimate.abs() > SIGNIFICANCE * p.std_error_colored;
+    if let Some(x) = check.get("x_alpha_m") {
+        if significant(x) && x.estimate.abs() >= MIN_LEVER_ARM_M {
+            check.warnings.push(format!(
+                "alpha and the accelerometers do not refer to the same point: alpha is sensed {:.2} m {} of it (+- {:.2} m); Z derivatives from alphadot are then shifted by {:+.4} s times their M counterparts, those from az/V0 are not",
+                x.estimate.abs(),
+                if x.estimate > 0.0 { "ahead" } else { "aft" },
+                x.std_error_colored,
+                -x.estimate / mean(manoeuvres, Signal::Airspeed),
+            ));
+        }
+    }
+    let deg = 1f64.to_degrees();
+    for (name, what, unit, scale, floor) in [
+        (
+            "b_alpha_rad_s",
+            "alpha-equation rate bias",
+            "deg/s",
+            deg,
+            MIN_RATE_BIAS_RAD_S,
+        ),
+        (
+            "b_q_rad_s",
+            "pitch-rate bias (thetadot - q)",
+            "deg/s",
+            deg,
+            MIN_RATE_BIAS_RAD_S,
+        ),
+        (
+            "b_v_mps2",
+            "along-track specific-force bias",
+            "m/s^2",
+            1.0,
+            MIN_FORCE_BIAS_MPS2,
+        ),
+    ] {
+        if let Some(p) = check.get(name) {
+            if significant(p) && p.estimate.abs() >= floor {
+                check.warnings.push(format!(
+                    "{what}: {:+.4} {unit} (+- {:.4}); a bias regressor in each equation absorbs it",
+                    scale * p.estimate,
+                    scale * p.std_error_colored
+                ));
+            }
+        }
+    }
+    Ok(check)
+}
+
+fn mean(manoeuvres: &[Manoeuvre], s: Signal) -> f64 {
+    let (sum, n) = manoeuvres
+        .iter()
+        .filter_map(|m| m.signal(s))
+        .fold((0.0, 0usize), |(a, n), v| {
+            (a + v.iter().sum::<f64>(), n + v.len())
+        });
+    sum / n.max(1) as f64
+}
