@@ -4,70 +4,22 @@
 //! file and the key (or row and column), no panic, nothing on stdout, and no output file
 //! (nor temporary file) when `--out` was given. docs/failure-modes.md lists these cases.
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_aeroid");
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use support::{assert_success, doublet, good_csv, sweep, walk, Campaign, BIN, IDENT};
 
 /// A short, valid campaign (one 5 s case at 50 Hz) beside its aircraft and tolerance files.
-const CAMPAIGN: &str = r#"name = "bad-input"
-aircraft = "aircraft.toml"
-sample_rate_hz = 50.0
+fn short_campaign() -> Campaign {
+    Campaign::new("bad-input", "aircraft.toml")
+        .tolerances("tolerances.toml")
+        .case("short", 5.0, sweep(10.0, 2.0, 0.5, 5.0))
+}
 
-[trim]
-airspeed_mps = 68.0
-altitude_m = 1000.0
-
-[fcs]
-law = "fbw"
-
-[sensors]
-seed = 1
-[sensors.noise]
-alpha_deg = 0.05
-q_dps = 0.05
-az_mps2 = 0.05
-
-[validation]
-tolerances = "tolerances.toml"
-
-[[case]]
-name = "short"
-record_s = 5.0
-excitation = { kind = "sweep", amplitude_deg = 10.0, start_rad_s = 2.0, end_rad_s = 0.5, duration_s = 5.0 }
-"#;
-
-/// A valid identification file over `rec.csv`.
-const IDENT: &str = r#"[data]
-files = ["rec.csv"]
-time = "t_s"
-[data.signals]
-alpha = { column = "alpha_deg", unit = "deg" }
-q = { column = "q_dps", unit = "deg/s" }
-elevator = { column = "de_deg", unit = "deg" }
-qdot = { column = "qdot_dps2", unit = "deg/s^2" }
-[[equation]]
-name = "M"
-output = "qdot"
-regressors = ["alpha", "q", "elevator", "bias"]
-"#;
-
-/// A noise-free record of `n` rows of a known M equation (columns of `IDENT`).
-fn good_csv(n: usize) -> String {
-    let mut s = String::from("t_s,alpha_deg,q_dps,de_deg,qdot_dps2\n");
-    for i in 0..n {
-        let t = i as f64 * 0.04;
-        let a = 2.0 + (1.1 * t).sin();
-        let q = (2.3 * t).cos();
-        let de = -1.0 + 0.5 * (0.7 * t).sin();
-        let qd = -4.0 * a - 1.5 * q - 6.0 * de + 0.3;
-        s.push_str(&format!("{t},{a},{q},{de},{qd}\n"));
-    }
-    s
+/// The text of [`short_campaign`].
+fn campaign() -> String {
+    short_campaign().text()
 }
 
 struct Fixture {
@@ -79,16 +31,8 @@ impl Fixture {
         let f = Fixture {
             dir: tempfile::tempdir().unwrap(),
         };
-        f.write("campaign.toml", CAMPAIGN);
-        f.write(
-            "aircraft.toml",
-            &std::fs::read_to_string(repo().join("configs/aircraft/research-airliner.toml"))
-                .unwrap(),
-        );
-        f.write(
-            "tolerances.toml",
-            &std::fs::read_to_string(repo().join("configs/tolerances/ccar60.toml")).unwrap(),
-        );
+        f.write("campaign.toml", &campaign());
+        support::copy_aircraft_and_tolerances(f.dir.path());
         f.write("ident.toml", IDENT);
         f.write("rec.csv", &good_csv(200));
         f
@@ -162,18 +106,6 @@ fn assert_no_temporaries(dir: &Path) {
     }
 }
 
-fn walk(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        }
-        out.push(p);
-    }
-    out
-}
-
 /// Asserts that `line` names every one of `parts`.
 #[track_caller]
 fn names(line: &str, parts: &[&str]) {
@@ -189,7 +121,7 @@ fn campaign_file_errors() {
     let f = Fixture::new();
     // The fixture itself is good (and fast).
     let o = f.run(&["run", "campaign.toml", "--quiet", "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_success(&o);
 
     let cases: &[(&str, &str, &[&str])] = &[
         // unknown key
@@ -321,27 +253,32 @@ fn campaign_file_errors() {
         ),
     ];
     for (from, to, want) in cases {
-        f.write("campaign.toml", CAMPAIGN);
+        f.write("campaign.toml", &campaign());
         f.edit("campaign.toml", from, to);
         eprintln!("campaign: `{from}` -> `{to}`");
         let line = f.bad_run();
         names(&line, want);
     }
     // Two cases with the same name, and two whose directories would clash (second case: its line).
-    f.write("campaign.toml", &format!("{CAMPAIGN}\n[[case]]\nname = \"short\"\nrecord_s = 5.0\nexcitation = {{ kind = \"doublet\", amplitude_deg = 1.0, step_s = 1.0 }}\n"));
+    let with_second = |name: &str, record_s: f64| {
+        short_campaign()
+            .case(name, record_s, doublet(1.0, 1.0))
+            .text()
+    };
+    f.write("campaign.toml", &with_second("short", 5.0));
     names(
         &f.bad_run(),
         &["campaign.toml:28", "`short` is given twice"],
     );
-    f.write("campaign.toml", &format!("{CAMPAIGN}\n[[case]]\nname = \"short?\"\nrecord_s = 5.0\nexcitation = {{ kind = \"doublet\", amplitude_deg = 1.0, step_s = 1.0 }}\n"));
+    f.write("campaign.toml", &with_second("short?", 5.0));
     names(&f.bad_run(), &["campaign.toml:28", "output directory"]);
     // Errors in the second case point at the second case's line.
-    f.write("campaign.toml", &format!("{CAMPAIGN}\n[[case]]\nname = \"second\"\nrecord_s = 0.0\nexcitation = {{ kind = \"doublet\", amplitude_deg = 1.0, step_s = 1.0 }}\n"));
+    f.write("campaign.toml", &with_second("second", 0.0));
     names(&f.bad_run(), &["campaign.toml:29", "second"]);
     // A case name that makes no directory.
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("name = \"short\"", "name = \"???\""),
+        &campaign().replace("name = \"short\"", "name = \"???\""),
     );
     names(&f.bad_run(), &["campaign.toml:23", "case.name"]);
     // Empty file, whitespace only, binary garbage, a TOML syntax error, no cases.
@@ -358,12 +295,12 @@ fn campaign_file_errors() {
     names(&f.bad_run(), &["campaign.toml", "UTF-8"]);
     f.write(
         "campaign.toml",
-        &CAMPAIGN
+        &campaign()
             .replace("[[case]]\nname = \"short\"", "[[nocase]]\nname = \"short\"")
             .replace("record_s = 5.0\nexcitation", "record_s = 5.0\nexcitationx"),
     );
     names(&f.bad_run(), &["campaign.toml", "nocase"]);
-    let no_cases = CAMPAIGN.split("[[case]]").next().unwrap().to_string();
+    let no_cases = campaign().split("[[case]]").next().unwrap().to_string();
     f.write("campaign.toml", &no_cases);
     names(&f.bad_run(), &["campaign.toml", "no [[case]]"]);
     // A file that does not exist.
@@ -376,14 +313,14 @@ fn absurdly_long_values_give_a_short_line() {
     let f = Fixture::new();
     let long = "k".repeat(1 << 20);
     // A 1 MB key.
-    f.write("campaign.toml", &format!("{long} = 1\n{CAMPAIGN}"));
+    f.write("campaign.toml", &format!("{long} = 1\n{}", campaign()));
     let line = f.bad_run();
     names(&line, &["campaign.toml:1", "unknown field", "characters)"]);
     assert!(line.len() < 600, "{}", line.len());
     // A 1 MB campaign name and case name.
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("name = \"bad-input\"", &format!("name = \"{long}\"")),
+        &campaign().replace("name = \"bad-input\"", &format!("name = \"{long}\"")),
     );
     names(
         &f.bad_run(),
@@ -391,7 +328,7 @@ fn absurdly_long_values_give_a_short_line() {
     );
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("name = \"short\"", &format!("name = \"{long}\"")),
+        &campaign().replace("name = \"short\"", &format!("name = \"{long}\"")),
     );
     names(
         &f.bad_run(),
@@ -400,13 +337,13 @@ fn absurdly_long_values_give_a_short_line() {
     // A newline in a name would break every one-line message and table.
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("name = \"short\"", "name = \"a\\nb\""),
+        &campaign().replace("name = \"short\"", "name = \"a\\nb\""),
     );
     names(&f.bad_run(), &["campaign.toml:23", "control character"]);
     // A 1 MB string where a number belongs.
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("record_s = 5.0", &format!("record_s = \"{long}\"")),
+        &campaign().replace("record_s = 5.0", &format!("record_s = \"{long}\"")),
     );
     let line = f.bad_run();
     names(&line, &["campaign.toml:24", "invalid type"]);
@@ -564,7 +501,7 @@ fn tolerance_file_errors() {
 fn identification_file_errors() {
     let f = Fixture::new();
     let o = f.run(&["identify", "ident.toml", "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_success(&o);
     let cases: &[(&str, &str, &[&str])] = &[
         (
             "time = \"t_s\"",
@@ -651,10 +588,7 @@ fn identification_file_errors() {
     f.write("ident.toml", "");
     names(&f.bad_identify(), &["ident.toml", "empty"]);
     // Differentiation settings (qdot differentiated from q).
-    let diff = IDENT.replace(
-        "qdot = { column = \"qdot_dps2\", unit = \"deg/s^2\" }\n",
-        "",
-    );
+    let diff = support::ident_differentiated();
     for (d, want) in [
         ("half_window_s = -1.0", "half_window_s"),
         ("half_window_s = nan", "half_window_s"),
@@ -673,10 +607,7 @@ fn identification_file_errors() {
 #[test]
 fn huge_differentiation_window_is_an_error() {
     let f = Fixture::new();
-    let diff = IDENT.replace(
-        "qdot = { column = \"qdot_dps2\", unit = \"deg/s^2\" }\n",
-        "",
-    );
+    let diff = support::ident_differentiated();
     f.write(
         "ident.toml",
         &format!("{diff}[differentiation]\nhalf_window_s = 1e308\n"),
@@ -698,10 +629,12 @@ fn with_cell(row: usize, col: usize, value: &str) -> String {
 #[test]
 fn csv_errors() {
     let f = Fixture::new();
-    let header = "t_s,alpha_deg,q_dps,de_deg,qdot_dps2\n";
     let cases: Vec<(String, Vec<&str>)> = vec![
         (String::new(), vec!["rec.csv", "empty"]),
-        (header.to_string(), vec!["rec.csv", "no data rows"]),
+        (
+            support::CSV_HEADER.to_string(),
+            vec!["rec.csv", "no data rows"],
+        ),
         (
             with_cell(10, 1, "NaN"),
             vec!["rec.csv", "alpha_deg", "row 10", "line 11"],
@@ -827,12 +760,10 @@ fn run_json(f: &Fixture) -> (Output, Option<serde_json::Value>) {
 fn no_excitation_is_diagnosed_not_nan() {
     // Closed loop, no excitation and no sensor noise: every regressor is constant.
     let f = Fixture::new();
-    let quiet = CAMPAIGN
-        .replace("amplitude_deg = 10.0", "amplitude_deg = 0.0")
-        .replace(
-            "[sensors.noise]\nalpha_deg = 0.05\nq_dps = 0.05\naz_mps2 = 0.05\n",
-            "",
-        );
+    let quiet = short_campaign()
+        .noise(&[])
+        .text()
+        .replace("amplitude_deg = 10.0", "amplitude_deg = 0.0");
     f.write("campaign.toml", &quiet);
     let (o, v) = run_json(&f);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -849,10 +780,10 @@ fn no_excitation_is_diagnosed_not_nan() {
     // With sensor noise only (no excitation): a collinearity warning or error, never NaN.
     f.write(
         "campaign.toml",
-        &CAMPAIGN.replace("amplitude_deg = 10.0", "amplitude_deg = 0.0"),
+        &campaign().replace("amplitude_deg = 10.0", "amplitude_deg = 0.0"),
     );
     let (o, v) = run_json(&f);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_success(&o);
     let v = v.unwrap();
     assert_numbers_finite(&v, "");
     let c = &v["cases"][0];
@@ -897,13 +828,13 @@ fn rate_limited_excitation_is_warned() {
         "amplitude_deg = 20.0, start_rad_s = 12.0",
     );
     let (o, v) = run_json(&f);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_success(&o);
     let v = v.unwrap();
     assert_numbers_finite(&v, "");
     let w = v["cases"][0]["warnings"].to_string();
     assert!(w.contains("rate limited"), "{w}");
     // The gentle case of the fixture is not rate limited.
-    f.write("campaign.toml", CAMPAIGN);
+    f.write("campaign.toml", &campaign());
     let (_, v) = run_json(&f);
     let v = v.unwrap();
     assert_numbers_finite(&v, "");

@@ -1,26 +1,22 @@
 //! The bundled configuration files: they load, they agree with the library's built-in data,
 //! and `aeroid trim` on the Table 1 campaign meets the research airliner's targets.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod support;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::process::Command;
+use support::{assert_success, repo, AIRCRAFT, BIN};
 
 #[test]
 fn the_aircraft_file_is_the_built_in_research_airliner() {
-    let ac =
-        aeroid::campaign::load_aircraft(&root().join("configs/aircraft/research-airliner.toml"))
-            .unwrap();
+    let ac = aeroid::campaign::load_aircraft(&repo().join(AIRCRAFT)).unwrap();
     assert_eq!(ac, aero_model::research_airliner());
 }
 
 #[test]
 fn the_table1_campaign_holds_the_papers_twelve_rows() {
     let plan =
-        aeroid::campaign::load_campaign(&root().join("configs/campaigns/table1.toml")).unwrap();
-    let paper = aeroid::paper::load(&root().join("configs/paper/tables.toml")).unwrap();
+        aeroid::campaign::load_campaign(&repo().join("configs/campaigns/table1.toml")).unwrap();
+    let paper = aeroid::paper::load(&repo().join("configs/paper/tables.toml")).unwrap();
     assert_eq!(plan.cases.len(), paper.table1.row.len());
     assert_eq!(plan.trim, aero_model::RESEARCH_CONDITION);
     for (c, r) in plan.cases.iter().zip(&paper.table1.row) {
@@ -45,16 +41,12 @@ fn the_table1_campaign_holds_the_papers_twelve_rows() {
 
 #[test]
 fn trim_json_meets_the_paper_targets() {
-    let out = Command::new(env!("CARGO_BIN_EXE_aeroid"))
+    let out = Command::new(BIN)
         .args(["trim", "--json"])
-        .arg(root().join("configs/campaigns/table1.toml"))
+        .arg(repo().join("configs/campaigns/table1.toml"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for (k, target) in [
         ("Z_alpha", -0.45),
@@ -78,6 +70,6 @@ fn trim_json_meets_the_paper_targets() {
 #[test]
 fn the_tolerance_files_load() {
     for f in ["ccar60.toml", "faa-part60.toml"] {
-        aeroid::campaign::load_tolerances(&root().join("configs/tolerances").join(f)).unwrap();
+        aeroid::campaign::load_tolerances(&repo().join("configs/tolerances").join(f)).unwrap();
     }
 }

@@ -1,60 +1,35 @@
 //! Determinism: the same inputs give byte-identical JSON and CSV, on repeated runs and for
 //! any thread count; another seed gives another record.
 
-use std::path::{Path, PathBuf};
+mod support;
+
 use std::process::{Command, Output};
+use support::{assert_success, doublet, files, s3211, sweep, Campaign, BIN};
 
-const BIN: &str = env!("CARGO_BIN_EXE_aeroid");
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+/// A temporary directory holding a campaign of three short cases (sweep, 3211, doublet) of
+/// the research airliner, with sensor noise, and the campaign file's path.
+fn campaign() -> (tempfile::TempDir, String) {
+    let d = tempfile::tempdir().unwrap();
+    let c = Campaign::bundled("determinism")
+        .seed(7)
+        .noise(&[
+            ("airspeed_mps", 0.1),
+            ("alpha_deg", 0.05),
+            ("q_dps", 0.05),
+            ("az_mps2", 0.05),
+            ("axk_mps2", 0.02),
+            ("de_deg", 0.02),
+        ])
+        .bundled_tolerances()
+        .case("sweep", 8.0, sweep(10.0, 2.5, 0.3, 8.0))
+        .case("3211", 6.0, s3211(3.0, 0.5))
+        .case("doublet", 5.0, doublet(3.0, 1.0))
+        .write_in(d.path());
+    let c = c.to_str().unwrap().to_string();
+    (d, c)
 }
 
-/// Three short cases (sweep, 3211, doublet) of the research airliner, with sensor noise.
-fn campaign(dir: &Path) -> PathBuf {
-    let ac = repo().join("configs/aircraft/research-airliner.toml");
-    let tol = repo().join("configs/tolerances/ccar60.toml");
-    let text = format!(
-        r#"name = "determinism"
-aircraft = "{}"
-sample_rate_hz = 50.0
-[trim]
-airspeed_mps = 68.0
-altitude_m = 1000.0
-[fcs]
-law = "fbw"
-[sensors]
-seed = 7
-[sensors.noise]
-airspeed_mps = 0.1
-alpha_deg = 0.05
-q_dps = 0.05
-az_mps2 = 0.05
-axk_mps2 = 0.02
-de_deg = 0.02
-[validation]
-tolerances = "{}"
-[[case]]
-name = "sweep"
-record_s = 8.0
-excitation = {{ kind = "sweep", amplitude_deg = 10.0, start_rad_s = 2.5, end_rad_s = 0.3, duration_s = 8.0 }}
-[[case]]
-name = "3211"
-record_s = 6.0
-excitation = {{ kind = "3211", amplitude_deg = 3.0, step_s = 0.5 }}
-[[case]]
-name = "doublet"
-record_s = 5.0
-excitation = {{ kind = "doublet", amplitude_deg = 3.0, step_s = 1.0 }}
-"#,
-        ac.display(),
-        tol.display()
-    );
-    let p = dir.join("campaign.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
+#[track_caller]
 fn aeroid(args: &[&str], threads: Option<&str>) -> Output {
     let mut c = Command::new(BIN);
     c.args(args);
@@ -62,19 +37,14 @@ fn aeroid(args: &[&str], threads: Option<&str>) -> Output {
         c.env("RAYON_NUM_THREADS", t);
     }
     let o = c.output().unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert_success(&o);
     o
 }
 
 #[test]
 fn run_json_is_byte_identical_across_runs_and_thread_counts() {
-    let d = tempfile::tempdir().unwrap();
-    let c = campaign(d.path());
-    let c = c.to_str().unwrap();
+    let (_dir, c) = campaign();
+    let c = c.as_str();
     let args = ["run", c, "--json", "--quiet", "--seeds", "2"];
     let a = aeroid(&args, None).stdout;
     let b = aeroid(&args, None).stdout;
@@ -87,29 +57,10 @@ fn run_json_is_byte_identical_across_runs_and_thread_counts() {
     assert!(a == one, "default vs 1 thread differ");
 }
 
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                out.push((rel, std::fs::read(&p).unwrap()));
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
 #[test]
 fn run_out_dir_is_byte_identical() {
-    let d = tempfile::tempdir().unwrap();
-    let c = campaign(d.path());
-    let c = c.to_str().unwrap();
+    let (d, c) = campaign();
+    let c = c.as_str();
     let (o1, o2) = (d.path().join("o1"), d.path().join("o2"));
     aeroid(
         &["run", c, "--quiet", "--out", o1.to_str().unwrap()],
@@ -140,9 +91,8 @@ fn run_out_dir_is_byte_identical() {
 
 #[test]
 fn simulate_is_byte_identical_for_a_seed_and_differs_for_another() {
-    let d = tempfile::tempdir().unwrap();
-    let c = campaign(d.path());
-    let c = c.to_str().unwrap();
+    let (d, c) = campaign();
+    let c = c.as_str();
     let sim = |seed: &str, name: &str| -> Vec<u8> {
         let out = d.path().join(name);
         aeroid(

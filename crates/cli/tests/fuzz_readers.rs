@@ -2,19 +2,14 @@
 //! campaign, aircraft, tolerance and identification loaders and the CSV reader. Never a
 //! panic; every error is an input error with a one-line message.
 
+mod support;
+
 use aeroid::error::{is_input_error, one_line};
 use ident_ls::{ColumnSpec, Signal, Unit};
 use proptest::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn good(rel: &str) -> String {
-    std::fs::read_to_string(repo().join(rel)).unwrap()
-}
+use std::path::Path;
+use support::{repo_text, AIRCRAFT, TOLERANCES};
 
 /// Runs `f` and checks: no panic; an error is an input error with a non-empty message that
 /// names `file`.
@@ -107,21 +102,12 @@ fn special_value() -> impl Strategy<Value = String> {
 /// `campaign.toml`, so that a campaign text can be loaded from it.
 fn campaign_dir() -> tempfile::TempDir {
     let d = tempfile::tempdir().unwrap();
-    std::fs::write(
-        d.path().join("aircraft.toml"),
-        good("configs/aircraft/research-airliner.toml"),
-    )
-    .unwrap();
-    std::fs::write(
-        d.path().join("tolerances.toml"),
-        good("configs/tolerances/ccar60.toml"),
-    )
-    .unwrap();
+    support::copy_aircraft_and_tolerances(d.path());
     d
 }
 
 fn table1_local() -> String {
-    good("configs/campaigns/table1.toml")
+    repo_text("configs/campaigns/table1.toml")
         .replace("../aircraft/research-airliner.toml", "aircraft.toml")
         .replace("../tolerances/ccar60.toml", "tolerances.toml")
 }
@@ -157,7 +143,7 @@ proptest! {
     fn aircraft_loader_never_panics(which in 1usize..30, value in special_value(), bytes in prop::collection::vec(any::<u8>(), 0..200)) {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("aircraft.toml");
-        std::fs::write(&p, mutate_number(&good("configs/aircraft/research-airliner.toml"), which, &value)).unwrap();
+        std::fs::write(&p, mutate_number(&repo_text(AIRCRAFT), which, &value)).unwrap();
         check(&p, || aeroid::campaign::load_aircraft(&p))?;
         std::fs::write(&p, &bytes).unwrap();
         check(&p, || aeroid::campaign::load_aircraft(&p))?;
@@ -167,7 +153,7 @@ proptest! {
     fn tolerance_loader_never_panics(which in 1usize..12, value in special_value(), text in tomlish()) {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("tol.toml");
-        std::fs::write(&p, mutate_number(&good("configs/tolerances/ccar60.toml"), which, &value)).unwrap();
+        std::fs::write(&p, mutate_number(&repo_text(TOLERANCES), which, &value)).unwrap();
         check(&p, || aeroid::campaign::load_tolerances(&p))?;
         std::fs::write(&p, text).unwrap();
         check(&p, || aeroid::campaign::load_tolerances(&p))?;
@@ -175,19 +161,6 @@ proptest! {
 }
 
 // ------------------------------------------------------------------ identification + CSV
-
-const IDENT: &str = r#"[data]
-files = ["rec.csv"]
-time = "t_s"
-[data.signals]
-alpha = { column = "alpha_deg", unit = "deg" }
-q = { column = "q_dps", unit = "deg/s" }
-elevator = { column = "de_deg", unit = "deg" }
-[[equation]]
-name = "M"
-output = "qdot"
-regressors = ["alpha", "q", "elevator", "bias"]
-"#;
 
 fn columns() -> Vec<ColumnSpec> {
     vec![
@@ -290,12 +263,14 @@ proptest! {
         let d = tempfile::tempdir().unwrap();
         std::fs::write(d.path().join("rec.csv"), &csv).unwrap();
         let p = d.path().join("ident.toml");
+        // qdot differentiated from q: the CSV has no qdot column.
+        let base = support::ident_differentiated();
         let ident = match which {
-            0 => IDENT.to_string(),
+            0 => base,
             // Huge windows are a known ident-ls overflow (see bad_input.rs): kept out here.
-            1 => format!("{IDENT}[differentiation]\npoly_order = 3\nhalf_window_s = {}\n",
+            1 => format!("{base}[differentiation]\npoly_order = 3\nhalf_window_s = {}\n",
                 if value.parse::<f64>().is_ok_and(|v| v.abs() > 1e3) { "0.1" } else { &value }),
-            _ => IDENT.replace("time = \"t_s\"", &format!("time = \"t_s\"\nt_end_s = {value}")),
+            _ => base.replace("time = \"t_s\"", &format!("time = \"t_s\"\nt_end_s = {value}")),
         };
         std::fs::write(&p, ident).unwrap();
         check(&p, || {

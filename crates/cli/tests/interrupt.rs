@@ -2,62 +2,20 @@
 //! every file left in DIR complete: no temporary files, report.json parses when present.
 #![cfg(unix)]
 
+mod support;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use support::{doublet, sweep, walk, Campaign, BIN};
 
-const BIN: &str = env!("CARGO_BIN_EXE_aeroid");
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
+/// Two long cases (20 s and 10 s), so that a run of many seeds is still going when interrupted.
 fn campaign(dir: &Path) -> PathBuf {
-    let text = format!(
-        r#"name = "interrupt"
-aircraft = "{}"
-sample_rate_hz = 50.0
-[trim]
-airspeed_mps = 68.0
-altitude_m = 1000.0
-[fcs]
-law = "fbw"
-[sensors]
-seed = 3
-[sensors.noise]
-alpha_deg = 0.05
-q_dps = 0.05
-az_mps2 = 0.05
-[[case]]
-name = "sweep"
-record_s = 20.0
-excitation = {{ kind = "sweep", amplitude_deg = 10.0, start_rad_s = 2.5, end_rad_s = 0.3, duration_s = 20.0 }}
-[[case]]
-name = "doublet"
-record_s = 10.0
-excitation = {{ kind = "doublet", amplitude_deg = 3.0, step_s = 1.0 }}
-"#,
-        repo()
-            .join("configs/aircraft/research-airliner.toml")
-            .display()
-    );
-    let p = dir.join("campaign.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in rd {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            walk(&p, out);
-        } else {
-            out.push(p);
-        }
-    }
+    Campaign::bundled("interrupt")
+        .seed(3)
+        .case("sweep", 20.0, sweep(10.0, 2.5, 0.3, 20.0))
+        .case("doublet", 10.0, doublet(3.0, 1.0))
+        .write_in(dir)
 }
 
 #[test]
@@ -95,8 +53,7 @@ fn interrupted_run_leaves_only_complete_files() {
     if status.code() == Some(130) {
         assert!(stderr.contains("interrupted"), "{stderr}");
     }
-    let mut files = Vec::new();
-    walk(&out, &mut files);
+    let files: Vec<PathBuf> = walk(&out).into_iter().filter(|p| p.is_file()).collect();
     for f in &files {
         let name = f.file_name().unwrap().to_string_lossy();
         assert!(

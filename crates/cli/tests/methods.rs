@@ -1,18 +1,19 @@
 //! `run_identify_with_method` on the ATTAS identification file: the same JSON shape for every
 //! method, and output error reproducing the published estimates (tests/data/attas/README.md).
 
+mod support;
+
 use aeroid::methods::{check_method_name, run_identify_with_method, METHODS};
 use std::path::PathBuf;
+use support::{repo, repo_text};
 
 fn attas() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/attas/attas-ls.toml")
+    repo().join("configs/attas/attas-ls.toml")
 }
 
 /// Published output-error estimates (tests/data/attas/published-oe.toml).
 fn published() -> std::collections::BTreeMap<String, f64> {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/attas/published-oe.toml");
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    toml::from_str(&repo_text("tests/data/attas/published-oe.toml")).unwrap()
 }
 
 #[test]
@@ -58,7 +59,7 @@ fn output_error_on_attas_file_reproduces_published_estimates() {
 
 #[test]
 fn the_method_key_of_an_identification_file_selects_output_error() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/attas/attas-oe.toml");
+    let path = repo().join("configs/attas/attas-oe.toml");
     let s = aeroid::identfile::run_identify(&path, true).unwrap();
     let v: serde_json::Value = serde_json::from_str(&s).unwrap();
     assert_eq!(v["method"], "output-error");

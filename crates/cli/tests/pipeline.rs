@@ -2,13 +2,14 @@
 //! 1.50-0.15 rad/s, 20 deg, 50/50 s) identifies the five derivatives of Table 1 within 10 % of
 //! the linearisation, and its identified model passes CCAR-60; the out-of-band row 12 fails.
 
+mod support;
+
 use aeroid::campaign::load_campaign;
 use aeroid::pipeline::{reference, run_case};
-use std::path::Path;
 
 #[test]
 fn in_band_case_identifies_within_ten_percent_and_validates() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/campaigns/table1.toml");
+    let path = support::repo().join("configs/campaigns/table1.toml");
     let plan = load_campaign(&path).unwrap();
     let r = reference(&plan).unwrap();
     let row2 = &plan.cases[1];

@@ -1,6 +1,8 @@
 //! A campaign of 1 000 cases runs in bounded memory: the flight records are dropped once a
 //! case is summarised, so the peak resident memory does not grow with the number of cases.
 
+mod support;
+
 #[cfg(target_os = "linux")]
 fn peak_rss_kb() -> u64 {
     let s = std::fs::read_to_string("/proc/self/status").unwrap();
@@ -14,24 +16,20 @@ fn peak_rss_kb() -> u64 {
 #[cfg(target_os = "linux")]
 #[test]
 fn a_thousand_case_campaign_runs_in_bounded_memory() {
-    use std::fmt::Write;
     let dir = tempfile::tempdir().unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut text = format!(
-        "name = \"scale\"\naircraft = \"{}\"\nsample_rate_hz = 50.0\n[trim]\nairspeed_mps = 68.0\naltitude_m = 1000.0\n[fcs]\nlaw = \"fbw\"\n[sensors]\nseed = 1\n[sensors.noise]\nalpha_deg = 0.05\nq_dps = 0.05\naz_mps2 = 0.05\n[validation]\nenabled = false\n",
-        root.join("configs/aircraft/research-airliner.toml").display()
-    );
     let n_cases = 1000;
+    let mut campaign = support::Campaign::bundled("scale").validation_disabled();
     for i in 0..n_cases {
         // 20 s records: retained, 1000 of them would hold about 230 MB of flight records
         let w0 = 1.0 + (i % 10) as f64 * 0.1;
-        let _ = writeln!(
-            text,
-            "[[case]]\nname = \"c{i:04}\"\nrecord_s = 20.0\nexcitation = {{ kind = \"sweep\", amplitude_deg = 20.0, start_rad_s = {w0}, end_rad_s = 0.15, duration_s = 20.0 }}"
+        campaign = campaign.case(
+            &format!("c{i:04}"),
+            20.0,
+            support::sweep(20.0, w0, 0.15, 20.0),
         );
     }
     let path = dir.path().join("scale.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, campaign.text()).unwrap();
     let plan = aeroid::campaign::load_campaign(&path).unwrap();
     let before = peak_rss_kb();
     let opts = aeroid::runcmd::RunOptions {

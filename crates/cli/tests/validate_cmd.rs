@@ -1,16 +1,15 @@
 //! `aeroid validate`: a campaign case (JSON keys of Table 2) and a measured record with a
 //! chosen tolerance set.
 
-use std::path::{Path, PathBuf};
+mod support;
+
 use std::process::Command;
+use support::{assert_success, BIN};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
+/// Runs `aeroid` with `args` in the repository root.
 fn aeroid(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_aeroid"))
-        .current_dir(root())
+    Command::new(BIN)
+        .current_dir(support::repo())
         .args(args)
         .output()
         .unwrap()
@@ -25,11 +24,7 @@ fn campaign_case_validation_json_has_the_table2_keys() {
         "row02 1.50-0.15 rad/s, 20 deg, T=50/50 s",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let val = &v["validation"];
     assert_eq!(val["passed"], true);
@@ -60,11 +55,7 @@ fn measured_record_validation_takes_a_tolerance_file() {
         "tests/data/attas/attas_elv2.csv",
     ];
     let default = aeroid(&args);
-    assert!(
-        default.status.success(),
-        "{}",
-        String::from_utf8_lossy(&default.stderr)
-    );
+    assert_success(&default);
     assert!(String::from_utf8_lossy(&default.stdout).contains("CCAR-60"));
     let mut with = args.to_vec();
     with.extend([
@@ -73,11 +64,7 @@ fn measured_record_validation_takes_a_tolerance_file() {
         "--json",
     ]);
     let out = aeroid(&with);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["validation"]["tolerances"]
         .as_str()
