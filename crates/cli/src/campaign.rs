@@ -716,6 +716,27 @@ fn resolve(base: &Path, rel: &str) -> PathBuf {
     }
 }
 
+/// The file that `section.key` of the file at `path` names (relative to it), which must exist.
+fn existing_file(
+    path: &Path,
+    text: &str,
+    section: &str,
+    key: &str,
+    rel: &str,
+) -> anyhow::Result<PathBuf> {
+    let p = resolve(path, rel);
+    if !p.is_file() {
+        return Err(key_error(
+            path,
+            text,
+            section,
+            key,
+            format!("no such file: {}", p.display()),
+        ));
+    }
+    Ok(p)
+}
+
 /// Reads a tolerance set file.
 pub fn load_tolerances(path: &Path) -> anyhow::Result<ccar60_validate::ToleranceSet> {
     let text = read_text(path)?;
@@ -771,16 +792,7 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
         f.trim.flight_path_deg.abs() <= 20.0,
         "must lie within +-20 deg",
     )?;
-    let aircraft_path = resolve(path, &f.aircraft);
-    if !aircraft_path.is_file() {
-        return Err(key_error(
-            path,
-            &text,
-            "",
-            "aircraft",
-            format!("no such file: {}", aircraft_path.display()),
-        ));
-    }
+    let aircraft_path = existing_file(path, &text, "", "aircraft", &f.aircraft)?;
     let aircraft = load_aircraft(&aircraft_path)?;
     let law = law_from(path, &text, &f.fcs)?;
 
@@ -857,16 +869,7 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
             tolerances: Some(t),
             ..
         }) => {
-            let tp = resolve(path, t);
-            if !tp.is_file() {
-                return Err(key_error(
-                    path,
-                    &text,
-                    "validation",
-                    "tolerances",
-                    format!("no such file: {}", tp.display()),
-                ));
-            }
+            let tp = existing_file(path, &text, "validation", "tolerances", t)?;
             Some(ValidationPlan {
                 tolerances: load_tolerances(&tp)?,
                 tolerances_path: Some(tp),
@@ -888,34 +891,16 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
     let mut names = std::collections::BTreeSet::new();
     let mut slugs = BTreeMap::new();
     for (ci, c) in f.case.iter().enumerate() {
-        check_name(&c.name).map_err(|m| {
-            key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
-                "name",
-                format!("case {}: {m}", ci + 1),
-            )
-        })?;
+        // An error at `case.<key>` of this (the ci-th) case.
+        let err = |key: &str, msg: String| key_error_nth(path, &text, "case", ci, key, msg);
+        check_name(&c.name).map_err(|m| err("name", format!("case {}: {m}", ci + 1)))?;
         if !names.insert(c.name.clone()) {
-            return Err(key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
-                "name",
-                format!("case `{}` is given twice", c.name),
-            ));
+            return Err(err("name", format!("case `{}` is given twice", c.name)));
         }
         // Cases are written to directories named after them: two names must not share one.
         let slug = crate::runcmd::slug(&c.name, 0, 1);
         if slug.is_empty() {
-            return Err(key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
+            return Err(err(
                 "name",
                 format!(
                     "case `{}`: the name needs a letter or digit (it names the case's output directory)",
@@ -924,11 +909,7 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
             ));
         }
         if let Some(other) = slugs.insert(slug.clone(), c.name.clone()) {
-            return Err(key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
+            return Err(err(
                 "name",
                 format!(
                     "cases `{other}` and `{}` would share the output directory `{slug}`",
@@ -937,11 +918,7 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
             ));
         }
         if !(c.record_s.is_finite() && c.record_s > 0.0 && c.record_s <= 3600.0) {
-            return Err(key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
+            return Err(err(
                 "record_s",
                 format!(
                     "case `{}`: record length {} s must lie in (0, 3600]",
@@ -959,22 +936,11 @@ pub fn load_campaign(path: &Path) -> anyhow::Result<Plan> {
                     "sample_rate_hz" => "excitation",
                     k => k,
                 };
-                key_error_nth(
-                    path,
-                    &text,
-                    "case",
-                    ci,
-                    key,
-                    format!("case `{}`: {x}", c.name),
-                )
+                err(key, format!("case `{}`: {x}", c.name))
             })?;
         let samples = (c.record_s * f.sample_rate_hz).round() as usize;
         if samples < 10 {
-            return Err(key_error_nth(
-                path,
-                &text,
-                "case",
-                ci,
+            return Err(err(
                 "record_s",
                 format!("case `{}`: {samples} samples are too few", c.name),
             ));

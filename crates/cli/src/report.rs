@@ -79,6 +79,72 @@ fn cell(s: Option<Stats>, n: usize) -> String {
     }
 }
 
+/// One row of the comparison table, rendered by [`render_text`] and [`render_markdown`].
+struct TableRow<'a> {
+    /// Case name.
+    name: &'a str,
+    /// Per Table 1 parameter: ours (over the seeds) and the paper's (`-` when not one of its rows).
+    cells: Vec<(String, String)>,
+    /// Seeds whose validation passed.
+    passed: usize,
+    /// Seeds that were validated.
+    validated: usize,
+    /// Seeds that failed, with their errors.
+    errors: Vec<(u64, &'a str)>,
+}
+
+/// The rows of the comparison table, one per case (its seeds together).
+fn table_rows<'a>(
+    groups: &[(&'a str, Vec<&'a CaseSummary>)],
+    paper: Option<&Paper>,
+) -> Vec<TableRow<'a>> {
+    groups
+        .iter()
+        .map(|(name, cs)| {
+            let pr = paper_row(paper, cs[0]);
+            let cells = TABLE1_PARAMS
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let ours = cell(param_stats(cs, p), cs.len());
+                    let theirs = pr
+                        .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
+                        .unwrap_or_else(|| "-".into());
+                    (ours, theirs)
+                })
+                .collect();
+            let validated: Vec<bool> = cs
+                .iter()
+                .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
+                .collect();
+            TableRow {
+                name,
+                cells,
+                passed: validated.iter().filter(|b| **b).count(),
+                validated: validated.len(),
+                errors: cs
+                    .iter()
+                    .filter_map(|c| c.error.as_deref().map(|e| (c.seed, e)))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The reference values of the Table 1 parameters: `Z_alpha = -0.4513, ...`.
+fn reference_values(report: &Report) -> String {
+    TABLE1_PARAMS
+        .iter()
+        .map(|p| {
+            format!(
+                "{p} = {:.4}",
+                report.reference.get(*p).copied().unwrap_or(f64::NAN)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The comparison table of a run: relative errors (%) of the Table 1 parameters per case,
 /// ours (mean ± std over seeds) beside the paper's when the case is one of its rows.
 pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
@@ -115,51 +181,26 @@ pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
     let _ = write!(head, "  {:>9}", "CCAR-60");
     let _ = writeln!(s, "{head}");
     let _ = writeln!(s, "{}", "-".repeat(head.len()));
-    for (name, cs) in &groups {
-        let pr = paper_row(paper, cs[0]);
-        let mut line = format!("{:<44}", truncate(name, 44));
-        for (i, p) in TABLE1_PARAMS.iter().enumerate() {
-            let ours = cell(param_stats(cs, p), cs.len());
-            let theirs = pr
-                .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
-                .unwrap_or_else(|| "-".into());
+    for row in table_rows(&groups, paper) {
+        let mut line = format!("{:<44}", truncate(row.name, 44));
+        for (ours, theirs) in &row.cells {
             let _ = write!(line, " {:>w$} {:>6}", ours, theirs, w = w);
         }
-        let validated: Vec<bool> = cs
-            .iter()
-            .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
-            .collect();
-        let v = if validated.is_empty() {
+        let v = if row.validated == 0 {
             "-".to_string()
         } else {
-            format!(
-                "{}/{} pass",
-                validated.iter().filter(|b| **b).count(),
-                validated.len()
-            )
+            format!("{}/{} pass", row.passed, row.validated)
         };
         let _ = write!(line, "  {v:>9}");
         let _ = writeln!(s, "{line}");
-        for c in cs.iter().filter(|c| c.error.is_some()) {
-            let _ = writeln!(
-                s,
-                "    seed {}: {}",
-                c.seed,
-                c.error.as_deref().unwrap_or("")
-            );
+        for (seed, e) in &row.errors {
+            let _ = writeln!(s, "    seed {seed}: {e}");
         }
     }
     let _ = writeln!(
         s,
         "\nreference (linearisation at trim): {}",
-        TABLE1_PARAMS
-            .iter()
-            .map(|p| format!(
-                "{p} = {:.4}",
-                report.reference.get(*p).copied().unwrap_or(f64::NAN)
-            ))
-            .collect::<Vec<_>>()
-            .join(", ")
+        reference_values(report)
     );
     s
 }
@@ -184,38 +225,14 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
     }
     let _ = writeln!(s, " CCAR-60 |");
     let _ = writeln!(s, "|---|{}---|", "---|---|".repeat(TABLE1_PARAMS.len()));
-    for (name, cs) in &groups {
-        let pr = paper_row(paper, cs[0]);
-        let _ = write!(s, "| {name} |");
-        for (i, p) in TABLE1_PARAMS.iter().enumerate() {
-            let theirs = pr
-                .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
-                .unwrap_or_else(|| "-".into());
-            let _ = write!(s, " {} | {} |", cell(param_stats(cs, p), cs.len()), theirs);
+    for row in table_rows(&groups, paper) {
+        let _ = write!(s, "| {} |", row.name);
+        for (ours, theirs) in &row.cells {
+            let _ = write!(s, " {ours} | {theirs} |");
         }
-        let validated: Vec<bool> = cs
-            .iter()
-            .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
-            .collect();
-        let _ = writeln!(
-            s,
-            " {}/{} |",
-            validated.iter().filter(|b| **b).count(),
-            validated.len()
-        );
+        let _ = writeln!(s, " {}/{} |", row.passed, row.validated);
     }
-    let _ = writeln!(
-        s,
-        "\nReference values: {}\n",
-        TABLE1_PARAMS
-            .iter()
-            .map(|p| format!(
-                "{p} = {:.4}",
-                report.reference.get(*p).copied().unwrap_or(f64::NAN)
-            ))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let _ = writeln!(s, "\nReference values: {}\n", reference_values(report));
     for c in &report.cases {
         let _ = writeln!(s, "## {} (seed {})\n", c.name, c.seed);
         let _ = writeln!(s, "{}", identification_markdown(c));
