@@ -16,6 +16,7 @@
 
 pub mod campaign;
 pub mod commands;
+pub mod compatcmd;
 pub mod designcmd;
 pub mod error;
 pub mod fsio;

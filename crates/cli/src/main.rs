@@ -96,6 +96,15 @@ enum Command {
         #[arg(long)]
         tolerances: Option<PathBuf>,
     },
+    /// Check the kinematic consistency of the records of an identification file (alpha-vane
+    /// lever arm, rate and specific-force biases) before identifying from them.
+    Compat {
+        /// Identification file (TOML); its [data] names the records and their columns.
+        ident: PathBuf,
+        /// JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Identify derivatives from flight-test records (IDENT.toml next to the CSV files).
     Identify {
         /// Identification TOML file.
@@ -139,6 +148,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             (None, Some(csv)) => aeroid::validatecmd::run_validate_against(&file, &csv, json, plots.as_deref(), tolerances.as_deref()),
             _ => Err(aeroid::error::input_error("validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)")),
         },
+        Command::Compat { ident, json } => aeroid::compatcmd::run_compat(&ident, json),
         Command::Identify {
             ident,
             json,

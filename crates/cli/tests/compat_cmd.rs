@@ -1,0 +1,53 @@
+//! `aeroid compat`: the kinematic consistency of an identification file's records.
+
+use std::process::Command;
+
+mod support;
+use support::{assert_success, good_csv, repo, BIN, IDENT};
+
+#[test]
+fn attas_records_show_the_vane_lever_arm_in_text_and_json() {
+    let ident = repo().join("configs/attas/attas-ls.toml");
+    let o = Command::new(BIN)
+        .arg("compat")
+        .arg(&ident)
+        .output()
+        .unwrap();
+    assert_success(&o);
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("x_alpha_m"), "{text}");
+    assert!(text.contains("m ahead of it"), "{text}");
+
+    let o = Command::new(BIN)
+        .args(["compat", "--json"])
+        .arg(&ident)
+        .output()
+        .unwrap();
+    assert_success(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["samples"], 1252);
+    let alpha = &v["equations"][0];
+    assert_eq!(alpha["name"], "alpha");
+    assert_eq!(alpha["parameters"][0]["name"], "x_alpha_m");
+    let x = alpha["parameters"][0]["estimate"].as_f64().unwrap();
+    assert!((12.0..13.6).contains(&x), "{x}");
+    assert!(!v["warnings"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn a_record_without_the_kinematic_signals_is_one_line_naming_file_and_signal() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("rec.csv"), good_csv(200)).unwrap();
+    let ident = dir.path().join("ident.toml");
+    std::fs::write(&ident, IDENT).unwrap();
+    let o = Command::new(BIN)
+        .arg("compat")
+        .arg(&ident)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("ident.toml") && err.contains("theta"), "{err}");
+}
