@@ -640,18 +640,30 @@ fn check_response(r: &Response, what: &str) -> Result<(), ValidationError> {
         ("nz_g", &r.nz_g),
     ];
     for (name, c) in cols {
-        if c.len() != n {
-            return Err(ValidationError::BadData {
-                what: format!("{what} {name}"),
-                reason: format!("{} samples but {n} times", c.len()),
-            });
-        }
-        if let Some(k) = c.iter().position(|v| !v.is_finite()) {
-            return Err(ValidationError::BadData {
-                what: format!("{what} {name}"),
-                reason: format!("non-finite value at row {k}"),
-            });
-        }
+        check_column(&|| format!("{what} {name}"), c, n, "samples")?;
+    }
+    Ok(())
+}
+
+/// `col` holds `n` finite values; otherwise the error names `what()` and the row (`noun`:
+/// what the column's entries are called in the message).
+fn check_column(
+    what: &dyn Fn() -> String,
+    col: &[f64],
+    n: usize,
+    noun: &str,
+) -> Result<(), ValidationError> {
+    if col.len() != n {
+        return Err(ValidationError::BadData {
+            what: what(),
+            reason: format!("{} {noun} but {n} times", col.len()),
+        });
+    }
+    if let Some(k) = col.iter().position(|v| !v.is_finite()) {
+        return Err(ValidationError::BadData {
+            what: what(),
+            reason: format!("non-finite value at row {k}"),
+        });
     }
     Ok(())
 }
@@ -983,18 +995,7 @@ fn stats(
 }
 
 fn record_column<'a>(name: &str, col: &'a [f64], n: usize) -> Result<&'a [f64], ValidationError> {
-    if col.len() != n {
-        return Err(ValidationError::BadData {
-            what: format!("flight record column `{name}`"),
-            reason: format!("{} values but {n} times", col.len()),
-        });
-    }
-    if let Some(k) = col.iter().position(|v| !v.is_finite()) {
-        return Err(ValidationError::BadData {
-            what: format!("flight record column `{name}`"),
-            reason: format!("non-finite value at row {k}"),
-        });
-    }
+    check_column(&|| format!("flight record column `{name}`"), col, n, "values")?;
     Ok(col)
 }
 
