@@ -233,8 +233,9 @@ impl Validation {
             let e = |name: &str, m: &Option<ModeSummary>| {
                 m.map(|m| {
                     format!(
-                        "{name} phugoid eigenvalues (cross-check): period {} s, damping {}",
-                        m.period_s.map_or("(real pair)".into(), fmt_num),
+                        "{name} phugoid eigenvalues (cross-check): period {}, damping {}",
+                        m.period_s
+                            .map_or("none (a real pair)".into(), |p| format!("{} s", fmt_num(p))),
                         fmt_num(m.damping_ratio)
                     )
                 })

@@ -995,7 +995,12 @@ fn stats(
 }
 
 fn record_column<'a>(name: &str, col: &'a [f64], n: usize) -> Result<&'a [f64], ValidationError> {
-    check_column(&|| format!("flight record column `{name}`"), col, n, "values")?;
+    check_column(
+        &|| format!("flight record column `{name}`"),
+        col,
+        n,
+        "values",
+    )?;
     Ok(col)
 }
 
