@@ -7,11 +7,14 @@
 //! ```
 //!
 //! fitted by least squares with variable projection: for each `(sigma, omega)` the linear
-//! coefficients `a, b, c0, c1` are solved by QR (faer, column-scaled, conditioning checked),
-//! and a Levenberg-Marquardt iteration on `(sigma, omega)` minimises the projected residual
-//! (each step itself a QR least-squares problem, never the normal equations). The start is the
-//! best point of a small grid around the peak of the Hann-windowed, zero-padded FFT of the
-//! detrended signal (and around the zero-crossing frequency).
+//! coefficients `a, b, c0, c1` are solved by a Householder QR of the column-scaled basis
+//! (written out for these narrow matrices; conditioning checked), and a Levenberg-Marquardt
+//! iteration on `(sigma, omega)` minimises the projected residual with its exact Jacobian
+//! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
+//! equations. The start is the best point of a small grid around the peak of the
+//! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
+//! frequency). An iteration whose frequency drifts below a tenth of a cycle per record stops:
+//! the response does not oscillate.
 //!
 //! Standard errors of the nonlinear parameters come from the projected Jacobian at the optimum
 //! (`s^2 (J^T J)^-1` through the inverse of its `R` factor), propagated linearly to the period,
