@@ -8,6 +8,8 @@
 //! t_start_s = 0.0               # optional window, applied to every file
 //! t_end_s = 25.0
 //! airspeed_ref_mps = 128.5      # optional V0 (default: the mean airspeed of all records)
+//! alpha_vane_ahead_m = 12.75    # optional: refer alpha from a vane this far ahead of the
+//!                               # accelerometers' point to that point (`aeroid compat` measures it)
 //! [data.signals]                # canonical signal = { column, unit }
 //! airspeed = { column = "vtas_mps", unit = "m/s" }
 //! alpha    = { column = "alpha_deg", unit = "deg" }
@@ -60,6 +62,7 @@ struct DataToml {
     t_start_s: Option<f64>,
     t_end_s: Option<f64>,
     airspeed_ref_mps: Option<f64>,
+    alpha_vane_ahead_m: Option<f64>,
     signals: BTreeMap<String, SignalToml>,
 }
 
@@ -107,6 +110,9 @@ pub struct LoadedIdent {
     pub manoeuvres: Vec<Manoeuvre>,
     /// What to estimate.
     pub spec: EstimationSpec,
+    /// The alpha vane's distance ahead of the reference point, when the file refers alpha to
+    /// that point (`data.alpha_vane_ahead_m`), m.
+    pub alpha_vane_ahead_m: Option<f64>,
 }
 
 /// Best-effort line of `key` (a `key =` assignment, or a `[table]` header) in `text`.
@@ -182,6 +188,7 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
         ("t_start_s", data.t_start_s),
         ("t_end_s", data.t_end_s),
         ("airspeed_ref_mps", data.airspeed_ref_mps),
+        ("alpha_vane_ahead_m", data.alpha_vane_ahead_m),
     ] {
         if let Some(v) = v {
             if !v.is_finite() {
@@ -252,6 +259,15 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
                 .window(a.unwrap_or(f64::NEG_INFINITY), b.unwrap_or(f64::INFINITY))
                 .map_err(|e| input_error(format!("{file}: [data] window: {e}")))?,
         };
+        let m = match data.alpha_vane_ahead_m {
+            None => m,
+            Some(x) => ident_ls::refer_alpha(&m, x).map_err(|e| {
+                input_error(format!(
+                    "{file}: key `data.alpha_vane_ahead_m`{}: {e}",
+                    at(&text, "alpha_vane_ahead_m")
+                ))
+            })?,
+        };
         files.push(p);
         manoeuvres.push(m);
     }
@@ -266,6 +282,7 @@ pub fn load(path: &Path) -> anyhow::Result<LoadedIdent> {
             aircraft,
             differentiation,
         },
+        alpha_vane_ahead_m: data.alpha_vane_ahead_m,
     })
 }
 
@@ -367,6 +384,11 @@ pub fn text_report(loaded: &LoadedIdent, est: &Estimates) -> String {
             m.t_s[0],
             m.t_s[m.len() - 1],
             m.dt_s()
+        ));
+    }
+    if let Some(x) = loaded.alpha_vane_ahead_m {
+        s.push_str(&format!(
+            "alpha referred from a vane {x} m ahead to the reference point (alpha + x q / V)\n"
         ));
     }
     s.push_str("Units: SI, angles in rad (per rad, per rad/s, per m/s).\n\n");

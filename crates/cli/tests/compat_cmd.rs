@@ -51,3 +51,57 @@ fn a_record_without_the_kinematic_signals_is_one_line_naming_file_and_signal() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("ident.toml") && err.contains("theta"), "{err}");
 }
+
+fn identify_json(path: &std::path::Path) -> serde_json::Value {
+    let o = Command::new(BIN)
+        .args(["identify", "--json"])
+        .arg(path)
+        .output()
+        .unwrap();
+    assert_success(&o);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn alpha_referred_from_the_vane_gives_the_z_derivatives_of_the_az_form() {
+    let vane = identify_json(&repo().join("configs/attas/attas-ls-vane.toml"));
+    let az = identify_json(&repo().join("configs/attas/attas-ls-az.toml"));
+    let raw = identify_json(&repo().join("configs/attas/attas-ls.toml"));
+    let z = |v: &serde_json::Value| v["parameters"]["Z_alpha"]["estimate"].as_f64().unwrap();
+    assert!(
+        (z(&vane) / z(&az) - 1.0).abs() < 0.02,
+        "{} vs {}",
+        z(&vane),
+        z(&az)
+    );
+    assert!(
+        (z(&raw) / z(&az) - 1.0).abs() > 0.4,
+        "{} vs {}",
+        z(&raw),
+        z(&az)
+    );
+}
+
+#[test]
+fn a_vane_position_out_of_range_names_the_key() {
+    let src = std::fs::read_to_string(repo().join("configs/attas/attas-ls-vane.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let data = repo().join("tests/data/attas").display().to_string();
+    let text = src
+        .replace("alpha_vane_ahead_m = 12.75", "alpha_vane_ahead_m = 1e6")
+        .replace("../../tests/data/attas", &data);
+    let ident = dir.path().join("vane.toml");
+    std::fs::write(&ident, text).unwrap();
+    let o = Command::new(BIN)
+        .arg("identify")
+        .arg(&ident)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("vane.toml") && err.contains("data.alpha_vane_ahead_m"),
+        "{err}"
+    );
+}

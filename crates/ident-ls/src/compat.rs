@@ -254,6 +254,29 @@ pub fn check_kinematics(
     Ok(check)
 }
 
+/// The manoeuvre with its angle of attack referred from a vane `vane_ahead_m` ahead of the
+/// reference point (the c.g., or the accelerometers' point) to that point:
+/// `alpha_ref = alpha_vane + x q / V`, the kinematic correction of a rigid body in pitch (the
+/// flow at the vane turns by `x q / V`). Needs alpha, q and the airspeed; every other signal is
+/// kept. `x` must be finite and within 100 m; [`check_kinematics`] measures it.
+pub fn refer_alpha(m: &Manoeuvre, vane_ahead_m: f64) -> Result<Manoeuvre, IdentError> {
+    if !(vane_ahead_m.is_finite() && vane_ahead_m.abs() <= 100.0) {
+        return Err(IdentError::Spec(format!(
+            "the alpha vane position {vane_ahead_m} m must be finite and within +-100 m"
+        )));
+    }
+    let q = signal(m, Signal::Q)?;
+    let v = signal(m, Signal::Airspeed)?;
+    let alpha: Vec<f64> = signal(m, Signal::Alpha)?
+        .iter()
+        .zip(q.iter().zip(v))
+        .map(|(a, (q, v))| a + vane_ahead_m * q / v)
+        .collect();
+    let mut signals = m.signals.clone();
+    signals.insert(Signal::Alpha, alpha);
+    Manoeuvre::new(m.name.clone(), m.t_s.clone(), signals)
+}
+
 fn mean(manoeuvres: &[Manoeuvre], s: Signal) -> f64 {
     let (sum, n) = manoeuvres
         .iter()

@@ -71,7 +71,7 @@ pub mod output_error;
 pub mod solve;
 pub mod units;
 
-pub use compat::{check_kinematics, KinematicCheck};
+pub use compat::{check_kinematics, refer_alpha, KinematicCheck};
 pub use data::{read_csv, read_csv_bytes, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE};
 pub use diff::Differentiation;
 pub use error::{IdentError, Location};

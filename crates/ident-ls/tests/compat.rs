@@ -151,3 +151,35 @@ fn a_missing_signal_is_named() {
     }
     assert!(check_kinematics(&[], &Differentiation::default()).is_err());
 }
+
+#[test]
+fn referring_attas_alpha_to_the_accelerometers_reconciles_the_two_z_forms() {
+    use ident_ls::{estimate, refer_alpha, EstimationSpec, OutputKind};
+    let raw = support::attas_manoeuvres();
+    let x = check_kinematics(&raw, &Differentiation::default())
+        .unwrap()
+        .get("x_alpha_m")
+        .unwrap()
+        .estimate;
+    let moved: Vec<Manoeuvre> = raw.iter().map(|m| refer_alpha(m, x).unwrap()).collect();
+    // the check now finds no lever arm
+    let again = check_kinematics(&moved, &Differentiation::default()).unwrap();
+    let x2 = again.get("x_alpha_m").unwrap();
+    assert!(x2.estimate.abs() < 3.0 * x2.std_error_colored, "{x2:?}");
+    assert!(!again.warnings.iter().any(|w| w.contains("same point")));
+    // and the alphadot and az/V0 forms give the same Z derivatives
+    let z = |ms: &[Manoeuvre], kind| {
+        let e = estimate(ms, &EstimationSpec::short_period(kind)).unwrap();
+        ["Z_alpha", "Z_q", "Z_de"].map(|n| e.get(n).unwrap().estimate)
+    };
+    let (ad0, az0) = (z(&raw, OutputKind::Alphadot), z(&raw, OutputKind::AzOverV0));
+    let (ad1, az1) = (
+        z(&moved, OutputKind::Alphadot),
+        z(&moved, OutputKind::AzOverV0),
+    );
+    eprintln!("raw: alphadot {ad0:?} az {az0:?}\nmoved: alphadot {ad1:?} az {az1:?}");
+    for k in 0..3 {
+        let (before, after) = ((ad0[k] - az0[k]).abs(), (ad1[k] - az1[k]).abs());
+        assert!(after < 0.15 * before, "{k}: {before} -> {after}");
+    }
+}
