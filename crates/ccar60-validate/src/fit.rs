@@ -13,8 +13,8 @@
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). An iteration whose frequency drifts below a tenth of a cycle per record stops:
-//! the response does not oscillate.
+//! frequency). An iteration whose frequency stays below a tenth of a cycle per record for ten
+//! steps stops: the response does not oscillate.
 //!
 //! Standard errors of the nonlinear parameters come from the projected Jacobian at the optimum
 //! (`s^2 (J^T J)^-1` through the inverse of its `R` factor), propagated linearly to the period,
@@ -32,9 +32,14 @@ pub const MIN_SAMPLES: usize = 20;
 pub const MIN_CYCLES: f64 = 1.0;
 /// The oscillatory part must exceed the fit residual RMS by this factor.
 pub const MIN_SIGNAL_TO_RESIDUAL: f64 = 3.0;
-/// `omega T` (a tenth of the fewest cycles accepted) below which the iteration stops: a
-/// response that does not oscillate drives `omega` towards zero and would use every iteration.
+/// `omega T` (a tenth of the fewest cycles accepted) below which an iteration counts as
+/// drifting out of the oscillations: a response that does not oscillate drives `omega` towards
+/// zero and would use every iteration.
 const DRIFT_OMEGA_T: f64 = 0.1 * 2.0 * std::f64::consts::PI * MIN_CYCLES;
+/// Consecutive drifting iterations after which the iteration stops. Not one: on a heavily
+/// damped oscillation a step can dip below the floor and later ones climb back to the true
+/// frequency (with 10, one of 3000 random noisy records lost a fit it has; with 30, none).
+const DRIFT_PATIENCE: usize = 30;
 /// Largest `|sigma| T` accepted (keeps `e^{sigma tau}` representable and the basis well scaled).
 const MAX_SIGMA_T: f64 = 60.0;
 /// Smallest `|R_ii|` of the column-normalised basis before it is called rank deficient.
@@ -131,7 +136,7 @@ fn no_osc(reason: String) -> ValidationError {
 }
 
 /// Samples the start grid of [`fit_damped_sinusoid`] is evaluated on (at least).
-const GRID_SAMPLES: usize = 50;
+const GRID_SAMPLES: usize = 100;
 /// On a uniform time grid the basis is built by complex recurrence, re-anchored by a direct
 /// evaluation every this many samples (rounding stays below 1e-14 relative).
 const ANCHOR_EVERY: usize = 32;
@@ -542,6 +547,7 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         .ok_or_else(|| no_osc("degenerate start".into()))?;
     let mut lambda: f64 = 1e-3;
     let mut iterations = 0;
+    let mut drifting = 0;
     for it in 0..200 {
         iterations = it + 1;
         let jac = problem.jacobian(&sol);
@@ -583,9 +589,14 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
             && step[1].abs() < 1e-12 * (1.0 + u[1].abs());
         u = trial;
         sol = s;
-        if u[1] < DRIFT_OMEGA_T {
-            // The fit has left the oscillations: below a tenth of a cycle per record a sinusoid
-            // is a polynomial, and the cycle check below rejects it wherever it would end.
+        drifting = if u[1] < DRIFT_OMEGA_T {
+            drifting + 1
+        } else {
+            0
+        };
+        if drifting >= DRIFT_PATIENCE {
+            // The fit has left the oscillations for good: below a tenth of a cycle per record
+            // a sinusoid is a polynomial, and the cycle check below rejects it.
             break;
         }
         if small_step || gain <= 1e-15 * sol.cost.max(f64::MIN_POSITIVE) {
@@ -594,6 +605,11 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     }
     let (sigma, omega) = (u[0] / span, u[1] / span);
     let cycles = omega * span / (2.0 * std::f64::consts::PI);
+    if u[1] < DRIFT_OMEGA_T {
+        return Err(no_osc(format!(
+            "no cycle: the fitted period runs beyond ten times the record ({span:.3} s)"
+        )));
+    }
     if cycles < MIN_CYCLES {
         return Err(no_osc(format!(
             "no cycle: the fitted period {:.3} s is longer than the record {span:.3} s",

@@ -65,6 +65,47 @@ fn noise_free_recovery_is_exact() {
     }
 }
 
+/// Heavily damped oscillations (zeta 0.25-0.5, 2-5.75 cycles) are fitted exactly: on some
+/// of them the Levenberg-Marquardt path dips below a tenth of a cycle per record for a step
+/// before climbing back, which an early stop at the first dip mistook for no oscillation
+/// (4 cycles at zeta 0.5 was the first such record).
+#[test]
+fn heavily_damped_oscillations_are_fitted_exactly() {
+    let mut checked = 0;
+    for ci in 0..16 {
+        let cycles = 2.0 + 0.25 * ci as f64;
+        for zi in 0..6 {
+            let zeta = 0.25 + 0.05 * zi as f64;
+            for trend in [0.0, 0.3, -0.5] {
+                let (m, dt) = (300usize, 0.1);
+                let span = (m - 1) as f64 * dt;
+                let period = span / cycles;
+                let w = 2.0 * PI / period;
+                let sigma = -zeta * w / (1.0f64 - zeta * zeta).sqrt();
+                let t: Vec<f64> = (0..m).map(|i| i as f64 * dt).collect();
+                let y: Vec<f64> = t
+                    .iter()
+                    .map(|&x| {
+                        (sigma * x).exp() * (0.7 * (w * x).cos() + 0.3 * (w * x).sin())
+                            + 0.2
+                            + trend * x / span
+                    })
+                    .collect();
+                let f = fit_damped_sinusoid(&t, &y)
+                    .unwrap_or_else(|e| panic!("{cycles} cycles, zeta {zeta}, trend {trend}: {e}"));
+                assert!(
+                    rel(f.period_s, period) < 1e-6,
+                    "{cycles} {zeta}: {}",
+                    f.period_s
+                );
+                assert!((f.damping_ratio - zeta).abs() < 1e-6, "{cycles} {zeta}");
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 288);
+}
+
 #[test]
 fn noisy_phugoid_with_trend_within_one_percent() {
     // Airspeed-like: 3 m/s amplitude, 0.03 m/s noise, a drift of 0.5 m/s over the record.
