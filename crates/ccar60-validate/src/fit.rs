@@ -148,6 +148,10 @@ struct Problem<'a> {
     span: f64,
     /// The sample spacing when the times are uniform (within 1e-9 of it).
     uniform_dt: Option<f64>,
+    /// QR of the trend columns `[1, tau/T]` (column-scaled), which no `(sigma, omega)` moves,
+    /// with `Q' y`: factored once, each solve only adds the two oscillatory columns.
+    trend: Option<Householder<2>>,
+    trend_norms: [f64; 2],
 }
 
 /// The linear part at one `(sigma, omega)`: the basis, its Householder QR (column-scaled),
@@ -159,9 +163,19 @@ struct LinearSolution {
     /// `e^{sigma tau} cos(omega tau)` and `e^{sigma tau} sin(omega tau)`.
     ec: Vec<f64>,
     es: Vec<f64>,
-    /// QR of the column-scaled basis (columns divided by `norms`).
-    qr: Householder<4>,
+    /// Reflectors of the two oscillatory columns (acting on rows `2 + k..`, after the trend's
+    /// two), with their squared norms.
+    osc_reflectors: [Vec<f64>; 2],
+    osc_vv: [f64; 2],
+    /// The triangular factor of the column-scaled basis in the order `[1, tau/T, ec, es]`,
+    /// and the column norms in that order.
+    r: [[f64; 4]; 4],
     norms: [f64; 4],
+}
+
+/// Euclidean norm.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// Applies the Householder reflection `I - 2 v v' / vv` to `col` (of the same length as `v`).
@@ -189,9 +203,20 @@ struct Householder<const N: usize> {
 impl<const N: usize> Householder<N> {
     /// Factors `cols` (each as long as `b`, at least `N`); `None` when a diagonal of `R` is not
     /// above `min_diag` times the norm of its original column, or is not finite.
-    fn factor(mut cols: [Vec<f64>; N], mut b: Vec<f64>, min_diag: f64) -> Option<Self> {
+    fn factor(cols: [Vec<f64>; N], b: Vec<f64>, min_diag: f64) -> Option<Self> {
         let col_norms: [f64; N] =
             std::array::from_fn(|j| cols[j].iter().map(|v| v * v).sum::<f64>().sqrt());
+        Self::factor_against(cols, b, min_diag, col_norms)
+    }
+
+    /// [`Householder::factor`] with the diagonal judged against `reference` norms (those of
+    /// the whole columns when these are the trailing rows of a larger problem).
+    fn factor_against(
+        mut cols: [Vec<f64>; N],
+        mut b: Vec<f64>,
+        min_diag: f64,
+        col_norms: [f64; N],
+    ) -> Option<Self> {
         let mut r = [[0.0; N]; N];
         let mut reflectors: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
         let mut vv = [0.0; N];
@@ -251,11 +276,29 @@ impl Problem<'_> {
                 .iter()
                 .enumerate()
                 .all(|(i, &t)| (t - i as f64 * dt).abs() <= 1e-9 * dt);
+        let trend_cols = [
+            vec![1.0; m],
+            tau.iter().map(|&t| t / span).collect::<Vec<f64>>(),
+        ];
+        let trend_norms = [0, 1].map(|j| trend_cols[j].iter().map(|v| v * v).sum::<f64>().sqrt());
+        let trend = (m >= 4 && trend_norms.iter().all(|n| n.is_finite() && *n > 0.0))
+            .then(|| {
+                let scaled = [0, 1].map(|j| {
+                    trend_cols[j]
+                        .iter()
+                        .map(|v| v / trend_norms[j])
+                        .collect::<Vec<f64>>()
+                });
+                Householder::factor_against(scaled, y.to_vec(), MIN_DIAG_R, [1.0; 2])
+            })
+            .flatten();
         Problem {
             tau,
             y,
             span,
             uniform_dt: uniform.then_some(dt),
+            trend,
+            trend_norms,
         }
     }
 
@@ -303,30 +346,64 @@ impl Problem<'_> {
         if m < 4 {
             return None;
         }
+        let trend = self.trend.as_ref()?;
         let mut ec = vec![0.0; m];
         let mut es = vec![0.0; m];
         self.basis(sigma, omega, &mut ec, &mut es);
-        let ramp = |t: f64| t / self.span;
-        let mut a = [
-            ec.clone(),
-            es.clone(),
-            vec![1.0; m],
-            self.tau.iter().map(|&t| ramp(t)).collect(),
-        ];
-        let mut norms = [0.0; 4];
-        for (j, nj) in norms.iter_mut().enumerate() {
-            let n = a[j].iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(n.is_finite() && n > 0.0) {
-                return None;
-            }
-            *nj = n;
-            a[j].iter_mut().for_each(|v| *v /= n);
+        // The oscillatory columns, scaled, through the trend's reflectors; their first two rows
+        // are then R's entries beside the trend, the rest a 2-column problem of its own.
+        let (n_c, n_s) = (norm(&ec), norm(&es));
+        if !(n_c.is_finite() && n_c > 0.0 && n_s.is_finite() && n_s > 0.0) {
+            return None;
         }
-        let qr = Householder::factor(a, self.y.to_vec(), MIN_DIAG_R)?;
-        let theta = qr.solution();
+        let mut osc = [
+            ec.iter().map(|v| v / n_c).collect::<Vec<f64>>(),
+            es.iter().map(|v| v / n_s).collect::<Vec<f64>>(),
+        ];
+        for k in 0..2 {
+            for c in osc.iter_mut() {
+                reflect(&trend.reflectors[k], trend.vv[k], &mut c[k..]);
+            }
+        }
+        let sub = Householder::factor_against(
+            [osc[0][2..].to_vec(), osc[1][2..].to_vec()],
+            trend.qtb[2..].to_vec(),
+            MIN_DIAG_R,
+            [1.0; 2],
+        )?;
+        let mut r = [[0.0; 4]; 4];
+        r[0][0] = trend.r[0][0];
+        r[0][1] = trend.r[0][1];
+        r[1][1] = trend.r[1][1];
+        for i in 0..2 {
+            r[i][2] = osc[0][i];
+            r[i][3] = osc[1][i];
+        }
+        r[2][2] = sub.r[0][0];
+        r[2][3] = sub.r[0][1];
+        r[3][3] = sub.r[1][1];
+        let qtb = [trend.qtb[0], trend.qtb[1], sub.qtb[0], sub.qtb[1]];
+        let mut theta = [0.0; 4];
+        for k in (0..4).rev() {
+            let mut acc = qtb[k];
+            for j in k + 1..4 {
+                acc -= r[k][j] * theta[j];
+            }
+            theta[k] = acc / r[k][k];
+        }
+        let norms = [self.trend_norms[0], self.trend_norms[1], n_c, n_s];
+        let ramp = |t: f64| t / self.span;
+        // coefficients in the order (ec, es, 1, tau/T)
+        let theta = [theta[2], theta[3], theta[0], theta[1]];
+        let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
+        let Householder {
+            reflectors: osc_reflectors,
+            vv: osc_vv,
+            ..
+        } = sub;
         let mut coeffs = [0.0; 4];
         for j in 0..4 {
-            coeffs[j] = theta[j] / norms[j];
+            coeffs[j] = theta[j] / norms_osc_first[j];
         }
         let mut residual = Vec::with_capacity(m);
         let mut cost = 0.0;
@@ -343,7 +420,9 @@ impl Problem<'_> {
             cost,
             ec,
             es,
-            qr,
+            osc_reflectors,
+            osc_vv,
+            r,
             norms,
         })
     }
@@ -362,14 +441,15 @@ impl Problem<'_> {
             for i in 0..m {
                 let g = self.tau[i] / self.span;
                 let (ec, es) = (sol.ec[i], sol.es[i]);
+                // z in the column order of R: [1, tau/T, ec, es]
                 if k == 0 {
                     w[i] = g * (c0 * ec + c1 * es);
-                    z[0] += g * ec * r[i];
-                    z[1] += g * es * r[i];
+                    z[2] += g * ec * r[i];
+                    z[3] += g * es * r[i];
                 } else {
                     w[i] = g * (c1 * ec - c0 * es);
-                    z[0] -= g * es * r[i];
-                    z[1] += g * ec * r[i];
+                    z[2] -= g * es * r[i];
+                    z[3] += g * ec * r[i];
                 }
             }
             // y = R^{-T} D^{-1} z (forward substitution).
@@ -377,18 +457,27 @@ impl Problem<'_> {
             for j in 0..4 {
                 let mut acc = z[j] / sol.norms[j];
                 for i in 0..j {
-                    acc -= sol.qr.r[i][j] * y[i];
+                    acc -= sol.r[i][j] * y[i];
                 }
-                y[j] = acc / sol.qr.r[j][j];
+                y[j] = acc / sol.r[j][j];
             }
-            // Q_full [y; (Q_full' w)_(4..)] = P w + Q y.
-            let qr = &sol.qr;
-            for j in 0..4 {
-                reflect(&qr.reflectors[j], qr.vv[j], &mut w[j..]);
+            // Q_full [y; (Q_full' w)_(4..)] = P w + Q y: the trend's reflectors, then the
+            // oscillatory columns' (on the rows after the trend's two), and back.
+            let Some(trend) = self.trend.as_ref() else {
+                return vec![f64::NAN; m];
+            };
+            for j in 0..2 {
+                reflect(&trend.reflectors[j], trend.vv[j], &mut w[j..]);
+            }
+            for j in 0..2 {
+                reflect(&sol.osc_reflectors[j], sol.osc_vv[j], &mut w[2 + j..]);
             }
             w[..4].copy_from_slice(&y);
-            for j in (0..4).rev() {
-                reflect(&qr.reflectors[j], qr.vv[j], &mut w[j..]);
+            for j in (0..2).rev() {
+                reflect(&sol.osc_reflectors[j], sol.osc_vv[j], &mut w[2 + j..]);
+            }
+            for j in (0..2).rev() {
+                reflect(&trend.reflectors[j], trend.vv[j], &mut w[j..]);
             }
             w.iter_mut().for_each(|v| *v = -*v);
             w
