@@ -147,8 +147,13 @@ fn excitation_report(c: &CasePlan) -> ExcitationReport {
     }
 }
 
-/// The measured record as an identification manoeuvre (SI signals).
-pub fn manoeuvre_of(name: &str, rec: &FlightRecord) -> Result<Manoeuvre, ident_ls::IdentError> {
+/// The measured record as an identification manoeuvre (SI signals); the air density (from the
+/// measured altitude) only `with_density`, for the coefficient forms that need it.
+pub fn manoeuvre_of(
+    name: &str,
+    rec: &FlightRecord,
+    with_density: bool,
+) -> Result<Manoeuvre, ident_ls::IdentError> {
     let mut s = BTreeMap::new();
     s.insert(Signal::Airspeed, rec.airspeed_mps.clone());
     s.insert(Signal::Alpha, rec.alpha_rad.clone());
@@ -159,13 +164,15 @@ pub fn manoeuvre_of(name: &str, rec: &FlightRecord) -> Result<Manoeuvre, ident_l
     s.insert(Signal::Ax, rec.ax_mps2.clone());
     s.insert(Signal::Axk, rec.axk_mps2.clone());
     s.insert(Signal::Altitude, rec.altitude_m.clone());
-    s.insert(
-        Signal::Density,
-        rec.altitude_m
-            .iter()
-            .map(|&h| aero_model::density(h))
-            .collect(),
-    );
+    if with_density {
+        s.insert(
+            Signal::Density,
+            rec.altitude_m
+                .iter()
+                .map(|&h| aero_model::density(h))
+                .collect(),
+        );
+    }
     Manoeuvre::new(name.to_string(), rec.t_s.clone(), s)
 }
 
@@ -296,7 +303,12 @@ pub fn fly_and_identify(
         warnings,
         error: None,
     };
-    let m = match manoeuvre_of(&case.name, &out.run.measured) {
+    let coefficients = plan
+        .identification
+        .equations
+        .iter()
+        .any(|e| e.output.is_coefficient());
+    let m = match manoeuvre_of(&case.name, &out.run.measured, coefficients) {
         Ok(m) => m,
         Err(e) => {
             out.error = Some(format!("identification: {e}"));

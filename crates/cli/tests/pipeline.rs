@@ -40,3 +40,36 @@ fn in_band_case_identifies_within_ten_percent_and_validates() {
     };
     assert!(worst(v12) > 2.0 * worst(o.validation.as_ref().unwrap()));
 }
+
+/// A campaign in the coefficient form (Cm from qdot, qbar from the measured altitude's
+/// density): the record carries the density it needs, and the identified Cm_alpha is the
+/// dimensional M_alpha scaled by qbar S c / Iyy.
+#[test]
+fn coefficient_form_campaign_identifies_cm() {
+    use ident_ls::{EquationSpec, OutputKind, Regressor};
+    let path = support::repo().join("configs/campaigns/table1.toml");
+    let mut plan = load_campaign(&path).unwrap();
+    plan.identification.equations = vec![EquationSpec {
+        name: "Cm".into(),
+        output: OutputKind::Cm,
+        regressors: vec![
+            Regressor::Alpha,
+            Regressor::QHat,
+            Regressor::Elevator,
+            Regressor::Bias,
+        ],
+    }];
+    let r = reference(&plan).unwrap();
+    let o = run_case(&plan, &r, &plan.cases[1], plan.noise.seed, "ls", false).unwrap();
+    assert!(o.error.is_none(), "{:?}", o.error);
+    let cm_alpha = o.parameters["Cm_alpha"].estimate;
+    let ac = &plan.aircraft;
+    let qbar = r.trim.evaluation.qbar_pa;
+    let m_alpha =
+        cm_alpha * qbar * ac.geometry.wing_area_m2 * ac.geometry.mean_chord_m / ac.mass.iyy_kg_m2;
+    let reference = r.derivatives.get("M_alpha").unwrap();
+    assert!(
+        (m_alpha / reference - 1.0).abs() < 0.2,
+        "{m_alpha} vs {reference}"
+    );
+}
