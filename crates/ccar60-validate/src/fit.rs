@@ -13,8 +13,8 @@
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). An iteration whose frequency stays below a tenth of a cycle per record for ten
-//! steps stops: the response does not oscillate.
+//! frequency). An iteration whose frequency keeps falling below a tenth of a cycle per record
+//! for fifteen steps stops: the response does not oscillate.
 //!
 //! Standard errors of the nonlinear parameters come from the projected Jacobian at the optimum
 //! (`s^2 (J^T J)^-1` through the inverse of its `R` factor), propagated linearly to the period,
@@ -36,10 +36,13 @@ pub const MIN_SIGNAL_TO_RESIDUAL: f64 = 3.0;
 /// drifting out of the oscillations: a response that does not oscillate drives `omega` towards
 /// zero and would use every iteration.
 const DRIFT_OMEGA_T: f64 = 0.1 * 2.0 * std::f64::consts::PI * MIN_CYCLES;
-/// Consecutive drifting iterations after which the iteration stops. Not one: on a heavily
-/// damped oscillation a step can dip below the floor and later ones climb back to the true
-/// frequency (with 10, one of 3000 random noisy records lost a fit it has; with 30, none).
-const DRIFT_PATIENCE: usize = 30;
+/// Consecutive drifting iterations (below the floor and still falling) after which the
+/// iteration stops. Not one: on a heavily damped oscillation the path can dip below the floor,
+/// even fall for several steps, and climb back to the true frequency. On 3000 random noisy
+/// records a patience of 5 lost two fits the central-difference solver made, 10 none; 15 is
+/// kept for margin. (The start grid on every k-th sample needs at least 100 samples: with
+/// 50 it picked the wrong basin on 24 of them.)
+const DRIFT_PATIENCE: usize = 15;
 /// Largest `|sigma| T` accepted (keeps `e^{sigma tau}` representable and the basis well scaled).
 const MAX_SIGMA_T: f64 = 60.0;
 /// Smallest `|R_ii|` of the column-normalised basis before it is called rank deficient.
@@ -676,13 +679,14 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         let gain = sol.cost - s.cost;
         let small_step = step[0].abs() < 1e-12 * (1.0 + u[0].abs())
             && step[1].abs() < 1e-12 * (1.0 + u[1].abs());
-        u = trial;
-        sol = s;
-        drifting = if u[1] < DRIFT_OMEGA_T {
+        // Drifting: below the floor and still falling (a path that dips and recovers resets).
+        drifting = if trial[1] < DRIFT_OMEGA_T && trial[1] < u[1] {
             drifting + 1
         } else {
             0
         };
+        u = trial;
+        sol = s;
         if drifting >= DRIFT_PATIENCE {
             // The fit has left the oscillations for good: below a tenth of a cycle per record
             // a sinusoid is a polynomial, and the cycle check below rejects it.
