@@ -529,7 +529,8 @@ fn phugoid_checks(
 
 /// Marks the less restrictive of two alternative rows as deciding; returns the pair's result.
 fn decide(checks: &mut [Check], i: usize, j: usize) -> bool {
-    // A row without an error (the model lacks the quantity) never decides a pair.
+    // A row without an error (the model lacks the quantity) is never preferred over one with
+    // an error; when both lack one, the pair fails whichever decides.
     let ratio = |c: &Check| c.error.map_or(f64::INFINITY, |e| e / c.tolerance);
     let (ri, rj) = (ratio(&checks[i]), ratio(&checks[j]));
     let w = if rj < ri { j } else { i };

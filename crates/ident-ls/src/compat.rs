@@ -24,7 +24,8 @@
 //!
 //! A lever arm matters for identification: with `qdot = M_alpha alpha + M_q q + M_de de + ...`,
 //! the Z derivatives identified from `alphadot` are shifted by `-(x_alpha / V0)` times their M
-//! counterparts, while those from `az / V0` are not (the ATTAS records, docs/methods.md).
+//! counterparts (the ATTAS records, docs/methods.md); [`refer_alpha`] moves alpha to the
+//! reference point.
 
 use crate::data::Manoeuvre;
 use crate::diff::Differentiation;
@@ -98,15 +99,18 @@ pub const MIN_RATE_BIAS_RAD_S: f64 = 0.01 * std::f64::consts::PI / 180.0;
 /// Specific-force biases smaller than this (0.005 m/s^2, about 0.5 milli-g) are not reported.
 pub const MIN_FORCE_BIAS_MPS2: f64 = 0.005;
 
-fn signal(m: &Manoeuvre, s: Signal) -> Result<&[f64], IdentError> {
+/// Signal `s` of `m`, or an error saying that `purpose` needs it.
+fn signal<'a>(m: &'a Manoeuvre, s: Signal, purpose: &str) -> Result<&'a [f64], IdentError> {
     m.signal(s).ok_or_else(|| {
         IdentError::Spec(format!(
-            "the kinematic check needs `{}` (manoeuvre `{}` has none)",
+            "{purpose} needs `{}` (manoeuvre `{}` has none)",
             s.name(),
             m.name
         ))
     })
 }
+
+const CHECK: &str = "the kinematic check";
 
 /// Checks the kinematic consistency of `manoeuvres` (see the module documentation). Needs the
 /// signals alpha, q, theta, airspeed, ax and az; uses qdot when given. Errors name a missing
@@ -125,12 +129,12 @@ pub fn check_kinematics(
     let (mut zt, mut zv) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for m in manoeuvres {
         let dt = m.dt_s();
-        let alpha = signal(m, Signal::Alpha)?;
-        let q = signal(m, Signal::Q)?;
-        let theta = signal(m, Signal::Theta)?;
-        let v = signal(m, Signal::Airspeed)?;
-        let fx = signal(m, Signal::Ax)?;
-        let fz = signal(m, Signal::Az)?;
+        let alpha = signal(m, Signal::Alpha, CHECK)?;
+        let q = signal(m, Signal::Q, CHECK)?;
+        let theta = signal(m, Signal::Theta, CHECK)?;
+        let v = signal(m, Signal::Airspeed, CHECK)?;
+        let fx = signal(m, Signal::Ax, CHECK)?;
+        let fz = signal(m, Signal::Az, CHECK)?;
         let qdot = match m.signal(Signal::Qdot) {
             Some(qd) => qd.to_vec(),
             None => diff.differentiate(q, dt)?,
@@ -209,7 +213,7 @@ pub fn check_kinematics(
     if let Some(x) = check.get("x_alpha_m") {
         if significant(x) && x.estimate.abs() >= MIN_LEVER_ARM_M {
             check.warnings.push(format!(
-                "alpha and the accelerometers do not refer to the same point: alpha is sensed {:.2} m {} of it (+- {:.2} m); Z derivatives from alphadot are then shifted by {:+.4} s times their M counterparts, those from az/V0 are not",
+                "alpha and the accelerometers do not refer to the same point: alpha is sensed {:.2} m {} of it (+- {:.2} m); Z derivatives from alphadot are then shifted by {:+.4} s times their M counterparts (refer alpha with `alpha_vane_ahead_m`)",
                 x.estimate.abs(),
                 if x.estimate > 0.0 { "ahead" } else { "aft" },
                 x.std_error_colored,
@@ -217,38 +221,37 @@ pub fn check_kinematics(
             ));
         }
     }
+    // Each equation's offset, and the sensor bias that would give it: the estimates are the
+    // left-hand side's mean, so a sensor reading `+b` too high shows as `-b`.
     let deg = 1f64.to_degrees();
-    for (name, what, unit, scale, floor) in [
-        (
-            "b_alpha_rad_s",
-            "alpha-equation rate bias",
-            "deg/s",
-            deg,
-            MIN_RATE_BIAS_RAD_S,
-        ),
-        (
-            "b_q_rad_s",
-            "pitch-rate bias (thetadot - q)",
-            "deg/s",
-            deg,
-            MIN_RATE_BIAS_RAD_S,
-        ),
-        (
-            "b_v_mps2",
-            "along-track specific-force bias",
-            "m/s^2",
-            1.0,
-            MIN_FORCE_BIAS_MPS2,
-        ),
-    ] {
-        if let Some(p) = check.get(name) {
-            if significant(p) && p.estimate.abs() >= floor {
-                check.warnings.push(format!(
-                    "{what}: {:+.4} {unit} (+- {:.4}); a bias regressor in each equation absorbs it",
-                    scale * p.estimate,
-                    scale * p.std_error_colored
-                ));
-            }
+    let v0 = mean(manoeuvres, Signal::Airspeed);
+    if let Some(p) = check.get("b_q_rad_s") {
+        if significant(p) && p.estimate.abs() >= MIN_RATE_BIAS_RAD_S {
+            check.warnings.push(format!(
+                "pitch-rate bias: q reads {:+.4} deg/s against thetadot (+- {:.4}); a bias regressor in each equation absorbs it",
+                -deg * p.estimate,
+                deg * p.std_error_colored
+            ));
+        }
+    }
+    if let Some(p) = check.get("b_alpha_rad_s") {
+        if significant(p) && p.estimate.abs() >= MIN_RATE_BIAS_RAD_S {
+            check.warnings.push(format!(
+                "alpha-equation offset {:+.4} deg/s (+- {:.4}): what q reading {:+.4} deg/s too high, or a_z {:+.4} m/s^2, would give; a bias regressor absorbs it",
+                deg * p.estimate,
+                deg * p.std_error_colored,
+                -deg * p.estimate,
+                -v0 * p.estimate
+            ));
+        }
+    }
+    if let Some(p) = check.get("b_v_mps2") {
+        if significant(p) && p.estimate.abs() >= MIN_FORCE_BIAS_MPS2 {
+            check.warnings.push(format!(
+                "along-track specific-force bias: f_xw reads {:+.4} m/s^2 against Vdot + g sin(gamma) (+- {:.4}); a bias regressor absorbs it",
+                -p.estimate,
+                p.std_error_colored
+            ));
         }
     }
     Ok(check)
@@ -265,9 +268,10 @@ pub fn refer_alpha(m: &Manoeuvre, vane_ahead_m: f64) -> Result<Manoeuvre, IdentE
             "the alpha vane position {vane_ahead_m} m must be finite and within +-100 m"
         )));
     }
-    let q = signal(m, Signal::Q)?;
-    let v = signal(m, Signal::Airspeed)?;
-    let alpha: Vec<f64> = signal(m, Signal::Alpha)?
+    const REFER: &str = "referring alpha from its vane";
+    let q = signal(m, Signal::Q, REFER)?;
+    let v = signal(m, Signal::Airspeed, REFER)?;
+    let alpha: Vec<f64> = signal(m, Signal::Alpha, REFER)?
         .iter()
         .zip(q.iter().zip(v))
         .map(|(a, (q, v))| a + vane_ahead_m * q / v)

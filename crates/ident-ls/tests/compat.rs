@@ -110,6 +110,11 @@ fn rate_and_specific_force_biases_are_found() {
     assert!((bv + b_ax).abs() < 0.01 * b_ax, "{bv}");
     assert!(c.get("x_alpha_m").unwrap().estimate.abs() < 0.2);
     let w = c.warnings.join("\n");
+    eprintln!("{w}");
+    // the warnings name the sensor's bias with its sign (q reads 0.2 deg/s high, f_xw
+    // 0.05 cos(alpha) m/s^2 high)
+    assert!(w.contains("q reads +0.2000 deg/s"), "{w}");
+    assert!(w.contains("f_xw reads +0.04"), "{w}");
     assert!(
         w.contains("pitch-rate bias") && w.contains("along-track"),
         "{w}"
