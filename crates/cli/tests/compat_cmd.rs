@@ -34,21 +34,24 @@ fn attas_records_show_the_vane_lever_arm_in_text_and_json() {
     assert!(!v["warnings"].as_array().unwrap().is_empty());
 }
 
+/// Runs `aeroid COMMAND FILE`, which must fail as bad input: exit status 2, nothing on stdout,
+/// one line on stderr (returned).
+fn bad_input_line(command: &str, file: &std::path::Path) -> String {
+    let o = Command::new(BIN).arg(command).arg(file).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
 #[test]
 fn a_record_without_the_kinematic_signals_is_one_line_naming_file_and_signal() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("rec.csv"), good_csv(200)).unwrap();
     let ident = dir.path().join("ident.toml");
     std::fs::write(&ident, IDENT).unwrap();
-    let o = Command::new(BIN)
-        .arg("compat")
-        .arg(&ident)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(o.stdout.is_empty());
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let err = bad_input_line("compat", &ident);
     assert!(err.contains("ident.toml") && err.contains("theta"), "{err}");
 }
 
@@ -92,14 +95,7 @@ fn a_vane_position_out_of_range_names_the_key() {
         .replace("../../tests/data/attas", &data);
     let ident = dir.path().join("vane.toml");
     std::fs::write(&ident, text).unwrap();
-    let o = Command::new(BIN)
-        .arg("identify")
-        .arg(&ident)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let err = bad_input_line("identify", &ident);
     assert!(
         err.contains("vane.toml") && err.contains("data.alpha_vane_ahead_m"),
         "{err}"
