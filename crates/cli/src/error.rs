@@ -1,4 +1,6 @@
-//! Error classification for the command line: bad input exits with status 2.
+//! Error classification for the command line: bad input exits with status 2, a run-time
+//! failure with 1. Bad input is an [`InputError`] of the binary's own (a flag, an output
+//! path) or a [`campaign::CampaignError`] whose `is_input()` says so.
 
 use std::fmt;
 
@@ -20,51 +22,31 @@ pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
 }
 
-/// True when `err` (or any error in its chain) is an [`InputError`].
+/// True when `err` (or any error in its chain) is bad input: an [`InputError`], or a
+/// [`campaign::CampaignError`] that is one.
 pub fn is_input_error(err: &anyhow::Error) -> bool {
-    err.chain()
-        .any(|e| e.downcast_ref::<InputError>().is_some())
+    err.chain().any(|e| {
+        e.downcast_ref::<InputError>().is_some()
+            || e.downcast_ref::<campaign::CampaignError>()
+                .is_some_and(|c| c.is_input())
+    })
 }
 
-/// The first line of an error message, with its `InputError` text preferred.
+/// The error message on one line, with the input error's own text preferred.
 pub fn one_line(err: &anyhow::Error) -> String {
-    let s = match err.chain().find_map(|e| e.downcast_ref::<InputError>()) {
-        Some(ie) => ie.0.clone(),
+    let input = err.chain().find_map(|e| {
+        if let Some(ie) = e.downcast_ref::<InputError>() {
+            return Some(ie.0.clone());
+        }
+        e.downcast_ref::<campaign::CampaignError>()
+            .filter(|c| c.is_input())
+            .map(|c| c.one_line())
+    });
+    let s = match input {
+        Some(text) => text,
         None => format!("{err:#}"),
     };
-    let line = s
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ");
-    abbreviate_long_words(&line)
-}
-
-/// Longest word (run of non-blank characters) that [`one_line`] prints in full.
-pub const MAX_WORD_CHARS: usize = 256;
-
-/// Replaces every word longer than [`MAX_WORD_CHARS`] characters (a 1 MB key or value
-/// echoed by a parser) by its first 64 characters, `...` and its length, so that an error
-/// stays one readable line.
-pub fn abbreviate_long_words(line: &str) -> String {
-    if line.len() <= MAX_WORD_CHARS {
-        return line.to_string();
-    }
-    let mut out = String::with_capacity(line.len().min(4096));
-    for (i, word) in line.split(' ').enumerate() {
-        if i > 0 {
-            out.push(' ');
-        }
-        let n = word.chars().count();
-        if n > MAX_WORD_CHARS {
-            out.extend(word.chars().take(64));
-            out.push_str(&format!("...({n} characters)"));
-        } else {
-            out.push_str(word);
-        }
-    }
-    out
+    campaign::error::single_line(&s)
 }
 
 #[cfg(test)]

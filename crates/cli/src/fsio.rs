@@ -3,7 +3,7 @@
 //!
 //! Temporary files are named `.NAME.tmp-PID-N` (hidden, never a name aeroid reads or writes
 //! as a result) and are registered while in flight: [`remove_temporaries_and_block`] (called
-//! by the Ctrl-C handler of [`crate::interrupt`]) deletes every registered one and stops
+//! by the interrupt handler of [`crate::interrupt`]) deletes every registered one and stops
 //! further writes, so that an interrupted run leaves only complete files behind.
 
 use anyhow::Context;
@@ -32,7 +32,8 @@ fn in_flight() -> MutexGuard<'static, InFlight> {
 /// The marker in every temporary file name (`.report.json.tmp-1234-7`).
 pub const TEMP_MARKER: &str = ".tmp-";
 
-/// True when `name` is the name of one of aeroid's temporary files.
+/// True when `name` is the name of one of aeroid's temporary files (what the tests look for).
+#[cfg(test)]
 pub fn is_temporary_name(name: &str) -> bool {
     name.starts_with('.') && name.contains(TEMP_MARKER)
 }
@@ -102,12 +103,6 @@ pub fn remove_temporaries_and_block(hold: bool) -> usize {
         std::mem::forget(g);
     }
     n
-}
-
-/// Reads a text file, naming it in the error (an input error: status 2).
-pub fn read_text(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| crate::error::input_error(format!("{}: cannot read: {e}", path.display())))
 }
 
 #[cfg(test)]

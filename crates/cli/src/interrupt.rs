@@ -7,11 +7,7 @@
 //! convention). Files already renamed into place are complete; `report.json` and `report.md`
 //! are written last, so their presence means the run finished.
 //!
-//! ```
-//! // The binary calls this first thing in `main`; calling it twice is harmless.
-//! aeroid::interrupt::install();
-//! aeroid::interrupt::install();
-//! ```
+//! The binary calls [`install`] first thing in `main`; calling it twice is harmless.
 
 use std::sync::OnceLock;
 

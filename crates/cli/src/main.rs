@@ -1,7 +1,18 @@
 //! `aeroid`: identification of longitudinal aerodynamic derivatives of a fly-by-wire airliner.
+//!
+//! The binary only: the command line (clap), one file per subcommand under `commands/`,
+//! file writing ([`fsio`]), interrupts ([`interrupt`]) and exit statuses ([`error`]: 0 done,
+//! 1 a run-time failure, 2 bad input, 130 interrupted). The work is the libraries':
+//! `campaign` (files to plans, the pipeline, runs) and `report` (rendering).
 
-use aeroid::error::{is_input_error, one_line};
+mod commands;
+mod error;
+mod fsio;
+mod interrupt;
+
+use campaign::Method;
 use clap::{Parser, Subcommand};
+use error::{input_error, is_input_error, one_line};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -118,55 +129,81 @@ enum Command {
     },
 }
 
+/// Parses a `--method` value; an unknown name is an input error listing the known ones.
+fn method_arg(m: Option<String>) -> anyhow::Result<Option<Method>> {
+    m.as_deref()
+        .map(Method::parse)
+        .transpose()
+        .map_err(input_error)
+}
+
 fn run(cli: Cli) -> anyhow::Result<String> {
     match cli.command {
-        Command::Trim { campaign, json } => aeroid::commands::run_trim(&campaign, json),
+        Command::Trim { campaign, json } => commands::trim::run(&campaign, json),
         Command::Simulate {
             campaign,
             case,
             out,
             truth,
             seed,
-        } => aeroid::commands::run_simulate(&campaign, &case, &out, truth, seed),
-        Command::Run { campaign, out, json, seeds, quiet, method } => {
+        } => commands::simulate::run(&campaign, &case, &out, truth, seed),
+        Command::Run {
+            campaign,
+            out,
+            json,
+            seeds,
+            quiet,
+            method,
+        } => {
             use std::io::IsTerminal;
-            let opts = aeroid::runcmd::RunOptions {
+            let opts = commands::run::Options {
                 out,
+                json,
                 seeds,
                 quiet: quiet || !std::io::stderr().is_terminal(),
-                method,
-                validate: true,
+                method: method_arg(method)?,
             };
-            aeroid::runcmd::run_command(&campaign, json, &opts)
+            commands::run::run(&campaign, &opts)
         }
-        Command::Design { campaign, json, plots } => aeroid::validatecmd::run_design(&campaign, json, plots.as_deref()),
-        Command::Validate { file, case, against, json, plots, tolerances } => match (case, against) {
-            (Some(_), None) if tolerances.is_some() => Err(aeroid::error::input_error(
+        Command::Design {
+            campaign,
+            json,
+            plots,
+        } => commands::design::run(&campaign, json, plots.as_deref()),
+        Command::Validate {
+            file,
+            case,
+            against,
+            json,
+            plots,
+            tolerances,
+        } => match (case, against) {
+            (Some(_), None) if tolerances.is_some() => Err(input_error(
                 "--tolerances applies to --against; a campaign names its tolerance set in [validation]",
             )),
-            (Some(c), None) => aeroid::validatecmd::run_validate_case(&file, &c, json, plots.as_deref()),
-            (None, Some(csv)) => aeroid::validatecmd::run_validate_against(&file, &csv, json, plots.as_deref(), tolerances.as_deref()),
-            _ => Err(aeroid::error::input_error("validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)")),
+            (Some(c), None) => commands::validate::case(&file, &c, json, plots.as_deref()),
+            (None, Some(csv)) => commands::validate::against(
+                &file,
+                &csv,
+                json,
+                plots.as_deref(),
+                tolerances.as_deref(),
+            ),
+            _ => Err(input_error(
+                "validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)",
+            )),
         },
-        Command::Compat { ident, json } => aeroid::compatcmd::run_compat(&ident, json),
+        Command::Compat { ident, json } => commands::compat::run(&ident, json),
         Command::Identify {
             ident,
             json,
             method,
-        } => {
-            if let Some(m) = &method {
-                aeroid::methods::check_method_name(m).map_err(aeroid::error::input_error)?;
-            }
-            match method.as_deref() {
-                None | Some("ls") => aeroid::identfile::run_identify(&ident, json),
-                Some(m) => aeroid::methods::run_identify_with_method(&ident, json, m),
-            }
-        }
+        } => commands::identify::run(&ident, json, method_arg(method)?),
     }
 }
 
 fn main() -> ExitCode {
-    aeroid::interrupt::install();
+    interrupt::install();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

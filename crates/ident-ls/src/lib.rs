@@ -68,6 +68,7 @@ mod lagsum;
 pub mod linear;
 pub mod model;
 pub mod output_error;
+mod record;
 pub mod solve;
 pub mod units;
 

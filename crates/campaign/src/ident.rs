@@ -1,0 +1,320 @@
+//! Identification files (IDENT.toml + CSV records): read once into a checked [`LoadedIdent`].
+//!
+//! ```toml
+//! method = "ls"                 # optional; "ls" (equation-error least squares) is the default
+//! [data]
+//! files = ["maneuver1.csv", "maneuver2.csv"]   # relative to this file; one manoeuvre each
+//! time = "t_s"
+//! t_start_s = 0.0               # optional window, applied to every file
+//! t_end_s = 25.0
+//! airspeed_ref_mps = 128.5      # optional V0 (default: the mean airspeed of all records)
+//! alpha_vane_ahead_m = 12.75    # optional: refer alpha from a vane this far ahead of the
+//!                               # accelerometers' point to that point (`aeroid compat` measures it)
+//! [data.signals]                # canonical signal = { column, unit }
+//! airspeed = { column = "vtas_mps", unit = "m/s" }
+//! alpha    = { column = "alpha_deg", unit = "deg" }
+//! q        = { column = "q_dps", unit = "deg/s" }
+//! elevator = { column = "de_deg", unit = "deg" }
+//! az       = { column = "az_mps2", unit = "m/s^2" }
+//! qdot     = { column = "qdot_dps2", unit = "deg/s^2" }   # optional (else differentiated)
+//! [aircraft]                    # coefficient form / qhat only
+//! mass_kg = 60000.0
+//! iyy_kg_m2 = 4.0e6
+//! wing_area_m2 = 122.6
+//! mean_chord_m = 4.19
+//! [differentiation]             # optional: Savitzky-Golay half window and polynomial order
+//! half_window_s = 0.05
+//! poly_order = 2
+//! [[equation]]
+//! name = "Z"
+//! output = "az/V0"              # or "alphadot", "qdot", "axk", "vdot", "CZ", "CX", "Cm"
+//! regressors = ["alpha", "elevator", "bias"]
+//! ```
+//!
+//! Every problem with the file or the data is an input error (exit status 2) naming the file,
+//! the key (with its line), and for data the CSV file, column and row.
+
+use crate::error::{input, Result};
+use crate::method::Method;
+use ident_ls::{
+    read_csv, ColumnSpec, Differentiation, EquationSpec, Estimates, EstimationSpec, Manoeuvre,
+    MassGeometry, OutputKind, Regressor, Signal, Unit,
+};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IdentToml {
+    method: Option<String>,
+    data: DataToml,
+    aircraft: Option<AircraftToml>,
+    differentiation: Option<DiffToml>,
+    #[serde(default)]
+    equation: Vec<EquationToml>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DataToml {
+    files: Vec<String>,
+    time: String,
+    t_start_s: Option<f64>,
+    t_end_s: Option<f64>,
+    airspeed_ref_mps: Option<f64>,
+    alpha_vane_ahead_m: Option<f64>,
+    signals: BTreeMap<String, SignalToml>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SignalToml {
+    column: String,
+    unit: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AircraftToml {
+    mass_kg: f64,
+    iyy_kg_m2: f64,
+    wing_area_m2: f64,
+    mean_chord_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DiffToml {
+    half_window_s: Option<f64>,
+    poly_order: Option<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EquationToml {
+    name: String,
+    output: String,
+    regressors: Vec<String>,
+}
+
+/// A checked identification file: the manoeuvres (read, converted, windowed) and the spec.
+#[derive(Debug, Clone)]
+pub struct LoadedIdent {
+    /// The identification file.
+    pub path: PathBuf,
+    /// Estimation method (the file's `method`, `ls` by default).
+    pub method: Method,
+    /// The CSV files, resolved against the identification file's directory.
+    pub files: Vec<PathBuf>,
+    /// One manoeuvre per file, SI.
+    pub manoeuvres: Vec<Manoeuvre>,
+    /// What to estimate.
+    pub spec: EstimationSpec,
+    /// The alpha vane's distance ahead of the reference point, when the file refers alpha to
+    /// that point (`data.alpha_vane_ahead_m`), m.
+    pub alpha_vane_ahead_m: Option<f64>,
+    /// The time column of the records.
+    pub time_column: String,
+    /// The column map of the records (`[data.signals]`).
+    pub columns: Vec<ColumnSpec>,
+}
+
+/// Best-effort line of `key` (a `key =` assignment, or a `[table]` header) in `text`.
+fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map(|i| i + 1)
+}
+
+fn at(text: &str, key: &str) -> String {
+    match line_of_key(text, key) {
+        Some(l) => format!(" (line {l})"),
+        None => String::new(),
+    }
+}
+
+/// Reads and checks an identification file and its CSV records.
+pub fn load(path: &Path) -> Result<LoadedIdent> {
+    let file = path.display().to_string();
+    let text = crate::tomlutil::read_text(path)?;
+    let doc: IdentToml = crate::tomlutil::parse(path, &text)?;
+    let method = match doc.method.as_deref() {
+        None => Method::Ls,
+        Some(m) => Method::parse(m)
+            .map_err(|e| input(format!("{file}: key `method`{}: {e}", at(&text, "method"))))?,
+    };
+    let data = &doc.data;
+    if data.files.is_empty() {
+        return Err(input(format!(
+            "{file}: key `data.files`{}: no data files given",
+            at(&text, "files")
+        )));
+    }
+    // Signals.
+    let mut columns = Vec::new();
+    for (name, s) in &data.signals {
+        let signal = Signal::parse(name).map_err(|e| {
+            input(format!(
+                "{file}: key `data.signals.{name}`{}: {e}",
+                at(&text, name)
+            ))
+        })?;
+        let unit = Unit::parse(&s.unit).map_err(|e| {
+            input(format!(
+                "{file}: key `data.signals.{name}.unit`{}: {e}",
+                at(&text, name)
+            ))
+        })?;
+        unit.check_for(signal).map_err(|e| {
+            input(format!(
+                "{file}: key `data.signals.{name}.unit`{}: {e}",
+                at(&text, name)
+            ))
+        })?;
+        columns.push(ColumnSpec {
+            signal,
+            column: s.column.clone(),
+            unit,
+        });
+    }
+    // Window.
+    for (k, v) in [
+        ("t_start_s", data.t_start_s),
+        ("t_end_s", data.t_end_s),
+        ("airspeed_ref_mps", data.airspeed_ref_mps),
+        ("alpha_vane_ahead_m", data.alpha_vane_ahead_m),
+    ] {
+        if let Some(v) = v {
+            if !v.is_finite() {
+                return Err(input(format!(
+                    "{file}: key `data.{k}`{}: {v} is not a finite number",
+                    at(&text, k)
+                )));
+            }
+        }
+    }
+    if let (Some(a), Some(b)) = (data.t_start_s, data.t_end_s) {
+        if b <= a {
+            return Err(input(format!(
+                "{file}: key `data.t_end_s`{}: the window end {b} s is not after its start {a} s",
+                at(&text, "t_end_s")
+            )));
+        }
+    }
+    // Equations.
+    if doc.equation.is_empty() {
+        return Err(input(format!(
+            "{file}: no [[equation]] tables: nothing to estimate"
+        )));
+    }
+    let mut equations = Vec::new();
+    for (i, e) in doc.equation.iter().enumerate() {
+        let where_ = format!("{file}: [[equation]] {} (`{}`)", i + 1, e.name);
+        let output = OutputKind::parse(&e.output)
+            .map_err(|err| input(format!("{where_}, key `output`: {err}")))?;
+        let regressors = e
+            .regressors
+            .iter()
+            .map(|r| Regressor::parse(r))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|err| input(format!("{where_}, key `regressors`: {err}")))?;
+        equations.push(EquationSpec {
+            name: e.name.clone(),
+            output,
+            regressors,
+        });
+    }
+    let mut differentiation = Differentiation::default();
+    if let Some(d) = &doc.differentiation {
+        if let Some(h) = d.half_window_s {
+            differentiation.half_window_s = h;
+        }
+        if let Some(p) = d.poly_order {
+            differentiation.poly_order = p;
+        }
+    }
+    let aircraft = doc.aircraft.as_ref().map(|a| MassGeometry {
+        mass_kg: a.mass_kg,
+        iyy_kg_m2: a.iyy_kg_m2,
+        wing_area_m2: a.wing_area_m2,
+        mean_chord_m: a.mean_chord_m,
+    });
+    // Records.
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut files = Vec::new();
+    let mut manoeuvres = Vec::new();
+    for f in &data.files {
+        let p = dir.join(f);
+        let m = read_csv(&p, &data.time, &columns).map_err(|e| input(format!("{file}: {e}")))?;
+        let m = match (data.t_start_s, data.t_end_s) {
+            (None, None) => m,
+            (a, b) => m
+                .window(a.unwrap_or(f64::NEG_INFINITY), b.unwrap_or(f64::INFINITY))
+                .map_err(|e| input(format!("{file}: [data] window: {e}")))?,
+        };
+        let m = match data.alpha_vane_ahead_m {
+            None => m,
+            Some(x) => ident_ls::refer_alpha(&m, x).map_err(|e| {
+                input(format!(
+                    "{file}: key `data.alpha_vane_ahead_m`{}: {e}",
+                    at(&text, "alpha_vane_ahead_m")
+                ))
+            })?,
+        };
+        files.push(p);
+        manoeuvres.push(m);
+    }
+    Ok(LoadedIdent {
+        path: path.to_path_buf(),
+        method,
+        files,
+        manoeuvres,
+        spec: EstimationSpec {
+            equations,
+            airspeed_ref_mps: data.airspeed_ref_mps,
+            aircraft,
+            differentiation,
+        },
+        alpha_vane_ahead_m: data.alpha_vane_ahead_m,
+        time_column: data.time.clone(),
+        columns,
+    })
+}
+
+impl LoadedIdent {
+    /// Runs `method` (the file's own when `None`) on the file's manoeuvres. Errors name the
+    /// identification file and keep their kind: bad data (missing signals, collinear
+    /// regressors, too few samples) is an input error, a numerical failure is not.
+    pub fn estimate(&self, method: Option<Method>) -> Result<Estimates> {
+        let method = method.unwrap_or(self.method);
+        crate::method::estimate(method, &self.manoeuvres, &self.spec, None)
+            .map_err(|e| e.at(self.path.display()))
+    }
+
+    /// The kinematic consistency of the file's records ([`ident_ls::check_kinematics`]:
+    /// alpha-vane lever arm, rate and specific-force biases), before any derivative is
+    /// estimated from them. Errors are input errors naming the file (a missing signal: its
+    /// `[data.signals]` table).
+    pub fn check_kinematics(&self) -> Result<ident_ls::KinematicCheck> {
+        ident_ls::check_kinematics(&self.manoeuvres, &self.spec.differentiation).map_err(|e| {
+            let key = if matches!(e, ident_ls::IdentError::Spec(_)) {
+                " [data.signals]:"
+            } else {
+                ""
+            };
+            input(format!("{}:{key} {e}", self.path.display()))
+        })
+    }
+
+    /// Reads another record (a flight not used for the identification, e.g. for
+    /// validation) with this file's time column and signal map, unwindowed.
+    pub fn read_record(&self, flight: &Path) -> Result<Manoeuvre> {
+        read_csv(flight, &self.time_column, &self.columns)
+            .map_err(|e| input(format!("{}: {e}", flight.display())))
+    }
+}

@@ -1,0 +1,62 @@
+//! # campaign: aeroid's campaigns and identification files, as a library
+//!
+//! The user's files become validated plans here (checked once, then trusted, as linfa's
+//! parameters are), and the method of Zhao et al. (2013, Fig. 4) runs on them: trim and
+//! linearise the airplane, fly each case's excitation through the fly-by-wire law
+//! (`fcs-law`), identify the derivatives (`ident-ls`, any [`Method`]), and validate the
+//! identified model with the CCAR-60 objective tests (`ccar60-validate`).
+//!
+//! * [`load_campaign`] / [`Plan`]: a campaign file (aircraft, trim, law, sensors, cases,
+//!   identification, validation) -> a validated plan; [`load_aircraft`], [`load_tolerances`].
+//! * [`ident::load`] / [`LoadedIdent`]: an identification file and its CSV records.
+//! * [`Method`]: the identification methods, one dispatch ([`method::estimate`]).
+//! * [`pipeline`]: one case ([`pipeline::fly_and_identify`], [`pipeline::validate_case`]),
+//!   the trim summary, the simulation of one case, the excitation design.
+//! * [`run_plan`]: every case and seed in parallel, progress and per-case output through a
+//!   [`RunObserver`]; the [`Report`] of summaries.
+//! * [`validate`]: one case's validation; an identified model against a measured flight.
+//! * [`table1`]: the reproduction of the paper's Table 1 and its five conclusions.
+//! * [`paper`]: the paper's published figures (`configs/paper/tables.toml`).
+//!
+//! Nothing here prints or writes a file: rendering is the `report` crate's, file writing and
+//! exit codes the binary's. Errors are one [`CampaignError`], whose
+//! [`CampaignError::is_input`] tells bad input (exit status 2) from a run-time failure.
+//!
+//! ```
+//! use campaign::{load_campaign, run_plan, RunOptions, Silent};
+//! let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+//!     .join("../../configs/campaigns/table1.toml");
+//! let plan = load_campaign(&path)?;
+//! assert_eq!(plan.cases.len(), 12);
+//! let mut one = plan.clone();
+//! one.cases.truncate(1);
+//! let (report, _) = run_plan(&one, &RunOptions::default(), &Silent)?;
+//! let m_alpha = &report.cases[0].parameters["M_alpha"];
+//! assert!(m_alpha.relative_error_pct.unwrap().abs() < 20.0);
+//! # Ok::<(), campaign::CampaignError>(())
+//! ```
+#![deny(missing_docs)]
+
+mod aircraft;
+pub mod error;
+pub mod ident;
+pub mod method;
+pub mod paper;
+pub mod pipeline;
+mod plan;
+pub mod run;
+pub mod table1;
+mod tomlutil;
+pub mod validate;
+
+pub use aircraft::{load_aircraft, MAX_NAME_CHARS};
+pub use error::{CampaignError, Result};
+pub use ident::LoadedIdent;
+pub use method::Method;
+pub use pipeline::{CaseOutcome, ExcitationReport, ParameterReport, Reference, TrimSummary};
+pub use plan::{
+    default_equations, load_campaign, load_tolerances, CasePlan, Plan, ValidationPlan,
+    NOISE_COLUMNS,
+};
+pub use run::{run_plan, CaseSummary, EquationSummary, Report, RunObserver, RunOptions, Silent};
+pub use tomlutil::fmt_value;

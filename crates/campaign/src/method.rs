@@ -1,0 +1,140 @@
+//! Identification method names (`ls`, `output-error`, `ftr`, `iv`) and their dispatch.
+//!
+//! * `ls`: equation-error least squares ([`ident_ls::estimate`]).
+//! * `output-error`: output-error maximum likelihood ([`ident_ls::output_error`]) with the
+//!   FVSysID conventions (diagonal noise covariance, RK4 with the step-averaged input at
+//!   mid-step, analytic sensitivities, initial state from the first measured sample).
+//!   Manoeuvres that are contiguous in time (each starting one sample after the previous
+//!   one ends, as a record split into files) are joined into one record started once;
+//!   otherwise each is its own record.
+//! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`], default band).
+//! * `iv`: instrumental variables with the loaded excitation ([`ident_ls::iv::estimate_iv`]);
+//!   needs the loaded signal, so one manoeuvre with its `loaded` series.
+
+use ident_ls::{Estimates, EstimationSpec, Manoeuvre};
+use std::fmt;
+use std::str::FromStr;
+
+/// An identification method, with its name in files and on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[non_exhaustive]
+pub enum Method {
+    /// `ls`: equation-error least squares.
+    #[default]
+    Ls,
+    /// `output-error`: output-error maximum likelihood.
+    OutputError,
+    /// `ftr`: Fourier-transform regression.
+    Ftr,
+    /// `iv`: instrumental variables.
+    Iv,
+}
+
+impl Method {
+    /// Every method, in the order the reports list them.
+    pub const ALL: [Method; 4] = [Method::Ls, Method::OutputError, Method::Ftr, Method::Iv];
+
+    /// The name in files and on the command line (`ls`, `output-error`, `ftr`, `iv`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Ls => "ls",
+            Method::OutputError => "output-error",
+            Method::Ftr => "ftr",
+            Method::Iv => "iv",
+        }
+    }
+
+    /// A one-line description (for report headers).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Method::Ls => "equation-error least squares",
+            Method::OutputError => "output-error maximum likelihood",
+            Method::Ftr => "Fourier-transform regression",
+            Method::Iv => "instrumental variables with the loaded excitation",
+        }
+    }
+
+    /// Parses a method name; the error text lists the known ones.
+    pub fn parse(name: &str) -> Result<Method, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+                format!(
+                    "unknown identification method `{name}` (methods: {})",
+                    names.join(", ")
+                )
+            })
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Method::parse(s)
+    }
+}
+
+impl serde::Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// The output-error options `estimate` uses for `manoeuvres`.
+pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOptions {
+    ident_ls::OutputErrorOptions {
+        join_manoeuvres: ident_ls::output_error::contiguous(manoeuvres),
+        ..Default::default()
+    }
+}
+
+/// Runs the identification method on `manoeuvres`. `loaded` is the known loaded
+/// excitation of the (single) manoeuvre, rad, one value per sample: required by `iv`,
+/// ignored by the others.
+pub fn estimate(
+    method: Method,
+    manoeuvres: &[Manoeuvre],
+    spec: &EstimationSpec,
+    loaded: Option<&[f64]>,
+) -> crate::Result<Estimates> {
+    let e = crate::CampaignError::Ident;
+    match method {
+        Method::Ls => ident_ls::estimate(manoeuvres, spec).map_err(e),
+        Method::OutputError => {
+            let (state_spec, notes) = ident_ls::output_error::state_form(spec);
+            let mut est = ident_ls::estimate_output_error(
+                manoeuvres,
+                &state_spec,
+                &output_error_options(manoeuvres),
+            )
+            .map_err(e)?;
+            est.warnings.extend(notes);
+            Ok(est)
+        }
+        Method::Ftr => {
+            ident_ls::ftr::estimate_ftr(manoeuvres, spec, &Default::default()).map_err(e)
+        }
+        Method::Iv => {
+            let Some(l) = loaded else {
+                return Err(crate::error::input(
+                    "method `iv` needs the loaded excitation (the injected signal), which this input does not give; run it from a campaign",
+                ));
+            };
+            if manoeuvres.len() != 1 {
+                return Err(crate::error::input(format!(
+                    "method `iv` takes one manoeuvre with its loaded excitation, got {} manoeuvres",
+                    manoeuvres.len()
+                )));
+            }
+            ident_ls::iv::estimate_iv(manoeuvres, spec, &[l], &Default::default()).map_err(e)
+        }
+    }
+}

@@ -1,0 +1,418 @@
+//! The method of the paper's Fig. 4 for one case: virtual flight test -> identification ->
+//! validation. Orchestration only: every number comes from a library crate.
+
+use crate::error::Result;
+use crate::method::Method;
+use crate::plan::{CasePlan, Plan};
+use aero_model::{linearise, trim, Derivatives, FlightRecord, LinearModel, NoiseModel, Trim};
+use ccar60_validate::{
+    simulate_airframe_tests, validate_against_responses_with, TestPlan, TestResponses, Traces,
+    Validation,
+};
+use fcs_law::{simulate_closed_loop, ClosedLoopRun};
+use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// What every case of a campaign shares: the trim and the reference linear model.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    /// The trimmed research airplane.
+    pub trim: Trim,
+    /// Its linearisation: the reference values of the derivatives.
+    pub linear: LinearModel,
+    /// The derivatives.
+    pub derivatives: Derivatives,
+    /// The validation test plan.
+    pub test_plan: TestPlan,
+    /// The airframe's responses to the validation inputs (law cut off), computed once.
+    pub airframe_tests: Option<TestResponses>,
+}
+
+/// Trims and linearises the campaign's airplane, and (when the campaign validates) simulates
+/// the airframe's validation tests.
+pub fn reference(plan: &Plan) -> Result<Reference> {
+    let mut r = reference_without_tests(plan)?;
+    r.airframe_tests = airframe_tests(plan, &r)?;
+    Ok(r)
+}
+
+/// [`reference`] without the airframe's validation responses (`airframe_tests` is `None`):
+/// the part every case needs before its flight test.
+pub fn reference_without_tests(plan: &Plan) -> Result<Reference> {
+    let t = trim(&plan.aircraft, plan.trim)
+        .map_err(|e| crate::error::input(format!("{}: [trim]: {e}", plan.path.display())))?;
+    let linear = linearise(&t)?;
+    let derivatives = linear.derivatives();
+    let test_plan = TestPlan {
+        dt_s: plan.dt_s(),
+        ..TestPlan::default()
+    };
+    Ok(Reference {
+        trim: t,
+        linear,
+        derivatives,
+        test_plan,
+        airframe_tests: None,
+    })
+}
+
+/// The airframe's responses to the validation tests, with their phugoid fit (`None` when the
+/// campaign does not validate): what every case's validation compares with.
+pub fn airframe_tests(plan: &Plan, r: &Reference) -> Result<Option<TestResponses>> {
+    Ok(match &plan.validation {
+        Some(_) => {
+            Some(simulate_airframe_tests(&r.trim, &r.test_plan)?.with_phugoid_fit(&r.test_plan)?)
+        }
+        None => None,
+    })
+}
+
+/// One parameter in a case report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterReport {
+    /// Estimate (SI, per rad).
+    pub estimate: f64,
+    /// Ordinary standard error.
+    pub std_error: f64,
+    /// Standard error corrected for coloured residuals.
+    pub std_error_colored: f64,
+    /// The linearisation's value (none for biases).
+    pub reference: Option<f64>,
+    /// `100 (estimate - reference) / reference`.
+    pub relative_error_pct: Option<f64>,
+}
+
+/// The excitation of a case, in degrees and rad/s as the campaign writes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExcitationReport {
+    /// Kind.
+    pub kind: String,
+    /// Loaded amplitude, deg.
+    pub amplitude_deg: f64,
+    /// Start frequency of a sweep, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start_rad_s: Option<f64>,
+    /// End frequency of a sweep, rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_rad_s: Option<f64>,
+    /// Active duration, s.
+    pub duration_s: f64,
+    /// Record length, s.
+    pub record_s: f64,
+}
+
+/// The outcome of one case and seed.
+#[derive(Debug, Clone)]
+pub struct CaseOutcome {
+    /// Case name.
+    pub name: String,
+    /// Noise seed.
+    pub seed: u64,
+    /// The excitation.
+    pub excitation: ExcitationReport,
+    /// The flight record (measured and truth).
+    pub run: ClosedLoopRun,
+    /// Identification method.
+    pub method: Method,
+    /// The estimates (None when the identification failed: see `error`).
+    pub estimates: Option<Estimates>,
+    /// Parameters with their reference values.
+    pub parameters: BTreeMap<String, ParameterReport>,
+    /// The identified linear model.
+    pub model: Option<LinearModel>,
+    /// The validation.
+    pub validation: Option<Validation>,
+    /// Warnings (identification diagnostics, actuator limits).
+    pub warnings: Vec<String>,
+    /// A diagnosis when a stage failed (the case is reported, not dropped).
+    pub error: Option<String>,
+}
+
+fn excitation_report(c: &CasePlan) -> ExcitationReport {
+    use excitation::Excitation::*;
+    let (s, e) = match c.excitation {
+        Sweep {
+            start_rad_s,
+            end_rad_s,
+            ..
+        } => (Some(start_rad_s), Some(end_rad_s)),
+        _ => (None, None),
+    };
+    ExcitationReport {
+        kind: c.excitation.kind().to_string(),
+        amplitude_deg: c.excitation.amplitude().to_degrees(),
+        start_rad_s: s,
+        end_rad_s: e,
+        duration_s: c.excitation.duration_s(),
+        record_s: c.record_s,
+    }
+}
+
+/// The measured record as an identification manoeuvre (SI signals); the air density (from the
+/// measured altitude) only `with_density`, for the coefficient forms that need it.
+pub fn manoeuvre_of(
+    name: &str,
+    rec: &FlightRecord,
+    with_density: bool,
+) -> Result<Manoeuvre, ident_ls::IdentError> {
+    let mut s = BTreeMap::new();
+    s.insert(Signal::Airspeed, rec.airspeed_mps.clone());
+    s.insert(Signal::Alpha, rec.alpha_rad.clone());
+    s.insert(Signal::Q, rec.q_rad_s.clone());
+    s.insert(Signal::Theta, rec.theta_rad.clone());
+    s.insert(Signal::Elevator, rec.de_rad.clone());
+    s.insert(Signal::Az, rec.az_mps2.clone());
+    s.insert(Signal::Ax, rec.ax_mps2.clone());
+    s.insert(Signal::Axk, rec.axk_mps2.clone());
+    s.insert(Signal::Altitude, rec.altitude_m.clone());
+    if with_density {
+        s.insert(
+            Signal::Density,
+            rec.altitude_m
+                .iter()
+                .map(|&h| aero_model::density(h))
+                .collect(),
+        );
+    }
+    Manoeuvre::new(name.to_string(), rec.t_s.clone(), s)
+}
+
+/// The reference condition of the identified model: the trimmed flight the test starts from.
+pub fn reference_condition(plan: &Plan, r: &Reference) -> ReferenceCondition {
+    let t = &r.trim;
+    ReferenceCondition {
+        airspeed_mps: t.state.airspeed_mps,
+        flight_path_rad: t.condition.flight_path_rad,
+        alpha_rad: t.state.alpha_rad,
+        az_mps2: t.evaluation.az_mps2,
+        axk_mps2: t.evaluation.axk_mps2,
+        mean_chord_m: Some(plan.aircraft.geometry.mean_chord_m),
+        qbar_pa: Some(t.evaluation.qbar_pa),
+        mass: plan.identification.aircraft,
+    }
+}
+
+/// Runs one case with one noise seed: [`fly_and_identify`], then (with `validate`)
+/// [`validate_case`] against `r.airframe_tests`.
+pub fn run_case(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+    seed: u64,
+    method: Method,
+    validate: bool,
+) -> Result<CaseOutcome> {
+    let mut out = fly_and_identify(plan, r, case, seed, method)?;
+    if validate {
+        if let Some(tests) = &r.airframe_tests {
+            validate_case(plan, r, tests, &mut out, Traces::Keep);
+        }
+    }
+    Ok(out)
+}
+
+/// The CCAR-60 validation of a case's identified model against the airframe's responses
+/// `tests` (nothing when the case has no model or the campaign does not validate); a failure
+/// of the validation itself becomes the case's diagnosis. `traces`: whether to keep the
+/// overlays (only plots need them).
+pub fn validate_case(
+    plan: &Plan,
+    r: &Reference,
+    tests: &TestResponses,
+    out: &mut CaseOutcome,
+    traces: Traces,
+) {
+    let (Some(v), Some(model)) = (&plan.validation, &out.model) else {
+        return;
+    };
+    match validate_against_responses_with(
+        model,
+        tests,
+        Some(&r.linear),
+        &v.tolerances,
+        &r.test_plan,
+        traces,
+    ) {
+        Ok(val) => out.validation = Some(val),
+        Err(e) => out.error = Some(format!("validation: {e}")),
+    }
+}
+
+/// The virtual flight test and the identification of one case with one noise seed, up to the
+/// identified model (no validation). Needs only the trim and linearisation of `r`.
+pub fn fly_and_identify(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+    seed: u64,
+    method: Method,
+) -> Result<CaseOutcome> {
+    let dt = plan.dt_s();
+    let mut loaded = vec![0.0; case.samples];
+    case.excitation
+        .sample_into(plan.sample_rate_hz, &mut loaded);
+    let noise = NoiseModel { seed, ..plan.noise };
+    let run = match simulate_closed_loop(&r.trim, &plan.law, &loaded, dt, &noise) {
+        Ok(run) => run,
+        Err(e) => {
+            // A diverging flight (an unstable airframe flown open loop) is a diagnosis of this
+            // case, not the end of the campaign.
+            let empty = aero_model::FlightRecord::default();
+            return Ok(CaseOutcome {
+                name: case.name.clone(),
+                seed,
+                excitation: excitation_report(case),
+                run: ClosedLoopRun {
+                    measured: empty.clone(),
+                    truth: empty,
+                    rate_limited_steps: 0,
+                    position_limited_steps: 0,
+                },
+                method,
+                estimates: None,
+                parameters: BTreeMap::new(),
+                model: None,
+                validation: None,
+                warnings: Vec::new(),
+                error: Some(format!("virtual flight test: {e}")),
+            });
+        }
+    };
+    let mut warnings = Vec::new();
+    if run.rate_limited_steps > 0 {
+        warnings.push(format!(
+            "the elevator actuator was rate limited on {} samples",
+            run.rate_limited_steps
+        ));
+    }
+    if run.position_limited_steps > 0 {
+        warnings.push(format!(
+            "the elevator actuator was position limited on {} samples",
+            run.position_limited_steps
+        ));
+    }
+    let mut out = CaseOutcome {
+        name: case.name.clone(),
+        seed,
+        excitation: excitation_report(case),
+        run,
+        method,
+        estimates: None,
+        parameters: BTreeMap::new(),
+        model: None,
+        validation: None,
+        warnings,
+        error: None,
+    };
+    let coefficients = plan
+        .identification
+        .equations
+        .iter()
+        .any(|e| e.output.is_coefficient());
+    let m = match manoeuvre_of(&case.name, &out.run.measured, coefficients) {
+        Ok(m) => m,
+        Err(e) => {
+            out.error = Some(format!("identification: {e}"));
+            return Ok(out);
+        }
+    };
+    let est = match crate::method::estimate(method, &[m], &plan.identification, Some(&loaded)) {
+        Ok(e) => e,
+        Err(e) => {
+            out.error = Some(format!("identification: {e}"));
+            return Ok(out);
+        }
+    };
+    for p in &est.parameters {
+        let reference = r.derivatives.get(&p.name);
+        let rel = reference
+            .filter(|v| *v != 0.0)
+            .map(|v| 100.0 * (p.estimate - v) / v);
+        out.parameters.insert(
+            p.name.clone(),
+            ParameterReport {
+                estimate: p.estimate,
+                std_error: p.std_error,
+                std_error_colored: p.std_error_colored,
+                reference,
+                relative_error_pct: rel,
+            },
+        );
+    }
+    out.warnings.extend(est.warnings.iter().cloned());
+    let rc = reference_condition(plan, r);
+    match est.to_linear_model_with_notes(&rc) {
+        Ok((model, notes)) => {
+            out.warnings.extend(notes);
+            out.model = Some(model);
+        }
+        Err(e) => out.error = Some(format!("model assembly: {e}")),
+    }
+    out.estimates = Some(est);
+    Ok(out)
+}
+
+/// The trim of a campaign's airplane with its open- and closed-loop modes (`aeroid trim`).
+#[derive(Debug, Clone)]
+pub struct TrimSummary {
+    /// Trim, linear model and derivatives.
+    pub reference: Reference,
+    /// Open-loop modes of the linear model.
+    pub modes: aero_model::LongitudinalModes,
+    /// The linear closed loop under the campaign's law.
+    pub closed_loop: fcs_law::ClosedLoopLinear,
+}
+
+/// Trims and linearises the campaign's airplane and computes its modes, open loop and under
+/// the campaign's law (the airframe's validation responses are not simulated).
+pub fn trim_summary(plan: &Plan) -> Result<TrimSummary> {
+    let reference = reference_without_tests(plan)?;
+    let modes = aero_model::modes(&reference.linear.a)?;
+    let closed_loop = fcs_law::ClosedLoopLinear::new(
+        &reference.linear,
+        &plan.law,
+        plan.aircraft.actuator.time_constant_s,
+    );
+    Ok(TrimSummary {
+        reference,
+        modes,
+        closed_loop,
+    })
+}
+
+/// The virtual flight test of one case (`aeroid simulate`): the measured record with the
+/// campaign's sensor noise (seed `seed`, default the campaign's), or with `truth` the
+/// noise-free record.
+pub fn simulate_case(
+    plan: &Plan,
+    case: &str,
+    seed: Option<u64>,
+    truth: bool,
+) -> Result<FlightRecord> {
+    let c = plan.case(case)?;
+    let r = reference_without_tests(plan)?;
+    let mut loaded = vec![0.0; c.samples];
+    c.excitation.sample_into(plan.sample_rate_hz, &mut loaded);
+    let noise = if truth {
+        NoiseModel::none()
+    } else {
+        NoiseModel {
+            seed: seed.unwrap_or(plan.noise.seed),
+            ..plan.noise
+        }
+    };
+    let run = simulate_closed_loop(&r.trim, &plan.law, &loaded, plan.dt_s(), &noise)?;
+    Ok(if truth { run.truth } else { run.measured })
+}
+
+/// The excitation design of the paper's Section 4 (`aeroid design`) for the campaign's
+/// airplane, law and sample rate.
+pub fn design(plan: &Plan) -> Result<spectral::Design> {
+    let r = reference_without_tests(plan)?;
+    let opts = spectral::DesignOptions {
+        dt_s: plan.dt_s(),
+        ..spectral::DesignOptions::default()
+    };
+    Ok(spectral::design(&r.trim, &plan.law, &opts)?)
+}

@@ -1,0 +1,734 @@
+//! Campaign files: TOML -> a validated [`Plan`] (checked once, then trusted).
+
+use crate::aircraft::{check_name, load_aircraft};
+use crate::error::{input, Result};
+use crate::tomlutil::read_text;
+use crate::tomlutil::{fmt_value, key_error, key_error_nth, parse};
+use aero_model::{Aircraft, Channel, NoiseModel, TrimCondition};
+use excitation::{Excitation, Schedule};
+use fcs_law::{ControlLaw, FbwGains, SimpleGains};
+use ident_ls::{
+    Differentiation, EquationSpec, EstimationSpec, MassGeometry, OutputKind, Regressor,
+};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CampaignFile {
+    name: String,
+    aircraft: String,
+    #[serde(default = "default_rate")]
+    sample_rate_hz: f64,
+    trim: TrimFile,
+    fcs: FcsFile,
+    #[serde(default)]
+    sensors: Option<SensorsFile>,
+    #[serde(default)]
+    identification: Option<IdentificationFile>,
+    #[serde(default)]
+    validation: Option<ValidationFile>,
+    #[serde(default)]
+    case: Vec<CaseFile>,
+}
+
+fn default_rate() -> f64 {
+    100.0
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrimFile {
+    airspeed_mps: f64,
+    altitude_m: f64,
+    #[serde(default)]
+    flight_path_deg: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FcsFile {
+    law: String,
+    k_fn: Option<f64>,
+    k_nz1: Option<f64>,
+    k_q1: Option<f64>,
+    k_q: Option<f64>,
+    k_alpha: Option<f64>,
+    k_nz: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorsFile {
+    #[serde(default)]
+    seed: u64,
+    #[serde(default)]
+    noise: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IdentificationFile {
+    #[serde(default)]
+    method: Option<String>,
+    airspeed_ref_mps: Option<f64>,
+    #[serde(default)]
+    equation: Vec<EquationFile>,
+}
+
+/// One `[[equation]]` table (shared with the identification file's format).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct EquationFile {
+    /// Equation name (`Z`, `M`, `X`, ...).
+    pub name: String,
+    /// Output (`az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, `CZ`, `CX`, `Cm`).
+    pub output: String,
+    /// Regressor names.
+    pub regressors: Vec<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ValidationFile {
+    #[serde(default)]
+    tolerances: Option<String>,
+    #[serde(default)]
+    enabled: Option<bool>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CaseFile {
+    name: String,
+    record_s: f64,
+    excitation: ExcitationFile,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct ExcitationFile {
+    kind: String,
+    amplitude_deg: f64,
+    #[serde(default)]
+    start_s: f64,
+    start_rad_s: Option<f64>,
+    end_rad_s: Option<f64>,
+    omega_rad_s: Option<f64>,
+    duration_s: Option<f64>,
+    step_s: Option<f64>,
+    width_s: Option<f64>,
+    schedule: Option<String>,
+}
+
+/// One case of a campaign, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CasePlan {
+    /// Case name.
+    pub name: String,
+    /// Record length, s.
+    pub record_s: f64,
+    /// Number of samples of the record.
+    pub samples: usize,
+    /// The loaded excitation (amplitude in radians).
+    pub excitation: Excitation,
+}
+
+/// Validation settings of a campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidationPlan {
+    /// The tolerance set.
+    pub tolerances: ccar60_validate::ToleranceSet,
+    /// Where it was read from.
+    pub tolerances_path: Option<PathBuf>,
+}
+
+/// A validated campaign: everything checked, nothing left to fail on input.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Campaign name.
+    pub name: String,
+    /// The campaign file.
+    pub path: PathBuf,
+    /// The aircraft file.
+    pub aircraft_path: PathBuf,
+    /// The aircraft.
+    pub aircraft: Aircraft,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Trim condition.
+    pub trim: TrimCondition,
+    /// Control law.
+    pub law: ControlLaw,
+    /// Sensor noise (SI) and the base seed.
+    pub noise: NoiseModel,
+    /// Sensor noise as written (CSV column -> std in the column's unit), for reports.
+    pub noise_columns: BTreeMap<String, f64>,
+    /// Identification method (`ls` by default).
+    pub method: crate::method::Method,
+    /// What to identify.
+    pub identification: EstimationSpec,
+    /// Validation settings (None: no validation).
+    pub validation: Option<ValidationPlan>,
+    /// The cases.
+    pub cases: Vec<CasePlan>,
+}
+
+impl Plan {
+    /// Sample interval, s.
+    pub fn dt_s(&self) -> f64 {
+        1.0 / self.sample_rate_hz
+    }
+    /// Finds a case by name.
+    pub fn case(&self, name: &str) -> Result<&CasePlan> {
+        self.cases.iter().find(|c| c.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.cases.iter().map(|c| c.name.as_str()).collect();
+            input(format!(
+                "{}: no case named `{name}` (cases: {})",
+                self.path.display(),
+                names.join(", ")
+            ))
+        })
+    }
+}
+
+/// The CSV column names of the flight record and the channel and unit factor (SI per column unit).
+pub const NOISE_COLUMNS: [(&str, Channel, f64); 11] = [
+    ("airspeed_mps", Channel::Airspeed, 1.0),
+    ("alpha_deg", Channel::Alpha, std::f64::consts::PI / 180.0),
+    ("q_dps", Channel::Q, std::f64::consts::PI / 180.0),
+    ("theta_deg", Channel::Theta, std::f64::consts::PI / 180.0),
+    ("altitude_m", Channel::Altitude, 1.0),
+    ("ax_mps2", Channel::Ax, 1.0),
+    ("az_mps2", Channel::Az, 1.0),
+    ("axk_mps2", Channel::Axk, 1.0),
+    ("nz_g", Channel::Nz, 1.0),
+    ("de_deg", Channel::Elevator, std::f64::consts::PI / 180.0),
+    (
+        "de_loaded_deg",
+        Channel::ElevatorLoaded,
+        std::f64::consts::PI / 180.0,
+    ),
+];
+
+/// The default identification of the paper's model (X, Z and M equations of eq. 3-5).
+pub fn default_equations() -> Vec<EquationSpec> {
+    use Regressor::*;
+    vec![
+        EquationSpec {
+            name: "X".into(),
+            output: OutputKind::Axk,
+            regressors: vec![Airspeed, Alpha, Elevator, Bias],
+        },
+        EquationSpec {
+            name: "Z".into(),
+            output: OutputKind::AzOverV0,
+            regressors: vec![Airspeed, Alpha, Q, Elevator, Bias],
+        },
+        EquationSpec {
+            name: "M".into(),
+            output: OutputKind::Qdot,
+            regressors: vec![Airspeed, Alpha, Q, Elevator, Bias],
+        },
+    ]
+}
+
+/// Converts `[[equation]]` tables; errors name the file and the equation.
+pub fn equations_from_files(
+    path: &Path,
+    text: &str,
+    eqs: &[EquationFile],
+    section: &str,
+) -> Result<Vec<EquationSpec>> {
+    let mut out = Vec::with_capacity(eqs.len());
+    let mut seen = std::collections::BTreeSet::new();
+    for e in eqs {
+        if e.name.trim().is_empty() {
+            return Err(key_error(
+                path,
+                text,
+                section,
+                "name",
+                "an equation needs a name",
+            ));
+        }
+        if !seen.insert(e.name.clone()) {
+            return Err(key_error(
+                path,
+                text,
+                section,
+                "name",
+                format!("equation `{}` is given twice", e.name),
+            ));
+        }
+        let output = OutputKind::parse(&e.output).map_err(|err| {
+            key_error(
+                path,
+                text,
+                section,
+                "output",
+                format!("equation `{}`: {err}", e.name),
+            )
+        })?;
+        if e.regressors.is_empty() {
+            return Err(key_error(
+                path,
+                text,
+                section,
+                "regressors",
+                format!("equation `{}` has no regressors", e.name),
+            ));
+        }
+        let mut regs = Vec::with_capacity(e.regressors.len());
+        for r in &e.regressors {
+            let reg = Regressor::parse(r).map_err(|err| {
+                key_error(
+                    path,
+                    text,
+                    section,
+                    "regressors",
+                    format!("equation `{}`: {err}", e.name),
+                )
+            })?;
+            if regs.contains(&reg) {
+                return Err(key_error(
+                    path,
+                    text,
+                    section,
+                    "regressors",
+                    format!("equation `{}`: regressor `{r}` is given twice", e.name),
+                ));
+            }
+            regs.push(reg);
+        }
+        out.push(EquationSpec {
+            name: e.name.clone(),
+            output,
+            regressors: regs,
+        });
+    }
+    Ok(out)
+}
+
+fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<Excitation> {
+    let e = &c.excitation;
+    let err = |key: &str, msg: String| {
+        key_error_nth(
+            path,
+            text,
+            "case",
+            ci,
+            key,
+            format!("case `{}`: {msg}", c.name),
+        )
+    };
+    let need = |v: Option<f64>, key: &str| {
+        v.ok_or_else(|| err(key, format!("excitation kind `{}` needs `{key}`", e.kind)))
+    };
+    let a = e.amplitude_deg.to_radians();
+    let unused = |keys: &[(&str, bool)]| -> Result<()> {
+        for (k, present) in keys {
+            if *present {
+                return Err(err(
+                    k,
+                    format!("`{k}` does not apply to excitation kind `{}`", e.kind),
+                ));
+            }
+        }
+        Ok(())
+    };
+    let ex = match e.kind.as_str() {
+        "sweep" => {
+            unused(&[
+                ("omega_rad_s", e.omega_rad_s.is_some()),
+                ("step_s", e.step_s.is_some()),
+                ("width_s", e.width_s.is_some()),
+            ])?;
+            let schedule = match e.schedule.as_deref() {
+                None => Schedule::Linear,
+                Some(s) => s
+                    .parse::<Schedule>()
+                    .map_err(|x| err("schedule", x.to_string()))?,
+            };
+            Excitation::Sweep {
+                amplitude: a,
+                start_s: e.start_s,
+                start_rad_s: need(e.start_rad_s, "start_rad_s")?,
+                end_rad_s: need(e.end_rad_s, "end_rad_s")?,
+                duration_s: need(e.duration_s, "duration_s")?,
+                schedule,
+            }
+        }
+        "sine" => Excitation::Sine {
+            amplitude: a,
+            start_s: e.start_s,
+            omega_rad_s: need(e.omega_rad_s, "omega_rad_s")?,
+            duration_s: need(e.duration_s, "duration_s")?,
+        },
+        "3211" => Excitation::ThreeTwoOneOne {
+            amplitude: a,
+            start_s: e.start_s,
+            step_s: need(e.step_s, "step_s")?,
+        },
+        "doublet" => Excitation::Doublet {
+            amplitude: a,
+            start_s: e.start_s,
+            step_s: need(e.step_s, "step_s")?,
+        },
+        "pulse" => Excitation::Pulse {
+            amplitude: a,
+            start_s: e.start_s,
+            width_s: need(e.width_s, "width_s")?,
+        },
+        other => {
+            return Err(err(
+                "kind",
+                format!("unknown excitation kind `{other}` (sweep, 3211, doublet, pulse, sine)"),
+            ));
+        }
+    };
+    if !e.amplitude_deg.is_finite() || e.amplitude_deg.abs() > 90.0 {
+        return Err(err(
+            "amplitude_deg",
+            format!(
+                "amplitude {} deg is not a physical elevator amplitude",
+                fmt_value(e.amplitude_deg)
+            ),
+        ));
+    }
+    ex.validate().map_err(|x| err(x.field(), x.to_string()))?;
+    Ok(ex)
+}
+
+fn law_from(path: &Path, text: &str, f: &FcsFile) -> Result<ControlLaw> {
+    let law = match f.law.as_str() {
+        "fbw" => {
+            let d = FbwGains::default();
+            ControlLaw::Fbw(FbwGains {
+                k_fn: f.k_fn.unwrap_or(d.k_fn),
+                k_nz1: f.k_nz1.unwrap_or(d.k_nz1),
+                k_q1: f.k_q1.unwrap_or(d.k_q1),
+                k_q: f.k_q.unwrap_or(d.k_q),
+                k_alpha: f.k_alpha.unwrap_or(d.k_alpha),
+                k_nz: f.k_nz.unwrap_or(d.k_nz),
+            })
+        }
+        "simple" => {
+            for (k, v) in [
+                ("k_fn", f.k_fn),
+                ("k_nz1", f.k_nz1),
+                ("k_q1", f.k_q1),
+                ("k_nz", f.k_nz),
+            ] {
+                if v.is_some() {
+                    return Err(key_error(
+                        path,
+                        text,
+                        "fcs",
+                        k,
+                        "this gain belongs to the fbw law, not the simple law",
+                    ));
+                }
+            }
+            let d = SimpleGains::default();
+            ControlLaw::Simple(SimpleGains {
+                k_alpha: f.k_alpha.unwrap_or(d.k_alpha),
+                k_q: f.k_q.unwrap_or(d.k_q),
+            })
+        }
+        "open-loop" => {
+            let any = [f.k_fn, f.k_nz1, f.k_q1, f.k_q, f.k_alpha, f.k_nz]
+                .iter()
+                .any(Option::is_some);
+            if any {
+                return Err(key_error(
+                    path,
+                    text,
+                    "fcs",
+                    "law",
+                    "open loop takes no gains",
+                ));
+            }
+            ControlLaw::OpenLoop
+        }
+        other => {
+            return Err(key_error(
+                path,
+                text,
+                "fcs",
+                "law",
+                format!("unknown law `{other}` (fbw, simple, open-loop)"),
+            ))
+        }
+    };
+    law.validate().map_err(|e| {
+        let key = match &e {
+            fcs_law::FcsError::InvalidGain { key, .. } => *key,
+            _ => "law",
+        };
+        key_error(path, text, "fcs", key, e)
+    })?;
+    Ok(law)
+}
+
+fn resolve(base: &Path, rel: &str) -> PathBuf {
+    let p = Path::new(rel);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+/// The file that `section.key` of the file at `path` names (relative to it), which must exist.
+fn existing_file(path: &Path, text: &str, section: &str, key: &str, rel: &str) -> Result<PathBuf> {
+    let p = resolve(path, rel);
+    if !p.is_file() {
+        return Err(key_error(
+            path,
+            text,
+            section,
+            key,
+            format!("no such file: {}", p.display()),
+        ));
+    }
+    Ok(p)
+}
+
+/// Reads a tolerance set file.
+pub fn load_tolerances(path: &Path) -> Result<ccar60_validate::ToleranceSet> {
+    let text = read_text(path)?;
+    let t: ccar60_validate::ToleranceSet = parse(path, &text)?;
+    t.validate()
+        .map_err(|e| input(format!("{}: {e}", path.display())))?;
+    Ok(t)
+}
+
+/// Reads a campaign file (and the aircraft and tolerance files it names) into a [`Plan`].
+pub fn load_campaign(path: &Path) -> Result<Plan> {
+    let text = read_text(path)?;
+    let f: CampaignFile = parse(path, &text)?;
+    check_name(&f.name).map_err(|m| key_error(path, &text, "", "name", m))?;
+    let num = |section: &str, key: &str, v: f64, ok: bool, why: &str| -> Result<()> {
+        if v.is_finite() && ok {
+            Ok(())
+        } else {
+            Err(key_error(
+                path,
+                &text,
+                section,
+                key,
+                format!("{} {why}", fmt_value(v)),
+            ))
+        }
+    };
+    num(
+        "",
+        "sample_rate_hz",
+        f.sample_rate_hz,
+        f.sample_rate_hz > 0.0 && f.sample_rate_hz <= 10_000.0,
+        "must lie in (0, 10000] Hz",
+    )?;
+    num(
+        "trim",
+        "airspeed_mps",
+        f.trim.airspeed_mps,
+        f.trim.airspeed_mps > 1.0 && f.trim.airspeed_mps < 400.0,
+        "must lie within 1..400 m/s",
+    )?;
+    num(
+        "trim",
+        "altitude_m",
+        f.trim.altitude_m,
+        (-500.0..=20_000.0).contains(&f.trim.altitude_m),
+        "must lie within -500..20000 m",
+    )?;
+    num(
+        "trim",
+        "flight_path_deg",
+        f.trim.flight_path_deg,
+        f.trim.flight_path_deg.abs() <= 20.0,
+        "must lie within +-20 deg",
+    )?;
+    let aircraft_path = existing_file(path, &text, "", "aircraft", &f.aircraft)?;
+    let aircraft = load_aircraft(&aircraft_path)?;
+    let law = law_from(path, &text, &f.fcs)?;
+
+    let mut noise = NoiseModel::none();
+    let mut noise_columns = BTreeMap::new();
+    if let Some(s) = &f.sensors {
+        noise.seed = s.seed;
+        for (col, &std) in &s.noise {
+            let Some((_, ch, k)) = NOISE_COLUMNS.iter().find(|(c, _, _)| c == col) else {
+                let names: Vec<&str> = NOISE_COLUMNS.iter().map(|c| c.0).collect();
+                return Err(key_error(
+                    path,
+                    &text,
+                    "sensors.noise",
+                    col,
+                    format!("unknown column (columns: {})", names.join(", ")),
+                ));
+            };
+            if !(std.is_finite() && std >= 0.0) {
+                return Err(key_error(
+                    path,
+                    &text,
+                    "sensors.noise",
+                    col,
+                    format!("standard deviation {std} must be finite and >= 0"),
+                ));
+            }
+            noise.std[*ch as usize] = std * k;
+            noise_columns.insert(col.clone(), std);
+        }
+    }
+
+    let (method, airspeed_ref, equations) = match &f.identification {
+        Some(i) => {
+            let eqs = if i.equation.is_empty() {
+                default_equations()
+            } else {
+                equations_from_files(path, &text, &i.equation, "identification.equation")?
+            };
+            if let Some(v) = i.airspeed_ref_mps {
+                num(
+                    "identification",
+                    "airspeed_ref_mps",
+                    v,
+                    v > 1.0,
+                    "must be a positive airspeed",
+                )?;
+            }
+            (
+                i.method.clone().unwrap_or_else(|| "ls".into()),
+                i.airspeed_ref_mps,
+                eqs,
+            )
+        }
+        None => ("ls".to_string(), None, default_equations()),
+    };
+    let method = crate::method::Method::parse(&method)
+        .map_err(|e| key_error(path, &text, "identification", "method", e))?;
+    let identification = EstimationSpec {
+        equations,
+        airspeed_ref_mps: airspeed_ref,
+        aircraft: Some(MassGeometry {
+            mass_kg: aircraft.mass.mass_kg,
+            iyy_kg_m2: aircraft.mass.iyy_kg_m2,
+            wing_area_m2: aircraft.geometry.wing_area_m2,
+            mean_chord_m: aircraft.geometry.mean_chord_m,
+        }),
+        differentiation: Differentiation::default(),
+    };
+
+    let validation = match &f.validation {
+        Some(v) if v.enabled == Some(false) => None,
+        Some(ValidationFile {
+            tolerances: Some(t),
+            ..
+        }) => {
+            let tp = existing_file(path, &text, "validation", "tolerances", t)?;
+            Some(ValidationPlan {
+                tolerances: load_tolerances(&tp)?,
+                tolerances_path: Some(tp),
+            })
+        }
+        _ => Some(ValidationPlan {
+            tolerances: ccar60_validate::ToleranceSet::ccar60(),
+            tolerances_path: None,
+        }),
+    };
+
+    if f.case.is_empty() {
+        return Err(input(format!(
+            "{}: the campaign has no [[case]]",
+            path.display()
+        )));
+    }
+    let mut cases = Vec::with_capacity(f.case.len());
+    let mut names = std::collections::BTreeSet::new();
+    let mut slugs = BTreeMap::new();
+    for (ci, c) in f.case.iter().enumerate() {
+        // An error at `case.<key>` of this (the ci-th) case.
+        let err = |key: &str, msg: String| key_error_nth(path, &text, "case", ci, key, msg);
+        check_name(&c.name).map_err(|m| err("name", format!("case {}: {m}", ci + 1)))?;
+        if !names.insert(c.name.clone()) {
+            return Err(err("name", format!("case `{}` is given twice", c.name)));
+        }
+        // Cases are written to directories named after them: two names must not share one.
+        let slug = crate::run::slug(&c.name, 0, 1);
+        if slug.is_empty() {
+            return Err(err(
+                "name",
+                format!(
+                    "case `{}`: the name needs a letter or digit (it names the case's output directory)",
+                    c.name
+                ),
+            ));
+        }
+        if let Some(other) = slugs.insert(slug.clone(), c.name.clone()) {
+            return Err(err(
+                "name",
+                format!(
+                    "cases `{other}` and `{}` would share the output directory `{slug}`",
+                    c.name
+                ),
+            ));
+        }
+        if !(c.record_s.is_finite() && c.record_s > 0.0 && c.record_s <= 3600.0) {
+            return Err(err(
+                "record_s",
+                format!(
+                    "case `{}`: record length {} s must lie in (0, 3600]",
+                    c.name,
+                    fmt_value(c.record_s)
+                ),
+            ));
+        }
+        let excitation = excitation_from(path, &text, ci, c)?;
+        excitation
+            .check_sample_rate(f.sample_rate_hz)
+            .map_err(|x| {
+                // The sample rate is the campaign's; the frequency that breaks it is the case's.
+                let key = match x.field() {
+                    "sample_rate_hz" => "excitation",
+                    k => k,
+                };
+                err(key, format!("case `{}`: {x}", c.name))
+            })?;
+        let samples = (c.record_s * f.sample_rate_hz).round() as usize;
+        if samples < 10 {
+            return Err(err(
+                "record_s",
+                format!("case `{}`: {samples} samples are too few", c.name),
+            ));
+        }
+        cases.push(CasePlan {
+            name: c.name.clone(),
+            record_s: c.record_s,
+            samples,
+            excitation,
+        });
+    }
+
+    Ok(Plan {
+        name: f.name,
+        path: path.to_path_buf(),
+        aircraft_path,
+        aircraft,
+        sample_rate_hz: f.sample_rate_hz,
+        trim: TrimCondition {
+            airspeed_mps: f.trim.airspeed_mps,
+            altitude_m: f.trim.altitude_m,
+            flight_path_rad: f.trim.flight_path_deg.to_radians(),
+        },
+        law,
+        noise,
+        noise_columns,
+        method,
+        identification,
+        validation,
+        cases,
+    })
+}

@@ -1,0 +1,338 @@
+//! A whole campaign: every case (and seed) through the method of the paper's Fig. 4
+//! (virtual flight test, identification, validation), in parallel across cases.
+//!
+//! [`run_plan`] runs the jobs from one queue, longest records first, so that no thread idles
+//! at the end; the airframe's validation responses are simulated alongside the first cases.
+//! Each case's numerics are single-threaded, so the [`Report`] is the same for any thread
+//! count. The caller sees progress and each finished case through a [`RunObserver`] (the
+//! binary writes the case files from it); the report keeps only summaries, so a long
+//! campaign runs in bounded memory.
+
+use crate::error::{input, Result};
+use crate::method::Method;
+use crate::pipeline::{
+    airframe_tests, fly_and_identify, reference_without_tests, validate_case, CaseOutcome,
+    ExcitationReport, ParameterReport, Reference,
+};
+use crate::plan::Plan;
+use ccar60_validate::{TestResponses, Traces};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+/// Options of a run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Number of noise seeds per case (seed, seed+1, ...).
+    pub seeds: u64,
+    /// Identification method (overrides the campaign's).
+    pub method: Option<Method>,
+    /// Validate every case (CCAR-60 objective tests).
+    pub validate: bool,
+    /// Keep the validation overlay traces in each [`CaseOutcome`] handed to
+    /// [`RunObserver::case_done`] (for plots); the checks do not depend on them.
+    pub keep_traces: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            seeds: 1,
+            method: None,
+            validate: true,
+            keep_traces: false,
+        }
+    }
+}
+
+/// What a run tells its caller while it goes: the number of jobs before the first starts,
+/// then each finished case (from worker threads, in any order). The default methods do
+/// nothing; an error from either ends the run with that error.
+pub trait RunObserver: Sync {
+    /// The run is about to start `jobs` cases x seeds (after the reference trim succeeded).
+    fn started(&self, jobs: usize) -> Result<()> {
+        let _ = jobs;
+        Ok(())
+    }
+    /// A case and seed is finished: its whole outcome (records included, dropped after this
+    /// call) and the summary the report keeps. `index` is the case's index in the plan.
+    fn case_done(
+        &self,
+        index: usize,
+        outcome: &CaseOutcome,
+        summary: &CaseSummary,
+        reference: &Reference,
+    ) -> Result<()> {
+        let _ = (index, outcome, summary, reference);
+        Ok(())
+    }
+}
+
+/// A [`RunObserver`] that does nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl RunObserver for Silent {}
+
+/// What the report keeps of one case (the records are written and dropped, so that a long
+/// campaign runs in bounded memory).
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseSummary {
+    /// Case name.
+    pub name: String,
+    /// Noise seed.
+    pub seed: u64,
+    /// Identification method.
+    pub method: Method,
+    /// Excitation.
+    pub excitation: ExcitationReport,
+    /// Parameters.
+    pub parameters: BTreeMap<String, ParameterReport>,
+    /// Validation (Table 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<ccar60_validate::Validation>,
+    /// Per-equation diagnostics.
+    pub equations: BTreeMap<String, EquationSummary>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+    /// Diagnosis of a failed stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Largest angle-of-attack excursion from trim, deg (true, not measured).
+    pub alpha_excursion_deg: f64,
+}
+
+/// Equation diagnostics in the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct EquationSummary {
+    /// Samples used.
+    pub samples: usize,
+    /// Coefficient of determination.
+    pub r_squared: f64,
+    /// Residual RMS.
+    pub residual_rms: f64,
+    /// Condition number of the column-scaled regressor matrix.
+    pub condition_number: f64,
+    /// Largest variance-inflation factor.
+    pub max_vif: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Campaign name.
+    pub campaign: String,
+    /// Control law.
+    pub law: String,
+    /// Reference derivatives (the linearisation).
+    pub reference: BTreeMap<String, f64>,
+    /// Cases in campaign order, seeds inner.
+    pub cases: Vec<CaseSummary>,
+}
+
+fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
+    let alpha0 = r.trim.state.alpha_rad;
+    let exc = o
+        .run
+        .truth
+        .alpha_rad
+        .iter()
+        .map(|a| (a - alpha0).abs())
+        .fold(0.0, f64::max)
+        .to_degrees();
+    let equations = o
+        .estimates
+        .as_ref()
+        .map(|e| {
+            e.equations
+                .iter()
+                .map(|q| {
+                    (
+                        q.name.clone(),
+                        EquationSummary {
+                            samples: q.samples,
+                            r_squared: q.r_squared,
+                            residual_rms: q.residual_rms,
+                            condition_number: q.condition_number,
+                            max_vif: q.max_vif,
+                        },
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    CaseSummary {
+        name: o.name.clone(),
+        seed: o.seed,
+        method: o.method,
+        excitation: o.excitation.clone(),
+        parameters: o.parameters.clone(),
+        // The overlay traces were plotted with the case's files; the summary keeps only the
+        // table, so that a long campaign runs in bounded memory.
+        validation: o.validation.as_ref().map(|v| ccar60_validate::Validation {
+            traces: Vec::new(),
+            ..v.clone()
+        }),
+        equations,
+        warnings: o.warnings.clone(),
+        error: o.error.clone(),
+        alpha_excursion_deg: exc,
+    }
+}
+
+/// A case of a run: finished, or flown and identified and waiting for the airframe's
+/// validation responses (with its index in the campaign).
+enum Slot {
+    Done(Box<CaseSummary>),
+    Held(Box<CaseOutcome>, usize),
+}
+
+/// A file-system-safe directory name for a case.
+pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while s.contains("__") {
+        s = s.replace("__", "_");
+    }
+    let s = s.trim_matches('_').to_string();
+    if seeds > 1 {
+        format!("{s}_seed{seed}")
+    } else {
+        s
+    }
+}
+
+/// Runs the campaign's cases (each for `opts.seeds` noise seeds) and returns the report and
+/// the shared reference (trim, linear model, the airframe's validation responses).
+///
+/// ```
+/// use campaign::{load_campaign, run_plan, RunOptions, Silent};
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+///     .join("../../configs/campaigns/table1.toml");
+/// let mut plan = load_campaign(&path)?;
+/// plan.cases.truncate(1);
+/// let opts = RunOptions { validate: false, ..RunOptions::default() };
+/// let (report, _reference) = run_plan(&plan, &opts, &Silent)?;
+/// assert_eq!(report.cases.len(), 1);
+/// assert!(report.cases[0].parameters.contains_key("M_alpha"));
+/// # Ok::<(), campaign::CampaignError>(())
+/// ```
+pub fn run_plan(
+    plan: &Plan,
+    opts: &RunOptions,
+    observer: &dyn RunObserver,
+) -> Result<(Report, Reference)> {
+    if opts.seeds == 0 {
+        return Err(input("--seeds must be at least 1"));
+    }
+    let method = opts.method.unwrap_or(plan.method);
+    let mut r = reference_without_tests(plan)?;
+    let validating = opts.validate && plan.validation.is_some();
+    // The validation overlays are only kept for the caller's plots.
+    let traces = if opts.keep_traces {
+        Traces::Keep
+    } else {
+        Traces::Skip
+    };
+    let jobs: Vec<(usize, u64)> = (0..plan.cases.len())
+        .flat_map(|c| (0..opts.seeds).map(move |s| (c, s)))
+        .collect();
+    observer.started(jobs.len())?;
+    // Summarises a finished case and hands it to the observer (then its records are dropped).
+    let finish = |o: CaseOutcome, ci: usize| -> Result<CaseSummary> {
+        let summary = summarise(&o, &r);
+        observer.case_done(ci, &o, &summary, &r)?;
+        Ok(summary)
+    };
+    // The airframe's validation responses (a 150 s nonlinear simulation) are computed while
+    // the first cases fly and identify; a case that is ready before them waits in `Slot::Held`
+    // and is validated after the join, so at most a few records are held at a time. The
+    // results do not depend on which cases waited.
+    let ready: OnceLock<TestResponses> = OnceLock::new();
+    let (tests_done, slots) = rayon::join(
+        || -> Result<()> {
+            if validating {
+                if let Some(t) = airframe_tests(plan, &r)? {
+                    let _ = ready.set(t);
+                }
+            }
+            Ok(())
+        },
+        || {
+            // Longest records first, from one queue that every thread takes its next job
+            // from: the last jobs to finish are short, so no thread idles long at the end.
+            // Results go back into campaign order.
+            let mut order: Vec<usize> = (0..jobs.len()).collect();
+            order.sort_by_key(|&j| std::cmp::Reverse(plan.cases[jobs[j].0].samples));
+            let next = AtomicUsize::new(0);
+            let run_job = |j: usize| -> Result<Slot> {
+                let (ci, si) = jobs[j];
+                let seed = plan.noise.seed.wrapping_add(si);
+                let mut o = fly_and_identify(plan, &r, &plan.cases[ci], seed, method)?;
+                if !validating {
+                    return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
+                }
+                match ready.get() {
+                    Some(tests) => {
+                        validate_case(plan, &r, tests, &mut o, traces);
+                        finish(o, ci).map(|s| Slot::Done(Box::new(s)))
+                    }
+                    None => Ok(Slot::Held(Box::new(o), ci)),
+                }
+            };
+            let mut slots: Vec<(usize, Result<Slot>)> = (0..rayon::current_num_threads())
+                .into_par_iter()
+                .flat_map_iter(|_| {
+                    std::iter::from_fn(|| {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        order.get(k).map(|&j| (j, run_job(j)))
+                    })
+                    .collect::<Vec<_>>()
+                })
+                .collect();
+            slots.sort_by_key(|(j, _)| *j);
+            slots.into_iter().map(|(_, s)| s).collect::<Vec<_>>()
+        },
+    );
+    tests_done?;
+    let tests = ready.into_inner();
+    let results: Vec<Result<CaseSummary>> = slots
+        .into_par_iter()
+        .map(|slot| match slot? {
+            Slot::Done(s) => Ok(*s),
+            Slot::Held(mut o, ci) => {
+                if let Some(tests) = &tests {
+                    validate_case(plan, &r, tests, &mut o, traces);
+                }
+                finish(*o, ci)
+            }
+        })
+        .collect();
+    let cases = results.into_iter().collect::<Result<Vec<_>>>()?;
+    r.airframe_tests = tests;
+    let reference_map = r
+        .derivatives
+        .named()
+        .iter()
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect();
+    Ok((
+        Report {
+            campaign: plan.name.clone(),
+            law: plan.law.name().into(),
+            reference: reference_map,
+            cases,
+        },
+        r,
+    ))
+}

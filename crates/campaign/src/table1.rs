@@ -1,0 +1,301 @@
+//! The reproduction of the paper's Table 1 (Zhao et al. 2013): the twelve sweeps of
+//! `configs/campaigns/table1.toml`, each flown with several noise seeds, and the relative
+//! errors of the five derivatives of the table against the linearisation, summarised over
+//! the seeds as mean, standard deviation and root mean square; then the paper's five
+//! conclusions evaluated on those numbers (rows compared by the worst RMS of the five
+//! parameters unless a conclusion names one).
+//!
+//! Nothing is tuned to make a conclusion hold: a conclusion that does not hold in our model
+//! is reported as such (`holds: false`), with its evidence.
+
+use crate::error::{failed, Result};
+use crate::method::Method;
+use crate::paper::{Paper, TABLE1_PARAMS};
+use crate::plan::Plan;
+use crate::run::{run_plan, CaseSummary, Report, RunOptions, Silent};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Mean, standard deviation and RMS of a set of values.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Stats {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one value).
+    pub std: f64,
+    /// Root mean square.
+    pub rms: f64,
+}
+
+/// Statistics of `v` (None when empty).
+pub fn stats(v: &[f64]) -> Option<Stats> {
+    if v.is_empty() {
+        return None;
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let std = if v.len() > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    let rms = (v.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    Some(Stats { mean, std, rms })
+}
+
+/// Cases grouped by name (campaign order), with their seeds.
+pub fn group(report: &Report) -> Vec<(&str, Vec<&CaseSummary>)> {
+    let mut out: Vec<(&str, Vec<&CaseSummary>)> = Vec::new();
+    for c in &report.cases {
+        match out.iter_mut().find(|(n, _)| *n == c.name) {
+            Some((_, v)) => v.push(c),
+            None => out.push((&c.name, vec![c])),
+        }
+    }
+    out
+}
+
+/// Relative-error statistics of one parameter over the seeds of a case.
+pub fn param_stats(cases: &[&CaseSummary], param: &str) -> Option<Stats> {
+    let v: Vec<f64> = cases
+        .iter()
+        .filter_map(|c| c.parameters.get(param).and_then(|p| p.relative_error_pct))
+        .collect();
+    stats(&v)
+}
+
+/// One row of the reproduced table: the paper's relative errors and ours.
+#[derive(Debug, Clone, Serialize)]
+pub struct RowJson {
+    /// The case (row) name.
+    pub name: String,
+    /// The paper's relative error per parameter, %.
+    pub paper_pct: BTreeMap<String, f64>,
+    /// Ours over the seeds, %.
+    pub ours_pct: BTreeMap<String, Stats>,
+}
+
+/// One of the paper's conclusions, evaluated on our numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct Conclusion {
+    /// 1 to 5, as numbered in [`STATEMENTS`].
+    pub id: u32,
+    /// Whether it holds in our model.
+    pub holds: bool,
+    /// Whether `cargo xtask table1` requires it (exit status 1 when a required one fails).
+    pub required: bool,
+    /// The numbers it was decided on.
+    pub evidence: String,
+}
+
+/// The reproduced Table 1 (the JSON of `cargo xtask table1 --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Table1Json {
+    /// Campaign name.
+    pub campaign: String,
+    /// Identification method.
+    pub method: Method,
+    /// Noise seeds per row.
+    pub seeds: u64,
+    /// The rows, in the paper's order.
+    pub rows: Vec<RowJson>,
+    /// The five conclusions.
+    pub conclusions: Vec<Conclusion>,
+}
+
+impl Table1Json {
+    /// True when every required conclusion holds.
+    pub fn required_hold(&self) -> bool {
+        self.conclusions.iter().all(|c| c.holds || !c.required)
+    }
+}
+
+/// Worst (largest) RMS relative error over the five parameters of a row.
+pub fn worst(row: &BTreeMap<String, Stats>) -> (f64, String) {
+    TABLE1_PARAMS
+        .iter()
+        .filter_map(|p| row.get(*p).map(|s| (s.rms, p.to_string())))
+        .fold((f64::NEG_INFINITY, String::new()), |a, b| {
+            if b.0 > a.0 {
+                b
+            } else {
+                a
+            }
+        })
+}
+
+/// Evaluates the paper's five conclusions on the rows (in the paper's order).
+pub fn conclusions(rows: &[RowJson]) -> Vec<Conclusion> {
+    let r = |i: usize| &rows[i - 1].ours_pct;
+    let w = |i: usize| worst(r(i));
+    let fmt = |i: usize| {
+        let (v, p) = w(i);
+        format!("row {i} worst RMS {v:.2} % ({p})")
+    };
+    let mut out = Vec::new();
+    // (1) inside the designed band accurate, outside worse: rows 1 and 12 against row 2
+    let holds1 = w(2).0 < w(1).0 && w(2).0 < w(12).0;
+    out.push(Conclusion {
+        id: 1,
+        holds: holds1,
+        required: true,
+        evidence: format!("{}; {}; {}", fmt(2), fmt(1), fmt(12)),
+    });
+    // (2) high-to-low better than low-to-high, Z_de above all: row 10 against 11
+    let zde = |i: usize| r(i).get("Z_de").map(|s| s.rms).unwrap_or(f64::NAN);
+    let holds2 = w(10).0 < w(11).0 && zde(10) < zde(11);
+    out.push(Conclusion {
+        id: 2,
+        holds: holds2,
+        required: false,
+        evidence: format!(
+            "{}; {}; Z_de RMS row 10 {:.2} % vs row 11 {:.2} %",
+            fmt(10),
+            fmt(11),
+            zde(10),
+            zde(11)
+        ),
+    });
+    // (3) larger amplitude better: row 2 (20 deg) against row 9 (5 deg)
+    out.push(Conclusion {
+        id: 3,
+        holds: w(2).0 < w(9).0,
+        required: true,
+        evidence: format!("{}; {}", fmt(2), fmt(9)),
+    });
+    // (4) a sweep shorter than ~3 s worse: row 5 (1 s) against row 6 (3 s)
+    out.push(Conclusion {
+        id: 4,
+        holds: w(6).0 < w(5).0,
+        required: true,
+        evidence: format!("{}; {}", fmt(6), fmt(5)),
+    });
+    // (5) a record shorter than the phugoid period worse: row 8 (6 s) against row 7 (11 s)
+    out.push(Conclusion {
+        id: 5,
+        holds: w(7).0 < w(8).0,
+        required: true,
+        evidence: format!("{}; {}", fmt(7), fmt(8)),
+    });
+    out
+}
+
+/// The paper's conclusions, as [`Conclusion::id`] numbers them (index `id - 1`).
+pub const STATEMENTS: [&str; 5] = [
+    "inside the designed band the result is accurate, outside it degrades (rows 1 and 12 against row 2)",
+    "high-to-low sweeps are more accurate than low-to-high, Z_de above all (row 10 against row 11)",
+    "in the linear range a larger amplitude is better (row 2 against row 9)",
+    "a sweep shorter than about 3 s is worse (row 5 against row 6)",
+    "a record shorter than the phugoid period is worse (row 8 against row 7)",
+];
+
+/// Runs the Table 1 campaign with `seeds` noise seeds per row (no validation) and builds the
+/// table; also returns the run's report (its reference values and failed cases).
+pub fn reproduce(
+    plan: &Plan,
+    paper: &Paper,
+    seeds: u64,
+    method: Option<Method>,
+) -> Result<(Table1Json, Report)> {
+    if plan.cases.len() != paper.table1.row.len() {
+        return Err(failed(format!(
+            "the campaign has {} cases, the paper's Table 1 {} rows",
+            plan.cases.len(),
+            paper.table1.row.len()
+        )));
+    }
+    let opts = RunOptions {
+        seeds,
+        method,
+        validate: false,
+        keep_traces: false,
+    };
+    let (report, _) = run_plan(plan, &opts, &Silent)?;
+    let groups = group(&report);
+    let mut rows = Vec::new();
+    for (i, (name, cs)) in groups.iter().enumerate() {
+        let pr = &paper.table1.row[i];
+        let paper_pct = TABLE1_PARAMS
+            .iter()
+            .zip(&pr.relative_error_pct)
+            .map(|(p, v)| (p.to_string(), *v))
+            .collect();
+        let mut ours = BTreeMap::new();
+        for p in TABLE1_PARAMS {
+            if let Some(s) = param_stats(cs, p) {
+                ours.insert(p.to_string(), s);
+            }
+        }
+        rows.push(RowJson {
+            name: name.to_string(),
+            paper_pct,
+            ours_pct: ours,
+        });
+    }
+    let conclusions = conclusions(&rows);
+    let table = Table1Json {
+        campaign: plan.name.clone(),
+        method: method.unwrap_or(plan.method),
+        seeds,
+        rows,
+        conclusions,
+    };
+    Ok((table, report))
+}
+
+/// The cases whose identification or model assembly failed, as `NAME seed N: diagnosis`.
+pub fn failures(report: &Report) -> Vec<String> {
+    report
+        .cases
+        .iter()
+        .filter_map(|c| {
+            c.error
+                .as_ref()
+                .map(|e| format!("{} seed {}: {e}", c.name, c.seed))
+        })
+        .collect()
+}
+
+/// Runs the Table 1 campaign once per method ([`Method::ALL`]), for the side-by-side table of
+/// every method.
+pub fn every_method(plan: &Plan, seeds: u64) -> Result<Vec<(Method, Report)>> {
+    let mut per_method = Vec::new();
+    for m in Method::ALL {
+        let opts = RunOptions {
+            seeds,
+            method: Some(m),
+            validate: false,
+            keep_traces: false,
+        };
+        let (report, _) = run_plan(plan, &opts, &Silent)?;
+        per_method.push((m, report));
+    }
+    Ok(per_method)
+}
+
+/// Rows of Table 1 inside the designed band (omega_high in omega_sp..3 omega_sp, down to
+/// omega_p, a record of at least one phugoid period): 1.50-0.15 rad/s, 50 s records.
+pub const IN_BAND_ROWS: [usize; 3] = [2, 3, 9];
+
+/// Fraction of (seed, parameter) pairs whose 95 % interval `estimate +- 1.96 se` holds the
+/// reference, with the ordinary and the coloured standard errors.
+pub fn coverage(cases: &[&CaseSummary]) -> (f64, f64, usize) {
+    let (mut n, mut ord, mut col) = (0usize, 0usize, 0usize);
+    for c in cases {
+        for p in TABLE1_PARAMS {
+            if let Some(v) = c.parameters.get(p) {
+                if let Some(r) = v.reference {
+                    n += 1;
+                    if (v.estimate - r).abs() <= 1.96 * v.std_error {
+                        ord += 1;
+                    }
+                    if (v.estimate - r).abs() <= 1.96 * v.std_error_colored {
+                        col += 1;
+                    }
+                }
+            }
+        }
+    }
+    let f = |k: usize| if n > 0 { k as f64 / n as f64 } else { f64::NAN };
+    (f(ord), f(col), n)
+}

@@ -1,0 +1,179 @@
+//! Helpers for reading user TOML files with errors that name the file, the key and the line.
+
+use crate::error::{input, CampaignError, Result};
+use serde::de::DeserializeOwned;
+use std::path::Path;
+
+/// Parses `text` (the contents of `path`) into `T`; a syntax error, an unknown or missing key
+/// or a wrong type becomes one input-error line naming the file, the line and the key.
+pub fn parse<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
+    if text.trim().is_empty() {
+        return Err(input(format!("{}: the file is empty", path.display())));
+    }
+    toml::from_str::<T>(text).map_err(|e| {
+        let line = e.span().map(|s| line_of_offset(text, s.start));
+        let msg = e
+            .message()
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+        // Serde's messages do not name the key of a wrong type: quote the line.
+        let quoted = e
+            .span()
+            .and_then(|s| text.get(..s.start.min(text.len())))
+            .map(|before| {
+                let start = before.rfind('\n').map_or(0, |i| i + 1);
+                let src = text[start..].lines().next().unwrap_or("").trim();
+                if src.chars().count() > 80 {
+                    format!("{}...", src.chars().take(60).collect::<String>())
+                } else {
+                    src.to_string()
+                }
+            })
+            .filter(|src| !src.is_empty() && msg.starts_with("invalid"));
+        let msg = match quoted {
+            Some(src) => format!("{msg} (in `{src}`)"),
+            None => msg,
+        };
+        match line {
+            Some(l) => input(format!("{}:{l}: {msg}", path.display())),
+            None => input(format!("{}: {msg}", path.display())),
+        }
+    })
+}
+
+/// Reads a text file, naming it in the error (an input error: status 2).
+pub fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| input(format!("{}: cannot read: {e}", path.display())))
+}
+
+/// 1-based line number of byte `offset` in `text`.
+pub fn line_of_offset(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The 1-based line where `key` is set inside table `section` (`""` for the top level,
+/// `"aero"`, `"trim"`, `"case"` for the first `[[case]]`...). A best-effort locator for
+/// errors on values that parsed but make no physical sense.
+pub fn line_of_key(text: &str, section: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
+            continue;
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        if current == section && k.trim() == key {
+            return Some(i + 1);
+        }
+        // inline tables: `excitation = { kind = ..., amplitude_deg = ... }`
+        if current == section && line.contains('{') && line.contains(&format!("{key} ")) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// As [`line_of_key`], inside the `nth` (0-based) table headed `[section]` or
+/// `[[section]]`: the line of a key of the third `[[case]]`, not the first.
+pub fn line_of_key_nth(text: &str, section: &str, nth: usize, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    let mut seen: Option<usize> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
+            if current == section {
+                seen = Some(seen.map_or(0, |n| n + 1));
+            }
+            continue;
+        }
+        if current != section || seen != Some(nth) {
+            continue;
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        if k.trim() == key || (line.contains('{') && line.contains(&format!("{key} "))) {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+/// As [`key_error`] for a key of the `nth` (0-based) `[[section]]` table.
+pub fn key_error_nth(
+    path: &Path,
+    text: &str,
+    section: &str,
+    nth: usize,
+    key: &str,
+    msg: impl std::fmt::Display,
+) -> CampaignError {
+    match line_of_key_nth(text, section, nth, key) {
+        Some(l) => input(format!("{}:{l}: `{section}.{key}`: {msg}", path.display())),
+        None => input(format!("{}: `{section}.{key}`: {msg}", path.display())),
+    }
+}
+
+/// A number for an error message: the shortest round-trip form, in exponent notation when
+/// it is huge or tiny (`1e308`, not 309 digits).
+pub fn fmt_value(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// "FILE:LINE: key `section.key` ..." with the line when it can be found.
+pub fn key_error(
+    path: &Path,
+    text: &str,
+    section: &str,
+    key: &str,
+    msg: impl std::fmt::Display,
+) -> CampaignError {
+    let full = if section.is_empty() {
+        key.to_string()
+    } else {
+        format!("{section}.{key}")
+    };
+    match line_of_key(text, section, key) {
+        Some(l) => input(format!("{}:{l}: `{full}`: {msg}", path.display())),
+        None => input(format!("{}: `{full}`: {msg}", path.display())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_found_in_the_right_array_table() {
+        let t = "[[case]]\nname = \"a\"\nrecord_s = 1\n[[case]]\nname = \"b\"\nrecord_s = 2\n";
+        assert_eq!(line_of_key_nth(t, "case", 0, "record_s"), Some(3));
+        assert_eq!(line_of_key_nth(t, "case", 1, "record_s"), Some(6));
+        assert_eq!(line_of_key_nth(t, "case", 2, "record_s"), None);
+        assert_eq!(fmt_value(1e308), "1e308");
+        assert_eq!(fmt_value(-0.5), "-0.5");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
+    }
+}

@@ -1,0 +1,135 @@
+//! `aeroid run CAMPAIGN [--out DIR] [--json] [--seeds N] [--quiet] [--method M]`: every case
+//! (and seed) through the whole method, in parallel; with `--out` each case's files, then
+//! `report.md` and `report.json` last (their presence means the run finished).
+
+use super::{create_dir, write_files};
+use crate::fsio::write_atomic;
+use campaign::run::slug;
+use campaign::{
+    run_plan, CampaignError, CaseOutcome, CaseSummary, Method, Plan, Reference, RunObserver,
+    RunOptions,
+};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Options of `aeroid run`.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output directory (report, per-case records and plots).
+    pub out: Option<PathBuf>,
+    /// Print the report as JSON.
+    pub json: bool,
+    /// Noise seeds per case.
+    pub seeds: u64,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Identification method (overrides the campaign's).
+    pub method: Option<Method>,
+}
+
+/// Writes each finished case's files under `--out` and moves the progress bar.
+struct CaseWriter<'a> {
+    plan: &'a Plan,
+    out: Option<&'a Path>,
+    seeds: u64,
+    quiet: bool,
+    bar: OnceLock<ProgressBar>,
+}
+
+impl CaseWriter<'_> {
+    fn bar(&self) -> Option<&ProgressBar> {
+        self.bar.get()
+    }
+}
+
+/// A failure of the binary's own work (a directory, a file) inside a run, as the run's error.
+fn as_campaign_error(e: anyhow::Error) -> CampaignError {
+    if crate::error::is_input_error(&e) {
+        CampaignError::Input(crate::error::one_line(&e))
+    } else {
+        CampaignError::Failed(format!("{e:#}"))
+    }
+}
+
+impl RunObserver for CaseWriter<'_> {
+    fn started(&self, jobs: usize) -> campaign::Result<()> {
+        let bar = if self.quiet || jobs < 2 {
+            ProgressBar::hidden()
+        } else {
+            let b = ProgressBar::with_draw_target(Some(jobs as u64), ProgressDrawTarget::stderr());
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed_precise}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b
+        };
+        let _ = self.bar.set(bar);
+        if let Some(dir) = self.out {
+            create_dir(dir).map_err(as_campaign_error)?;
+        }
+        Ok(())
+    }
+
+    fn case_done(
+        &self,
+        index: usize,
+        outcome: &CaseOutcome,
+        summary: &CaseSummary,
+        reference: &Reference,
+    ) -> campaign::Result<()> {
+        if let Some(dir) = self.out {
+            let case = &self.plan.cases[index];
+            let name = slug(&case.name, outcome.seed, self.seeds);
+            let files = report::run::case_files(&name, outcome, summary, reference)
+                .map_err(|e| CampaignError::Failed(e.to_string()))?;
+            std::fs::create_dir_all(dir.join(&name))
+                .map_err(|e| CampaignError::Failed(e.to_string()))?;
+            write_files(dir, &files).map_err(as_campaign_error)?;
+        }
+        if let Some(b) = self.bar() {
+            b.inc(1);
+        }
+        Ok(())
+    }
+}
+
+/// Runs the campaign ([`campaign::run_plan`]), writes the case files and the reports under
+/// `--out`, and returns the text (or JSON) to print.
+pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
+    let plan = campaign::load_campaign(path)?;
+    let writer = CaseWriter {
+        plan: &plan,
+        out: opts.out.as_deref(),
+        seeds: opts.seeds,
+        quiet: opts.quiet,
+        bar: OnceLock::new(),
+    };
+    let run_opts = RunOptions {
+        seeds: opts.seeds,
+        method: opts.method,
+        validate: true,
+        keep_traces: opts.out.is_some(),
+    };
+    let result = run_plan(&plan, &run_opts, &writer);
+    if let Some(b) = writer.bar() {
+        b.finish_and_clear();
+    }
+    let (summary, _) = result?;
+    let paper = campaign::paper::load_for(path);
+    let json_text = serde_json::to_string_pretty(&summary)? + "\n";
+    let text = report::run::render_text(&summary, paper.as_ref());
+    if let Some(dir) = &opts.out {
+        write_atomic(
+            &dir.join("report.md"),
+            report::run::render_markdown(&summary, paper.as_ref()).as_bytes(),
+        )?;
+        write_atomic(&dir.join("report.json"), json_text.as_bytes())?;
+    }
+    let mut s = if opts.json { json_text } else { text };
+    if let (Some(dir), false) = (&opts.out, opts.json) {
+        let _ = writeln!(s, "\nreport written to {}", dir.display());
+    }
+    Ok(s)
+}

@@ -1,0 +1,81 @@
+//! Ctrl-C during `aeroid run --out DIR`: exit status 130 (or 0 if it finished first), and
+//! every file left in DIR complete: no temporary files, report.json parses when present.
+#![cfg(unix)]
+
+use crate::support;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use support::{doublet, sweep, walk, Campaign, BIN};
+
+/// Two long cases (20 s and 10 s), so that a run of many seeds is still going when interrupted.
+fn campaign(dir: &Path) -> PathBuf {
+    Campaign::bundled("interrupt")
+        .seed(3)
+        .case("sweep", 20.0, sweep(10.0, 2.5, 0.3, 20.0))
+        .case("doublet", 10.0, doublet(3.0, 1.0))
+        .write_in(dir)
+}
+
+#[test]
+fn interrupted_run_leaves_only_complete_files() {
+    let d = tempfile::tempdir().unwrap();
+    let c = campaign(d.path());
+    let out = d.path().join("out");
+    let mut child = Command::new(BIN)
+        .args(["run", c.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--seeds", "50", "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args(["-INT", &pid]).status();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no exit after SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        matches!(status.code(), Some(130) | Some(0)),
+        "status {status:?} (killed by the signal: is interrupt::install() called in main?) {stderr}"
+    );
+    if status.code() == Some(130) {
+        assert!(stderr.contains("interrupted"), "{stderr}");
+    }
+    let files: Vec<PathBuf> = walk(&out).into_iter().filter(|p| p.is_file()).collect();
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy();
+        assert!(
+            !name.contains(".tmp"),
+            "temporary file left: {}",
+            f.display()
+        );
+        let bytes = std::fs::read(f).unwrap();
+        assert!(!bytes.is_empty(), "empty file {}", f.display());
+        if name == "report.json" {
+            serde_json::from_slice::<serde_json::Value>(&bytes)
+                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        }
+        if name == "record.csv" {
+            let text = String::from_utf8(bytes).unwrap();
+            let n = text.lines().next().unwrap().split(',').count();
+            assert!(text.ends_with('\n'), "{} is cut", f.display());
+            assert!(text.lines().all(|l| l.split(',').count() == n));
+        }
+    }
+    // A run that finished has its report; an interrupted one never has half a report.
+    if status.code() == Some(0) {
+        assert!(out.join("report.json").is_file());
+    }
+}

@@ -1,0 +1,15 @@
+//! The integration tests of the `aeroid` binary and of the libraries it runs, in one test
+//! binary (ripgrep's pattern): one link instead of one per file.
+
+mod bad_input;
+mod compat_cmd;
+mod configs;
+mod determinism;
+mod fuzz_readers;
+mod identification_files;
+mod interrupt;
+mod methods;
+mod pipeline;
+mod scale;
+mod support;
+mod validate_cmd;

@@ -1,0 +1,241 @@
+//! The report of an identification (`aeroid identify`): the parameter table (estimate,
+//! ordinary and coloured-residual standard errors, relative coloured standard error), the
+//! per-equation diagnostics and the warnings as aligned text; and the one JSON writer for
+//! every method.
+
+use crate::ReportError;
+use campaign::{LoadedIdent, Method};
+use ident_ls::Estimates;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+#[derive(Serialize)]
+struct JsonParameter {
+    estimate: f64,
+    std_error: f64,
+    std_error_colored: f64,
+}
+
+#[derive(Serialize)]
+struct JsonEquation {
+    samples: usize,
+    r_squared: f64,
+    residual_rms: f64,
+    condition_number: f64,
+    max_vif: f64,
+}
+
+#[derive(Serialize)]
+struct JsonReport<'a> {
+    method: Method,
+    parameters: BTreeMap<&'a str, JsonParameter>,
+    equations: BTreeMap<&'a str, JsonEquation>,
+    warnings: &'a [String],
+}
+
+/// The JSON report of any method, in the shape of `aeroid identify --json`:
+/// `{"method", "parameters": {name: {estimate, std_error, std_error_colored}}, "equations":
+/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`.
+pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportError> {
+    let report = JsonReport {
+        method,
+        parameters: est
+            .parameters
+            .iter()
+            .map(|p| {
+                (
+                    p.name.as_str(),
+                    JsonParameter {
+                        estimate: p.estimate,
+                        std_error: p.std_error,
+                        std_error_colored: p.std_error_colored,
+                    },
+                )
+            })
+            .collect(),
+        equations: est
+            .equations
+            .iter()
+            .map(|e| {
+                (
+                    e.name.as_str(),
+                    JsonEquation {
+                        samples: e.samples,
+                        r_squared: e.r_squared,
+                        residual_rms: e.residual_rms,
+                        condition_number: e.condition_number,
+                        max_vif: e.max_vif,
+                    },
+                )
+            })
+            .collect(),
+        warnings: &est.warnings,
+    };
+    crate::json_text(&report)
+}
+
+/// A number with 6 significant digits, plain when 1e-4 <= |v| < 1e6, else exponential.
+fn num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a == 0.0 || (1e-4..1e6).contains(&a) {
+        let digits = if a == 0.0 {
+            5
+        } else {
+            (5 - a.log10().floor() as i32).clamp(0, 10) as usize
+        };
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
+fn table(header: &[&str], rows: &[Vec<String>], left: usize) -> String {
+    let n = header.len();
+    let mut w: Vec<usize> = header.iter().map(|h| h.len()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate() {
+            w[i] = w[i].max(c.len());
+        }
+    }
+    let fmt_row = |cells: Vec<String>| -> String {
+        let mut line = String::new();
+        for (i, c) in cells.iter().enumerate() {
+            if i > 0 {
+                line.push_str("  ");
+            }
+            if i < left {
+                line.push_str(&format!("{c:<width$}", width = w[i]));
+            } else {
+                line.push_str(&format!("{c:>width$}", width = w[i]));
+            }
+        }
+        line.trim_end().to_string() + "\n"
+    };
+    let mut s = fmt_row(header.iter().map(|h| h.to_string()).collect());
+    let total: usize = w.iter().sum::<usize>() + 2 * (n - 1);
+    s.push_str(&"-".repeat(total));
+    s.push('\n');
+    for r in rows {
+        s.push_str(&fmt_row(r.clone()));
+    }
+    s
+}
+
+/// The human report: parameters (estimate, standard errors, relative coloured standard
+/// error), per-equation diagnostics and the warnings, as aligned plain-text tables.
+pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> String {
+    let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
+    let mut s = format!(
+        "Identification: {} (method {method}: {})\n",
+        loaded.path.display(),
+        method.describe()
+    );
+    if method == Method::OutputError {
+        s.push_str(&format!(
+            "Output error: {} (std error: Cramer-Rao bound)\n",
+            if ident_ls::output_error::contiguous(&loaded.manoeuvres) {
+                "manoeuvres contiguous in time, joined into one record started once from the first sample"
+            } else {
+                "each manoeuvre its own record, started from its first sample"
+            }
+        ));
+    }
+    s.push_str(&format!(
+        "{} manoeuvre(s), {samples} samples; reference airspeed V0 = {} m/s\n",
+        loaded.manoeuvres.len(),
+        if est.airspeed_ref_mps.is_finite() {
+            format!("{:.3}", est.airspeed_ref_mps)
+        } else {
+            "n/a".into()
+        }
+    ));
+    for m in &loaded.manoeuvres {
+        s.push_str(&format!(
+            "  {}: {} samples, {:.3} s to {:.3} s, dt {:.4} s\n",
+            m.name,
+            m.len(),
+            m.t_s[0],
+            m.t_s[m.len() - 1],
+            m.dt_s()
+        ));
+    }
+    if let Some(x) = loaded.alpha_vane_ahead_m {
+        s.push_str(&format!(
+            "alpha referred from a vane {x} m ahead to the reference point (alpha + x q / V)\n"
+        ));
+    }
+    s.push_str("Units: SI, angles in rad (per rad, per rad/s, per m/s).\n\n");
+    let rows: Vec<Vec<String>> = est
+        .parameters
+        .iter()
+        .map(|p| {
+            let rel = if p.estimate != 0.0 {
+                format!("{:.2}", 100.0 * p.std_error_colored / p.estimate.abs())
+            } else {
+                "-".into()
+            };
+            vec![
+                p.name.clone(),
+                num(p.estimate),
+                num(p.std_error),
+                num(p.std_error_colored),
+                rel,
+            ]
+        })
+        .collect();
+    s.push_str(&table(
+        &[
+            "parameter",
+            "estimate",
+            "std error",
+            "std error (coloured)",
+            "rel. std error (coloured) %",
+        ],
+        &rows,
+        1,
+    ));
+    s.push('\n');
+    let rows: Vec<Vec<String>> = est
+        .equations
+        .iter()
+        .map(|e| {
+            vec![
+                e.name.clone(),
+                e.output.name().to_string(),
+                e.samples.to_string(),
+                format!("{:.5}", e.r_squared),
+                num(e.residual_rms),
+                format!("{:.2}", e.condition_number),
+                format!("{:.2}", e.max_vif),
+                e.max_lag.to_string(),
+            ]
+        })
+        .collect();
+    s.push_str(&table(
+        &[
+            "equation",
+            "output",
+            "samples",
+            "R^2",
+            "residual RMS",
+            "cond(H scaled)",
+            "max VIF",
+            "max lag",
+        ],
+        &rows,
+        2,
+    ));
+    s.push('\n');
+    if est.warnings.is_empty() {
+        s.push_str("Warnings: none\n");
+    } else {
+        s.push_str("Warnings:\n");
+        for w in &est.warnings {
+            s.push_str(&format!("  - {w}\n"));
+        }
+    }
+    s
+}

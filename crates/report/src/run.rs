@@ -1,0 +1,398 @@
+//! Reports of a campaign run: the text and Markdown tables (ours beside the paper's), and
+//! each case's files (flight record, identification and validation tables, figures).
+
+use crate::plot::{Band, Figure, Panel, Series};
+use crate::{OutputFile, ReportError};
+use campaign::paper::{Paper, Table1Row, TABLE1_PARAMS};
+use campaign::table1::{group, param_stats, Stats};
+use campaign::{CaseOutcome, CaseSummary, Reference, Report};
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+fn paper_row<'a>(paper: Option<&'a Paper>, c: &CaseSummary) -> Option<(usize, &'a Table1Row)> {
+    let p = paper?;
+    let e = &c.excitation;
+    p.row_for(
+        e.start_rad_s?,
+        e.end_rad_s?,
+        e.amplitude_deg,
+        e.duration_s,
+        e.record_s,
+    )
+}
+
+fn cell(s: Option<Stats>, n: usize) -> String {
+    match s {
+        Some(s) if n > 1 => format!("{:+.1}±{:.1}", s.mean, s.std),
+        Some(s) => format!("{:+.1}", s.mean),
+        None => "-".into(),
+    }
+}
+
+/// One row of the comparison table, rendered by [`render_text`] and [`render_markdown`].
+struct TableRow<'a> {
+    /// Case name.
+    name: &'a str,
+    /// Per Table 1 parameter: ours (over the seeds) and the paper's (`-` when not one of its rows).
+    cells: Vec<(String, String)>,
+    /// Seeds whose validation passed.
+    passed: usize,
+    /// Seeds that were validated.
+    validated: usize,
+    /// Seeds that failed, with their errors.
+    errors: Vec<(u64, &'a str)>,
+}
+
+/// The rows of the comparison table, one per case (its seeds together).
+fn table_rows<'a>(
+    groups: &[(&'a str, Vec<&'a CaseSummary>)],
+    paper: Option<&Paper>,
+) -> Vec<TableRow<'a>> {
+    groups
+        .iter()
+        .map(|(name, cs)| {
+            let pr = paper_row(paper, cs[0]);
+            let cells = TABLE1_PARAMS
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let ours = cell(param_stats(cs, p), cs.len());
+                    let theirs = pr
+                        .map(|(_, r)| format!("{:+.1}", r.relative_error_pct[i]))
+                        .unwrap_or_else(|| "-".into());
+                    (ours, theirs)
+                })
+                .collect();
+            let validated: Vec<bool> = cs
+                .iter()
+                .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
+                .collect();
+            TableRow {
+                name,
+                cells,
+                passed: validated.iter().filter(|b| **b).count(),
+                validated: validated.len(),
+                errors: cs
+                    .iter()
+                    .filter_map(|c| c.error.as_deref().map(|e| (c.seed, e)))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The reference values of the Table 1 parameters: `Z_alpha = -0.4513, ...`.
+fn reference_values(report: &Report) -> String {
+    TABLE1_PARAMS
+        .iter()
+        .map(|p| {
+            format!(
+                "{p} = {:.4}",
+                report.reference.get(*p).copied().unwrap_or(f64::NAN)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The comparison table of a run: relative errors (%) of the Table 1 parameters per case,
+/// ours (mean ± std over seeds) beside the paper's when the case is one of its rows.
+pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
+    let mut s = String::new();
+    let groups = group(report);
+    let seeds = groups.first().map(|g| g.1.len()).unwrap_or(1);
+    let _ = writeln!(
+        s,
+        "campaign {}  (law {}, method {}, {} case(s) x {} seed(s))",
+        report.campaign,
+        report.law,
+        report
+            .cases
+            .first()
+            .map(|c| c.method.name())
+            .unwrap_or("ls"),
+        groups.len(),
+        seeds
+    );
+    let _ = writeln!(
+        s,
+        "relative error of the identified derivatives, %  (ours{} | paper)",
+        if seeds > 1 {
+            ": mean±std over seeds"
+        } else {
+            ""
+        }
+    );
+    let w = if seeds > 1 { 12 } else { 7 };
+    let mut head = format!("{:<44}", "case");
+    for p in TABLE1_PARAMS {
+        let _ = write!(head, " {:>w$} {:>6}", p, "paper", w = w);
+    }
+    let _ = write!(head, "  {:>9}", "CCAR-60");
+    let _ = writeln!(s, "{head}");
+    let _ = writeln!(s, "{}", "-".repeat(head.len()));
+    for row in table_rows(&groups, paper) {
+        let mut line = format!("{:<44}", truncate(row.name, 44));
+        for (ours, theirs) in &row.cells {
+            let _ = write!(line, " {:>w$} {:>6}", ours, theirs, w = w);
+        }
+        let v = if row.validated == 0 {
+            "-".to_string()
+        } else {
+            format!("{}/{} pass", row.passed, row.validated)
+        };
+        let _ = write!(line, "  {v:>9}");
+        let _ = writeln!(s, "{line}");
+        for (seed, e) in &row.errors {
+            let _ = writeln!(s, "    seed {seed}: {e}");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nreference (linearisation at trim): {}",
+        reference_values(report)
+    );
+    s
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        s.chars().take(n - 1).collect::<String>() + "…"
+    }
+}
+
+/// The Markdown report: the comparison table, then each case's parameters and validation.
+pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
+    let mut s = String::new();
+    let groups = group(report);
+    let _ = writeln!(s, "# aeroid report: campaign `{}`\n", report.campaign);
+    let _ = writeln!(s, "Control law `{}`. Relative errors of the identified derivatives against the linearisation of the research airplane at trim, in % (ours: mean ± std over the seeds; paper: Zhao et al. 2013, Table 1).\n", report.law);
+    let _ = write!(s, "| case |");
+    for p in TABLE1_PARAMS {
+        let _ = write!(s, " {p} | paper |");
+    }
+    let _ = writeln!(s, " CCAR-60 |");
+    let _ = writeln!(s, "|---|{}---|", "---|---|".repeat(TABLE1_PARAMS.len()));
+    for row in table_rows(&groups, paper) {
+        let _ = write!(s, "| {} |", row.name);
+        for (ours, theirs) in &row.cells {
+            let _ = write!(s, " {ours} | {theirs} |");
+        }
+        let _ = writeln!(s, " {}/{} |", row.passed, row.validated);
+    }
+    let _ = writeln!(s, "\nReference values: {}\n", reference_values(report));
+    for c in &report.cases {
+        let _ = writeln!(s, "## {} (seed {})\n", c.name, c.seed);
+        let _ = writeln!(s, "{}", identification_markdown(c));
+        if let Some(v) = &c.validation {
+            let _ = writeln!(
+                s,
+                "### Validation ({})\n\n{}",
+                v.tolerances,
+                v.render_markdown()
+            );
+        }
+    }
+    s
+}
+
+/// The identification table of one case (Markdown).
+pub fn identification_markdown(c: &CaseSummary) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Method `{}`; largest angle-of-attack excursion {:.2} deg.\n",
+        c.method, c.alpha_excursion_deg
+    );
+    let _ = writeln!(s, "| parameter | estimate | std error | std error (coloured) | reference | relative error % |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+    for (n, p) in &c.parameters {
+        let _ = writeln!(
+            s,
+            "| {n} | {:.6} | {:.2e} | {:.2e} | {} | {} |",
+            p.estimate,
+            p.std_error,
+            p.std_error_colored,
+            p.reference
+                .map(|v| format!("{v:.6}"))
+                .unwrap_or_else(|| "-".into()),
+            p.relative_error_pct
+                .map(|v| format!("{v:+.2}"))
+                .unwrap_or_else(|| "-".into())
+        );
+    }
+    if !c.equations.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n| equation | samples | R^2 | residual RMS | condition number | max VIF |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+        for (n, e) in &c.equations {
+            let _ = writeln!(
+                s,
+                "| {n} | {} | {:.5} | {:.3e} | {:.1} | {:.1} |",
+                e.samples, e.r_squared, e.residual_rms, e.condition_number, e.max_vif
+            );
+        }
+    }
+    for w in &c.warnings {
+        let _ = writeln!(s, "\n> warning: {w}");
+    }
+    if let Some(e) = &c.error {
+        let _ = writeln!(s, "\n> **failed**: {e}");
+    }
+    s
+}
+
+/// One case's files under `slug/`: the flight record, the identification table, the
+/// validation table and its figure (when the case was validated), the time histories and
+/// the spectra, in the order they are to be written.
+pub fn case_files(
+    slug: &str,
+    o: &CaseOutcome,
+    summary: &CaseSummary,
+    r: &Reference,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let d = Path::new(slug);
+    let mut files = vec![
+        OutputFile::new(
+            d.join("record.csv"),
+            crate::csv::to_csv(&o.run.measured, false),
+        ),
+        OutputFile::new(
+            d.join("identification.md"),
+            identification_markdown(summary),
+        ),
+    ];
+    if let Some(v) = &o.validation {
+        files.push(OutputFile::new(
+            d.join("validation.md"),
+            v.render_markdown(),
+        ));
+        files.extend(validation_figure(&d.join("validation.svg"), &o.name, v)?);
+    }
+    files.push(time_history_figure(&d.join("time_histories.svg"), o, r)?);
+    files.extend(crate::spectra::spectra_figure(
+        &d.join("spectra.svg"),
+        o,
+        r,
+    )?);
+    Ok(files)
+}
+
+fn time_history_figure(
+    path: &Path,
+    o: &CaseOutcome,
+    r: &Reference,
+) -> Result<OutputFile, ReportError> {
+    let rec = &o.run.measured;
+    let t = &rec.t_s;
+    let de0 = r.trim.elevator_rad;
+    let loaded: Vec<f64> = rec.de_loaded_rad.iter().map(|v| v.to_degrees()).collect();
+    let fin: Vec<f64> = rec.de_rad.iter().map(|v| (v - de0).to_degrees()).collect();
+    let alpha: Vec<f64> = rec
+        .alpha_rad
+        .iter()
+        .map(|v| (v - r.trim.state.alpha_rad).to_degrees())
+        .collect();
+    let q: Vec<f64> = rec.q_rad_s.iter().map(|v| v.to_degrees()).collect();
+    let az: Vec<f64> = rec.az_mps2.clone();
+    let fig = Figure::new(format!("{} (seed {}): virtual flight test", o.name, o.seed))
+        .panel(
+            Panel::new(
+                "elevator: loaded signal and final deflection",
+                "t / s",
+                "de - de_trim / deg",
+            )
+            .series(Series::solid("loaded", t, &loaded))
+            .series(Series::solid("final deflection", t, &fin)),
+        )
+        .panel(
+            Panel::new("angle of attack", "t / s", "alpha - alpha_trim / deg")
+                .series(Series::solid("alpha (measured)", t, &alpha)),
+        )
+        .panel(
+            Panel::new("pitch rate", "t / s", "q / deg/s").series(Series::solid(
+                "q (measured)",
+                t,
+                &q,
+            )),
+        )
+        .panel(
+            Panel::new("normal specific force", "t / s", "a_z / m/s^2").series(Series::solid(
+                "a_z (measured)",
+                t,
+                &az,
+            )),
+        );
+    OutputFile::svg(path, &fig)
+}
+
+/// Fig. 10-style overlays: reference against identified model, tolerance band shaded (none
+/// when the validation kept no traces).
+pub fn validation_figure(
+    path: &Path,
+    name: &str,
+    v: &ccar60_validate::Validation,
+) -> Result<Option<OutputFile>, ReportError> {
+    let bands: Vec<(Vec<f64>, Vec<f64>)> = v
+        .traces
+        .iter()
+        .map(|tr| {
+            (
+                tr.reference.iter().map(|x| x - tr.tolerance).collect(),
+                tr.reference.iter().map(|x| x + tr.tolerance).collect(),
+            )
+        })
+        .collect();
+    let mut fig = Figure::new(format!(
+        "{name}: validation ({}), reference vs identified model",
+        v.tolerances
+    ));
+    for (tr, (lo, hi)) in v.traces.iter().zip(&bands) {
+        let mut p = Panel::new(
+            tr.name.clone(),
+            "t / s",
+            format!("{} / {}", tr.name, tr.unit),
+        )
+        .series(Series::solid(
+            "reference (research airplane)",
+            &tr.t_s,
+            &tr.reference,
+        ))
+        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
+        if tr.tolerance > 0.0 {
+            p = p.band(Band::new(
+                format!("tolerance ±{} {}", tr.tolerance, tr.unit),
+                &tr.t_s,
+                lo,
+                hi,
+            ));
+        }
+        fig = fig.panel(p);
+    }
+    if fig.panels.is_empty() {
+        return Ok(None);
+    }
+    OutputFile::svg(path, &fig).map(Some)
+}
+
+/// Parameter values by name across the cases of a report (used by xtask).
+pub fn parameter_table(report: &Report) -> BTreeMap<String, BTreeMap<String, Vec<f64>>> {
+    let mut out: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+    for c in &report.cases {
+        for (p, v) in &c.parameters {
+            if let Some(e) = v.relative_error_pct {
+                out.entry(c.name.clone())
+                    .or_default()
+                    .entry(p.clone())
+                    .or_default()
+                    .push(e);
+            }
+        }
+    }
+    out
+}
