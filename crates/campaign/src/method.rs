@@ -1,7 +1,7 @@
 //! Identification method names (`ls`, `output-error`, `ftr`, `iv`) and their dispatch.
 //!
 //! * `ls`: equation-error least squares ([`ident_ls::estimate`]).
-//! * `output-error`: output-error maximum likelihood ([`ident_ls::output_error`]) with the
+//! * `output-error`: output-error maximum likelihood ([`ident_ls::output_error()`]) with the
 //!   FVSysID conventions (diagonal noise covariance, RK4 with the step-averaged input at
 //!   mid-step, analytic sensitivities, initial state from the first measured sample).
 //!   Manoeuvres that are contiguous in time (each starting one sample after the previous

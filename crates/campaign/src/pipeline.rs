@@ -37,7 +37,7 @@ pub fn reference(plan: &Plan) -> Result<Reference> {
     Ok(r)
 }
 
-/// [`reference`] without the airframe's validation responses (`airframe_tests` is `None`):
+/// [`reference()`] without the airframe's validation responses (`airframe_tests` is `None`):
 /// the part every case needs before its flight test.
 pub fn reference_without_tests(plan: &Plan) -> Result<Reference> {
     let t = trim(&plan.aircraft, plan.trim)

@@ -103,14 +103,14 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
         /// Tolerance set (TOML) for --against (default: configs/tolerances/ccar60.toml's values);
-        /// a campaign names its own in [validation].
+        /// a campaign names its own in its `[validation]` table.
         #[arg(long)]
         tolerances: Option<PathBuf>,
     },
     /// Check the kinematic consistency of the records of an identification file (alpha-vane
     /// lever arm, rate and specific-force biases) before identifying from them.
     Compat {
-        /// Identification file (TOML); its [data] names the records and their columns.
+        /// Identification file (TOML); its `[data]` table names the records and their columns.
         ident: PathBuf,
         /// JSON instead of text.
         #[arg(long)]

@@ -7,7 +7,7 @@ use campaign::{CaseSummary, Method, Plan, Report};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-/// The table as text: ours (mean±std [RMS]) beside the paper's per parameter, then the
+/// The table as text: ours (mean±std and RMS) beside the paper's per parameter, then the
 /// conclusions with their verdicts and evidence.
 pub fn text(t: &Table1Json) -> String {
     let mut s = String::new();
