@@ -12,6 +12,8 @@
 //! * [`units`]: canonical [`Signal`]s, [`Unit`]s and their conversion to SI.
 //! * [`data`]: [`Manoeuvre`] (checked, uniform time) and [`read_csv`].
 //! * [`diff`]: the smoothed differentiator for `qdot`, `alphadot`, `Vdot` ([`Differentiation`]).
+//! * [`expr`]: the expression language of the open model structure ([`expr::Expr`] parsed,
+//!   printed and compiled to a column [`expr::Program`]).
 //! * [`solve`]: [`least_squares`] / [`least_squares_segments`] returning [`LsSolution`], shared by
 //!   every estimator.
 //! * [`model`]: [`EquationSpec`]s (dimensional `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, and
@@ -62,6 +64,7 @@ pub mod compat;
 pub mod data;
 pub mod diff;
 pub mod error;
+pub mod expr;
 pub mod ftr;
 pub mod iv;
 mod lagsum;
