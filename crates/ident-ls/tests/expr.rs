@@ -74,7 +74,7 @@ fn power_binds_tighter_than_a_unary_minus_on_its_left() {
     assert_eq!(value("-2^2"), -4.0);
     assert_eq!(
         *parse("-x^2").node(),
-        Node::neg(bin(BinOp::Pow, name("x"), num(2.0)))
+        Node::negation(bin(BinOp::Pow, name("x"), num(2.0)))
     );
 }
 
@@ -108,11 +108,11 @@ fn products_bind_tighter_than_sums() {
 fn unary_minus_binds_tighter_than_products_and_may_follow_an_operator() {
     assert_eq!(
         *parse("-a*b").node(),
-        bin(BinOp::Mul, Node::neg(name("a")), name("b"))
+        bin(BinOp::Mul, Node::negation(name("a")), name("b"))
     );
     assert_eq!(
         *parse("a*-b").node(),
-        bin(BinOp::Mul, name("a"), Node::neg(name("b")))
+        bin(BinOp::Mul, name("a"), Node::negation(name("b")))
     );
     assert_eq!(value("1 - -2"), 3.0);
     assert_eq!(value("--3"), 3.0);
@@ -133,7 +133,7 @@ fn numbers_accept_the_usual_forms() {
         assert_eq!(*parse(text).node(), num(v), "{text}");
     }
     // A literal is never negative: `-1` is a negation.
-    assert_eq!(*parse("-1").node(), Node::neg(num(1.0)));
+    assert_eq!(*parse("-1").node(), Node::negation(num(1.0)));
 }
 
 #[test]
@@ -467,13 +467,16 @@ fn other_powers_use_powf() {
     }
 }
 
+type Unary = fn(f64) -> f64;
+type Binary = fn(f64, f64) -> f64;
+
 #[test]
 fn each_function_matches_std_on_a_column() {
     let x = column(400, |t| (t - 200.0) * 0.0173);
     let y = column(400, |t| ((t * 0.61).sin() - 0.2) * 3.0);
     let mut x_nan = x.clone();
     x_nan[7] = f64::NAN;
-    let one: [(&str, fn(f64) -> f64); 7] = [
+    let one: [(&str, Unary); 7] = [
         ("sin", f64::sin),
         ("cos", f64::cos),
         ("tan", f64::tan),
@@ -490,8 +493,7 @@ fn each_function_matches_std_on_a_column() {
             assert!(same_bits(p.eval_scalar(&[x[i]]), z[i]));
         }
     }
-    let two: [(&str, fn(f64, f64) -> f64); 3] =
-        [("atan2", f64::atan2), ("min", f64::min), ("max", f64::max)];
+    let two: [(&str, Binary); 3] = [("atan2", f64::atan2), ("min", f64::min), ("max", f64::max)];
     for (f, std_f) in two {
         let p = compile_abc(&parse(&format!("{f}(a, b)")));
         let z = p.eval(&[&x_nan, &y], x.len(), &no_deriv);
@@ -537,7 +539,7 @@ fn deriv_calls_the_differentiator_on_the_evaluated_argument() {
 fn a_failing_differentiator_fails_the_evaluation() {
     let p = parse("q + deriv(q)").compile(|_| Some(0)).unwrap();
     let r: Result<Vec<f64>, String> =
-        p.try_eval(&[&[1.0, 2.0]], 2, &mut |_| Err("too short".to_string()));
+        p.try_eval(&[&[1.0, 2.0]], 2, |_: &[f64]| Err("too short".to_string()));
     assert_eq!(r, Err("too short".to_string()));
 }
 
@@ -656,7 +658,7 @@ fn tree(
     let leaf = prop_oneof![numbers.prop_map(Node::Num), names.prop_map(Node::Name)];
     leaf.prop_recursive(6, 48, 3, move |inner| {
         prop_oneof![
-            inner.clone().prop_map(Node::neg),
+            inner.clone().prop_map(Node::negation),
             (binop(), inner.clone(), inner.clone()).prop_map(|(op, l, r)| Node::binary(op, l, r)),
             (
                 prop::sample::select(funcs.clone()),

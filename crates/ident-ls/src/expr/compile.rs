@@ -120,7 +120,10 @@ impl Code {
 
 /// The instructions of `args` followed by `op`, or the folded constant when every argument is
 /// one and `fold` is given.
-fn emit(args: Vec<Code>, op: Op, fold: Option<&dyn Fn(&[f64]) -> f64>) -> Code {
+/// How a folded instruction computes its value from its constant arguments.
+type Fold<'a> = Option<&'a dyn Fn(&[f64]) -> f64>;
+
+fn emit(args: Vec<Code>, op: Op, fold: Fold<'_>) -> Code {
     if let Some(fold) = fold {
         let consts: Vec<f64> = args
             .iter()
@@ -276,7 +279,7 @@ impl Program {
         n: usize,
         deriv: &dyn Fn(&[f64]) -> Vec<f64>,
     ) -> Vec<f64> {
-        let Ok(v) = self.try_eval::<Infallible>(columns, n, &mut |x| Ok(deriv(x)));
+        let Ok(v) = self.try_eval(columns, n, |x| Ok::<_, Infallible>(deriv(x)));
         v
     }
 
@@ -289,12 +292,10 @@ impl Program {
     ///
     /// # Panics
     /// As [`Program::eval`].
-    pub fn try_eval<E>(
-        &self,
-        columns: &[&[f64]],
-        n: usize,
-        deriv: &mut dyn FnMut(&[f64]) -> Result<Vec<f64>, E>,
-    ) -> Result<Vec<f64>, E> {
+    pub fn try_eval<E, D>(&self, columns: &[&[f64]], n: usize, mut deriv: D) -> Result<Vec<f64>, E>
+    where
+        D: FnMut(&[f64]) -> Result<Vec<f64>, E>,
+    {
         let mut stack: Vec<Val<'_>> = Vec::with_capacity(self.max_stack);
         for op in &self.ops {
             let v = match *op {

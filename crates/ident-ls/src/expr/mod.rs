@@ -269,7 +269,7 @@ impl Node {
         }
     }
     /// `-x`.
-    pub fn neg(x: Node) -> Node {
+    pub fn negation(x: Node) -> Node {
         Node::Neg(Box::new(x))
     }
     /// A signal name.

@@ -204,7 +204,7 @@ impl<'a> Parser<'a> {
             }
             Tok::Punct('-') => {
                 let (x, d) = self.expr(NEG_BP, level + 1)?;
-                (Node::neg(x), d + 1)
+                (Node::negation(x), d + 1)
             }
             _ => return Err(self.unexpected(t, "an operand")),
         };
