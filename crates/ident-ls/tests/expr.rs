@@ -779,3 +779,27 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn expressions_deserialize_from_toml_strings_and_serialize_as_their_label() {
+    #[derive(serde::Deserialize)]
+    struct Regressor {
+        expr: Expr,
+    }
+    let r: Regressor = toml::from_str(r#"expr = "alpha * elevator""#).unwrap();
+    assert_eq!(r.expr, parse("alpha*elevator"));
+    let err = toml::from_str::<Regressor>(r#"expr = "sine(alpha)""#)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("unknown function 'sine' at column 1"), "{err}");
+    #[derive(serde::Serialize)]
+    struct Out {
+        expr: Expr,
+    }
+    let text = toml::to_string(&Out {
+        expr: parse("max(alpha-0.2,0)"),
+    })
+    .unwrap();
+    assert_eq!(text.trim(), r#"expr = "max(alpha - 0.2, 0)""#);
+}

@@ -405,6 +405,22 @@ impl FromStr for Expr {
     }
 }
 
+impl serde::Serialize for Expr {
+    /// As its canonical text.
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Expr {
+    /// From a string, parsed by [`Expr::parse`] (a parse error becomes the deserializer's
+    /// custom error, with its message), so that a model file can hold `regressor = "alpha^2"`.
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Expr, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        Expr::parse(&text).map_err(serde::de::Error::custom)
+    }
+}
+
 impl fmt::Display for Expr {
     /// The canonical text (see the module's Printing section).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
