@@ -71,9 +71,9 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// Identification method: ls (default), output-error, ftr, iv.
-        #[arg(long)]
-        method: Option<String>,
+        /// Identification method (default: the campaign's, `ls` unless it says otherwise).
+        #[arg(long, value_enum)]
+        method: Option<MethodArg>,
     },
     /// Design the excitation (Section 4 of the paper): signal type, sweep band, amplitude, duration.
     Design {
@@ -123,18 +123,34 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
-        /// Method: ls (default), output-error, ftr, iv.
-        #[arg(long)]
-        method: Option<String>,
+        /// Method (default: the file's `method`, `ls` unless it says otherwise).
+        #[arg(long, value_enum)]
+        method: Option<MethodArg>,
     },
 }
 
-/// Parses a `--method` value; an unknown name is an input error listing the known ones.
-fn method_arg(m: Option<String>) -> anyhow::Result<Option<Method>> {
-    m.as_deref()
-        .map(Method::parse)
-        .transpose()
-        .map_err(input_error)
+/// The identification methods as `--method` values (`--help` lists them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum MethodArg {
+    /// Equation-error least squares.
+    Ls,
+    /// Output-error maximum likelihood.
+    OutputError,
+    /// Fourier-transform regression.
+    Ftr,
+    /// Instrumental variables with the loaded excitation (campaigns only).
+    Iv,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Ls => Method::Ls,
+            MethodArg::OutputError => Method::OutputError,
+            MethodArg::Ftr => Method::Ftr,
+            MethodArg::Iv => Method::Iv,
+        }
+    }
 }
 
 fn run(cli: Cli) -> anyhow::Result<String> {
@@ -161,7 +177,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
                 json,
                 seeds,
                 quiet: quiet || !std::io::stderr().is_terminal(),
-                method: method_arg(method)?,
+                method: method.map(Method::from),
             };
             commands::run::run(&campaign, &opts)
         }
@@ -198,7 +214,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             ident,
             json,
             method,
-        } => commands::identify::run(&ident, json, method_arg(method)?),
+        } => commands::identify::run(&ident, json, method.map(Method::from)),
     }
 }
 

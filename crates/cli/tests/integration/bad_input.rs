@@ -884,3 +884,34 @@ fn identify_json_has_no_null_on_good_data() {
         assert_bad(&o);
     }
 }
+
+#[test]
+fn an_unknown_method_flag_is_refused_with_the_known_methods() {
+    for cmd in [
+        &["run", "configs/campaigns/table1.toml"][..],
+        &["identify", "configs/attas/attas-ls.toml"],
+    ] {
+        let o = Command::new(support::BIN)
+            .current_dir(support::repo())
+            .args(cmd)
+            .args(["--method", "magic"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("magic"), "{err}");
+        for m in ["ls", "output-error", "ftr", "iv"] {
+            assert!(err.contains(m), "{m} missing from: {err}");
+        }
+        assert!(o.stdout.is_empty());
+    }
+    let help = Command::new(support::BIN)
+        .args(["identify", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        help.contains("output-error") && help.contains("Fourier-transform regression"),
+        "{help}"
+    );
+}
