@@ -298,7 +298,7 @@ pub fn run_loaded(loaded: &LoadedIdent) -> anyhow::Result<Estimates> {
                 anyhow::anyhow!("{file}: {e}")
             }
         }),
-        m => crate::methods::estimate(m, &loaded.manoeuvres, &loaded.spec, None)
+        m => crate::methods::estimate(m, &loaded.manoeuvres, &loaded.spec)
             .map_err(|e| input_error(format!("{file}: {e}"))),
     }
 }

@@ -9,7 +9,8 @@
 //!   otherwise each is its own record.
 //! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`], default band).
 //! * `iv`: instrumental variables with the loaded excitation ([`ident_ls::iv::estimate_iv`]);
-//!   needs the loaded signal, so one manoeuvre with its `loaded` series.
+//!   needs the loaded signal, so one manoeuvre with its `loaded` series (signal
+//!   [`ident_ls::Signal::Loaded`]).
 
 use ident_ls::{Estimates, EstimationSpec, Manoeuvre};
 use serde::Serialize;
@@ -50,14 +51,13 @@ pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOp
     }
 }
 
-/// Runs the named identification method on `manoeuvres`. `loaded` is the known loaded
-/// excitation of the (single) manoeuvre, rad, one value per sample: required by `iv`,
-/// ignored by the others.
+/// Runs the named identification method on `manoeuvres`. `iv` needs the known loaded
+/// excitation of the (single) manoeuvre as its signal [`ident_ls::Signal::Loaded`] (rad);
+/// the others ignore it.
 pub fn estimate(
     method: &str,
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
-    loaded: Option<&[f64]>,
 ) -> Result<Estimates, String> {
     let e = |e: ident_ls::IdentError| e.to_string();
     match method {
@@ -75,18 +75,21 @@ pub fn estimate(
         }
         "ftr" => ident_ls::ftr::estimate_ftr(manoeuvres, spec, &Default::default()).map_err(e),
         "iv" => {
-            let Some(l) = loaded else {
+            if !manoeuvres
+                .iter()
+                .all(|m| m.signal(ident_ls::Signal::Loaded).is_some())
+            {
                 return Err(
                     "method `iv` needs the loaded excitation (the injected signal), which this input does not give; run it from a campaign".into(),
                 );
-            };
+            }
             if manoeuvres.len() != 1 {
                 return Err(format!(
                     "method `iv` takes one manoeuvre with its loaded excitation, got {} manoeuvres",
                     manoeuvres.len()
                 ));
             }
-            ident_ls::iv::estimate_iv(manoeuvres, spec, &[l], &Default::default()).map_err(e)
+            ident_ls::iv::estimate_iv(manoeuvres, spec, &Default::default()).map_err(e)
         }
         other => Err(check_method_name(other)
             .err()
@@ -168,7 +171,7 @@ pub fn run_identify_with_method(path: &Path, json: bool, method: &str) -> anyhow
     check_method_name(method).map_err(crate::error::input_error)?;
     let loaded = crate::identfile::load(path)?;
     let file = path.display().to_string();
-    let est = estimate(method, &loaded.manoeuvres, &loaded.spec, None)
+    let est = estimate(method, &loaded.manoeuvres, &loaded.spec)
         .map_err(|e| crate::error::input_error(format!("{file}: {e}")))?;
     if json {
         json_report(method, &est)

@@ -309,13 +309,18 @@ pub fn fly_and_identify(
         .iter()
         .any(|e| e.output.is_coefficient());
     let m = match manoeuvre_of(&case.name, &out.run.measured, coefficients) {
-        Ok(m) => m,
+        Ok(mut m) => {
+            // The injected excitation is known exactly: a signal of the manoeuvre (the
+            // instrument of `iv`).
+            m.signals.insert(Signal::Loaded, loaded);
+            m
+        }
         Err(e) => {
             out.error = Some(format!("identification: {e}"));
             return Ok(out);
         }
     };
-    let est = match crate::methods::estimate(method, &[m], &plan.identification, Some(&loaded)) {
+    let est = match crate::methods::estimate(method, &[m], &plan.identification) {
         Ok(e) => e,
         Err(e) => {
             out.error = Some(format!("identification: {e}"));

@@ -56,7 +56,8 @@ fn spec() -> EstimationSpec {
 }
 
 fn bench(c: &mut Criterion) {
-    let (m, loaded) = record();
+    let (mut m, loaded) = record();
+    m.signals.insert(Signal::Loaded, loaded);
     let spec = spec();
     let ms = std::slice::from_ref(&m);
     let fit = output_error(ms, &spec, &OutputErrorOptions::default()).unwrap();
@@ -76,10 +77,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| ident_ls::ftr::estimate_ftr(black_box(ms), &spec, &Default::default()).unwrap())
     });
     c.bench_function("iv_50s", |b| {
-        b.iter(|| {
-            ident_ls::iv::estimate_iv(black_box(ms), &spec, &[&loaded], &Default::default())
-                .unwrap()
-        })
+        b.iter(|| ident_ls::iv::estimate_iv(black_box(ms), &spec, &Default::default()).unwrap())
     });
 }
 

@@ -33,13 +33,13 @@ use crate::error::IdentError;
 use crate::solve::least_squares_segments;
 use crate::units::Signal;
 use faer::Mat;
-use serde::Serialize;
 
 /// Standard gravity, m/s^2.
 const G_MPS2: f64 = 9.80665;
 
 /// A parameter of a consistency equation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CompatParameter {
     /// `x_alpha_m`, `b_alpha_rad_s`, `b_q_rad_s` or `b_v_mps2`.
     pub name: String,
@@ -52,7 +52,8 @@ pub struct CompatParameter {
 }
 
 /// One kinematic equation of the check.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CompatEquation {
     /// `"alpha"`, `"theta"` or `"airspeed"`.
     pub name: String,
@@ -71,7 +72,8 @@ pub struct CompatEquation {
 }
 
 /// The result of [`check_kinematics`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KinematicCheck {
     /// The three equations (alpha, theta, airspeed).
     pub equations: Vec<CompatEquation>,

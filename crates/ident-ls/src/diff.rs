@@ -25,10 +25,10 @@
 use crate::error::IdentError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
-use serde::Serialize;
 
 /// Settings of the smoothed differentiator (see the module documentation for its response).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Differentiation {
     /// Half-width of the fitting window, s (`m = round(half_window_s / dt)`, at least 1,
     /// raised if needed so that `2m + 1 > poly_order + 1`).
@@ -93,7 +93,7 @@ impl Differentiation {
     }
 
     /// The interior (centred) weights, per second: `dy/dt(i) = sum_k w[k] y[i - m + k]`.
-    pub fn interior_weights(&self, dt_s: f64) -> Vec<f64> {
+    pub(crate) fn interior_weights(&self, dt_s: f64) -> Vec<f64> {
         let m = self.half_width(dt_s);
         slope_weights(2 * m + 1, self.poly_order, m)
             .into_iter()

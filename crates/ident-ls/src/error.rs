@@ -33,6 +33,7 @@ impl fmt::Display for Location {
 
 /// Everything that can go wrong in `ident-ls`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum IdentError {
     /// A unit string that is not known.
     #[error("unknown unit `{unit}` (known: {known})")]

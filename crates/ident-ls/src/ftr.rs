@@ -43,14 +43,14 @@ use crate::model::{
     build_regression, EquationFit, EquationSpec, Estimates, EstimationSpec, OutputKind, Parameter,
     Regressor,
 };
-use crate::solve::least_squares_segments;
+use crate::solve::{solve_with, ResidualModel};
 use crate::units::Signal;
 use faer::Mat;
-use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Options of [`estimate_ftr`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FtrOptions {
     /// Frequencies to use, Hz (overrides the grid below).
     pub frequencies_hz: Option<Vec<f64>>,
@@ -75,7 +75,7 @@ impl Default for FtrOptions {
 
 /// Trapezoidal finite Fourier transform of `x` (uniform step `dt_s`, time from the first
 /// sample) at angular frequency `omega` (rad/s): `(re, im)`.
-pub fn finite_fourier(x: &[f64], dt_s: f64, omega: f64) -> (f64, f64) {
+pub(crate) fn finite_fourier(x: &[f64], dt_s: f64, omega: f64) -> (f64, f64) {
     let n = x.len();
     if n == 0 {
         return (0.0, 0.0);
@@ -173,7 +173,7 @@ pub fn ftr_frequencies(
 
 /// The frequency (Hz) below which 90 % of the energy of the de-meaned `x` lies (scanned on
 /// 400 frequencies up to Nyquist); 0 for a constant signal.
-pub fn highest_excited_hz(x: &[f64], dt_s: f64) -> f64 {
+pub(crate) fn highest_excited_hz(x: &[f64], dt_s: f64) -> f64 {
     let m = trap_mean(x, dt_s);
     let xc: Vec<f64> = x.iter().map(|v| v - m).collect();
     let nyq = 0.5 / dt_s;
@@ -385,12 +385,14 @@ fn ftr_equation(
     for v in mean_h.iter_mut() {
         *v /= total_t;
     }
-    let mut sol = least_squares_segments(h.as_ref(), &z, &names, &[rows], &eq.name)?;
-    sol.std_error_colored = sol.std_error.clone();
-    sol.covariance_colored = sol.covariance.clone();
-    sol.colored_fallback.clear();
-    sol.lag_truncated = false;
-    sol.max_lag = 0;
+    let sol = solve_with(
+        h.as_ref(),
+        &z,
+        &names,
+        &[rows],
+        &eq.name,
+        ResidualModel::White,
+    )?;
     let mut params = Vec::new();
     let mut c = 0;
     for (j, r) in eq.regressors.iter().enumerate() {
@@ -431,8 +433,7 @@ fn ftr_equation(
         }
     }
     let _ = bias_col;
-    let mut warnings = sol.collinearity_warnings(&eq.name);
-    warnings.retain(|w| !w.contains("residual autocorrelation"));
+    let warnings = sol.collinearity_warnings(&eq.name);
     let fit = EquationFit::from_solution(eq, &sol, rows, 0);
     Ok(((fit, sol), params, warnings))
 }

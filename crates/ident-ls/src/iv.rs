@@ -6,14 +6,18 @@
 //! error is biased. The loaded excitation (the signal the flight-test system injects) is
 //! known exactly and uncorrelated with that noise; so are its lagged copies. They are the
 //! instruments: `Z = [1, u(t), u(t - d), u(t - 2d), ..., u(t - L)]`, stacked over manoeuvres
-//! (samples before a record's start take its first value). This is two-stage least squares:
+//! (samples before a record's start take its first value). `u` is a signal of each
+//! manoeuvre like any other, chosen by [`IvOptions::instrument`] (by default
+//! [`Signal::Loaded`], the loaded excitation). This is two-stage least squares (Morelli &
+//! Klein, *Aircraft System Identification*, sec. 5.5):
 //!
 //! 1. project the regressors onto the instrument space, `H_hat = Q Q' H` with `Q` the thin
 //!    QR factor of (the column-scaled) `Z`: the part of every regressor that the excitation
 //!    explains (its response through the closed loop, fitted as an FIR model);
 //! 2. solve `z = H_hat theta` by QR ([`crate::least_squares_segments`]); no normal equations.
 //!
-//! Residuals are `z - H theta` with the measured `H`; `std_error` is
+//! Residuals are `z - H theta` with the measured `H`, and the statistics are the shared tail
+//! of [`crate::solve`] applied to them; `std_error` is
 //! `sqrt(diag(s^2 (H_hat' H_hat)^-1))` and `std_error_colored` Morelli's coloured-residual
 //! form `(H_hat'H_hat)^-1 [sum_i sum_j h_hat_i R(i-j) h_hat_j'] (H_hat'H_hat)^-1` (same lag
 //! rule as [`crate::solve`]). The condition number, VIFs and correlations reported are those
@@ -25,13 +29,17 @@
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
 use crate::model::{build_regression, EquationFit, Estimates, EstimationSpec, Parameter};
-use crate::solve::{least_squares_segments, residual_autocovariance};
+use crate::solve::{finish, qr_solve, residuals_of, stats, LsSolution, ResidualModel};
+use crate::units::Signal;
 use faer::Mat;
-use serde::Serialize;
 
 /// Options of [`estimate_iv`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct IvOptions {
+    /// The signal of each manoeuvre whose lagged copies are the instruments (default: the
+    /// loaded excitation, [`Signal::Loaded`]).
+    pub instrument: Signal,
     /// Longest instrument lag, s.
     pub max_lag_s: f64,
     /// Spacing of the instrument lags, s (rounded to whole samples, at least one).
@@ -41,6 +49,7 @@ pub struct IvOptions {
 impl Default for IvOptions {
     fn default() -> Self {
         IvOptions {
+            instrument: Signal::Loaded,
             max_lag_s: 3.0,
             lag_step_s: 0.1,
         }
@@ -48,7 +57,11 @@ impl Default for IvOptions {
 }
 
 /// The instrument matrix of one manoeuvre (`n x (1 + lags)`), see the module documentation.
-pub fn instruments(loaded: &[f64], dt_s: f64, opts: &IvOptions) -> Result<Mat<f64>, IdentError> {
+pub(crate) fn instruments(
+    loaded: &[f64],
+    dt_s: f64,
+    opts: &IvOptions,
+) -> Result<Mat<f64>, IdentError> {
     if !(opts.max_lag_s.is_finite()
         && opts.max_lag_s >= 0.0
         && opts.lag_step_s.is_finite()
@@ -73,62 +86,55 @@ pub fn instruments(loaded: &[f64], dt_s: f64, opts: &IvOptions) -> Result<Mat<f6
     }))
 }
 
-/// Instrumental-variable estimation of every equation of `spec`; `loaded[k]` is the loaded
-/// excitation of `manoeuvres[k]` (rad, one value per sample).
+/// Instrumental-variable estimation of every equation of `spec`, the instruments built from
+/// the signal `opts.instrument` of every manoeuvre (by default the loaded excitation,
+/// [`Signal::Loaded`], rad).
+///
+/// Errors: a manoeuvre without the instrument signal, or with a constant one; too few
+/// samples for the instruments; fewer instruments than parameters; manoeuvres with
+/// different sample intervals; and the errors of [`crate::least_squares_segments`] on `H_hat`.
+///
+/// ```
+/// use ident_ls::iv::{estimate_iv, IvOptions};
+/// use ident_ls::{EquationSpec, EstimationSpec, Manoeuvre, OutputKind, Regressor, Signal};
+/// use std::collections::BTreeMap;
+///
+/// // qdot = -4 alpha - 6 de with alpha and de driven by the loaded excitation u (here
+/// // open loop and noise-free, so IV recovers the derivatives exactly).
+/// let t: Vec<f64> = (0..600).map(|i| i as f64 * 0.02).collect();
+/// let u: Vec<f64> = t.iter().map(|t| 0.02 * ((0.8 * t).sin() + (2.1 * t).sin())).collect();
+/// let alpha: Vec<f64> = (0..u.len()).map(|i| 0.5 * u[i.saturating_sub(10)]).collect();
+/// let qdot: Vec<f64> = alpha.iter().zip(&u).map(|(a, d)| -4.0 * a - 6.0 * d).collect();
+/// let signals = BTreeMap::from([
+///     (Signal::Alpha, alpha),
+///     (Signal::Elevator, u.clone()),
+///     (Signal::Qdot, qdot),
+///     (Signal::Loaded, u),
+/// ]);
+/// let m = Manoeuvre::new("example", t, signals)?;
+/// let spec = EstimationSpec {
+///     equations: vec![EquationSpec {
+///         name: "M".into(),
+///         output: OutputKind::Qdot,
+///         regressors: vec![Regressor::Alpha, Regressor::Elevator, Regressor::Bias],
+///     }],
+///     airspeed_ref_mps: None,
+///     aircraft: None,
+///     differentiation: Default::default(),
+/// };
+/// let est = estimate_iv(&[m], &spec, &IvOptions::default())?;
+/// assert!((est.get("M_alpha").unwrap().estimate + 4.0).abs() < 1e-6);
+/// # Ok::<(), ident_ls::IdentError>(())
+/// ```
 pub fn estimate_iv(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
-    loaded: &[&[f64]],
     opts: &IvOptions,
 ) -> Result<Estimates, IdentError> {
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
-    if loaded.len() != manoeuvres.len() {
-        return Err(IdentError::Spec(format!(
-            "IV needs the loaded excitation of every manoeuvre: {} manoeuvres, {} loaded signals",
-            manoeuvres.len(),
-            loaded.len()
-        )));
-    }
-    for (m, l) in manoeuvres.iter().zip(loaded) {
-        if l.len() != m.len() {
-            return Err(IdentError::data(
-                &m.name,
-                Some("loaded"),
-                None,
-                None,
-                format!(
-                    "the loaded excitation has {} samples, the manoeuvre {}",
-                    l.len(),
-                    m.len()
-                ),
-            ));
-        }
-        if let Some(i) = l.iter().position(|v| !v.is_finite()) {
-            return Err(IdentError::data(
-                &m.name,
-                Some("loaded"),
-                Some(i + 1),
-                None,
-                "loaded excitation value is not a finite number",
-            ));
-        }
-        let (lo, hi) = l
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(*v), b.max(*v))
-            });
-        if !(hi > lo) {
-            return Err(IdentError::data(
-                &m.name,
-                Some("loaded"),
-                None,
-                None,
-                "the loaded excitation is constant: it cannot serve as an instrument",
-            ));
-        }
-    }
+    let loaded = instrument_signals(manoeuvres, opts.instrument)?;
     // Instruments, stacked.
     let blocks: Vec<Mat<f64>> = manoeuvres
         .iter()
@@ -179,55 +185,9 @@ pub fn estimate_iv(
         // H_hat = Q (Q' H).
         let qth = q.transpose() * &reg.h;
         let hhat = &q * &qth;
-        let mut sol =
-            least_squares_segments(hhat.as_ref(), &reg.z, &reg.names, &reg.segments, &eq.name)?;
-        // Residuals with the measured regressors.
-        let mut e = reg.z.clone();
-        for (j, t) in sol.theta.iter().enumerate() {
-            for (i, ei) in e.iter_mut().enumerate() {
-                *ei -= reg.h[(i, j)] * t;
-            }
-        }
-        let n = e.len();
-        let rss: f64 = e.iter().map(|v| v * v).sum();
-        let dof = (n - p) as f64;
-        let s2 = rss / dof;
-        let pmat = Mat::<f64>::from_fn(p, p, |a, b| sol.hth_inv[a][b]);
-        let (acov, max_lag, truncated) = residual_autocovariance(&e, &reg.segments, dof);
-        let hhat_cols: Vec<Vec<f64>> = (0..p)
-            .map(|c| (0..hhat.nrows()).map(|r| hhat[(r, c)]).collect())
-            .collect();
-        let mid = crate::solve::colored_middle(&hhat_cols, &acov, &reg.segments);
-        let cov_c = &pmat * &mid * &pmat;
-        sol.residual_variance = s2;
-        sol.residual_rms = (rss / n as f64).sqrt();
-        let zmean = reg.z.iter().sum::<f64>() / n as f64;
-        let sst: f64 = reg.z.iter().map(|v| (v - zmean).powi(2)).sum();
-        sol.r_squared = if sst > 0.0 { 1.0 - rss / sst } else { f64::NAN };
-        sol.covariance = (0..p)
-            .map(|a| (0..p).map(|b| s2 * pmat[(a, b)]).collect())
-            .collect();
-        sol.covariance_colored = (0..p)
-            .map(|a| (0..p).map(|b| cov_c[(a, b)]).collect())
-            .collect();
-        sol.std_error = (0..p)
-            .map(|j| sol.covariance[j][j].max(0.0).sqrt())
-            .collect();
-        sol.colored_fallback.clear();
-        sol.std_error_colored = (0..p)
-            .map(|j| {
-                let v = cov_c[(j, j)];
-                if v >= 0.0 {
-                    v.sqrt()
-                } else {
-                    sol.colored_fallback.push(reg.names[j].clone());
-                    sol.std_error[j]
-                }
-            })
-            .collect();
-        sol.residuals = e;
-        sol.max_lag = max_lag;
-        sol.lag_truncated = truncated;
+        let sol = two_stage(&hhat, &reg.h, &reg.z, &reg.names, &reg.segments, &eq.name)?;
+        let n = sol.samples;
+        let max_lag = sol.max_lag;
         for (j, name) in reg.names.iter().enumerate() {
             parameters.push(Parameter {
                 name: name.clone(),
@@ -248,4 +208,89 @@ pub fn estimate_iv(
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
     })
+}
+
+/// The second stage: `z = H_hat theta` solved by QR, then the shared statistics tail with the
+/// residuals `z - H theta` of the measured regressors (the coloured sum about `H_hat`).
+fn two_stage(
+    hhat: &Mat<f64>,
+    h: &Mat<f64>,
+    z: &[f64],
+    names: &[String],
+    segments: &[usize],
+    equation: &str,
+) -> Result<LsSolution, IdentError> {
+    let qr = qr_solve(hhat.as_ref(), z, names, segments, equation)?;
+    let measured: Vec<Vec<f64>> = (0..h.ncols())
+        .map(|c| (0..h.nrows()).map(|r| h[(r, c)]).collect())
+        .collect();
+    let e = residuals_of(z, &measured, &qr.theta);
+    let rss = stats::sum_of_squares(&e);
+    Ok(finish(
+        names,
+        z,
+        qr,
+        e,
+        rss,
+        segments,
+        ResidualModel::ColoredUnscaled,
+    ))
+}
+
+/// The instrument signal of every manoeuvre, checked: present, finite and not constant.
+fn instrument_signals(
+    manoeuvres: &[Manoeuvre],
+    instrument: Signal,
+) -> Result<Vec<&[f64]>, IdentError> {
+    let column = instrument.name();
+    let mut out = Vec::with_capacity(manoeuvres.len());
+    for m in manoeuvres {
+        let l = m.signal(instrument).ok_or_else(|| {
+            IdentError::data(
+                &m.name,
+                Some(column),
+                None,
+                None,
+                format!("IV needs the instrument signal `{column}` (the loaded excitation by default), which the manoeuvre does not have"),
+            )
+        })?;
+        if l.len() != m.len() {
+            return Err(IdentError::data(
+                &m.name,
+                Some(column),
+                None,
+                None,
+                format!(
+                    "the loaded excitation has {} samples, the manoeuvre {}",
+                    l.len(),
+                    m.len()
+                ),
+            ));
+        }
+        if let Some(i) = l.iter().position(|v| !v.is_finite()) {
+            return Err(IdentError::data(
+                &m.name,
+                Some(column),
+                Some(i + 1),
+                None,
+                "loaded excitation value is not a finite number",
+            ));
+        }
+        let (lo, hi) = l
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        if !(hi > lo) {
+            return Err(IdentError::data(
+                &m.name,
+                Some(column),
+                None,
+                None,
+                "the loaded excitation is constant: it cannot serve as an instrument",
+            ));
+        }
+        out.push(l);
+    }
+    Ok(out)
 }

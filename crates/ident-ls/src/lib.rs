@@ -12,12 +12,17 @@
 //! * [`units`]: canonical [`Signal`]s, [`Unit`]s and their conversion to SI.
 //! * [`data`]: [`Manoeuvre`] (checked, uniform time) and [`read_csv`].
 //! * [`diff`]: the smoothed differentiator for `qdot`, `alphadot`, `Vdot` ([`Differentiation`]).
-//! * [`solve`]: [`least_squares`] / [`least_squares_segments`] returning [`LsSolution`], shared by
-//!   every estimator.
+//! * [`solve`]: [`least_squares`] / [`least_squares_segments`] returning [`LsSolution`]; its
+//!   QR solve and its statistics tail (covariance from `R^-1`, ordinary and coloured-residual
+//!   standard errors, the negative-variance fallback, R^2) are shared by every estimator.
 //! * [`model`]: [`EquationSpec`]s (dimensional `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, and
 //!   coefficient `CZ`, `CX`, `Cm` forms), [`build_regression`] and [`estimate`].
 //! * [`linear`]: [`Estimates::to_linear_model`] assembles the identified
 //!   [`aero_model::LinearModel`].
+//! * [`output_error`]: output-error maximum likelihood ([`output_error()`]), a folder by
+//!   operation (problem, integration, sensitivities, Gauss-Newton, noise, state form).
+//! * [`ftr`]: Fourier-transform regression; [`iv`]: instrumental variables on a signal of the
+//!   manoeuvre (the loaded excitation, [`Signal::Loaded`], by default).
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
 //!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
@@ -71,15 +76,18 @@ pub mod output_error;
 pub mod solve;
 pub mod units;
 
+/// faer, whose matrix types appear in this crate's signatures ([`least_squares`],
+/// [`Regression::h`]).
+pub use faer;
+
 pub use compat::{check_kinematics, refer_alpha, KinematicCheck};
 pub use data::{read_csv, read_csv_bytes, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE};
 pub use diff::Differentiation;
 pub use error::{IdentError, Location};
 pub use linear::ReferenceCondition;
 pub use model::{
-    build_regression, build_regression_prepared, estimate, reference_airspeed, EquationFit,
-    EquationSpec, Estimates, EstimationSpec, MassGeometry, OutputKind, Parameter, Prepared,
-    Regression, Regressor,
+    build_regression, estimate, reference_airspeed, EquationFit, EquationSpec, Estimates,
+    EstimationSpec, MassGeometry, OutputKind, Parameter, Regression, Regressor,
 };
 pub use output_error::{
     estimate_output_error, output_error, InitialState, InputInterpolation, NoiseCovariance,

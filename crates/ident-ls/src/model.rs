@@ -6,12 +6,12 @@ use crate::error::IdentError;
 use crate::solve::{least_squares_segments, LsSolution};
 use crate::units::Signal;
 use faer::Mat;
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt;
 
 /// The left-hand side `z` of an equation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum OutputKind {
     /// `a_z / V0` (body-z specific force over the reference airspeed), 1/s.
     AzOverV0,
@@ -81,7 +81,8 @@ impl fmt::Display for OutputKind {
 }
 
 /// A regressor (a column of `H`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Regressor {
     /// `V - V0`, m/s.
     Airspeed,
@@ -148,7 +149,8 @@ impl fmt::Display for Regressor {
 }
 
 /// One equation to estimate: `output = sum_k theta_k regressor_k`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EquationSpec {
     /// Equation name, the prefix of its parameter names (`Z`, `M`, `X`, `CZ`, ...).
     pub name: String,
@@ -169,7 +171,8 @@ impl EquationSpec {
 }
 
 /// Mass, inertia and geometry (needed for the coefficient form and `qhat`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MassGeometry {
     /// Mass, kg.
     pub mass_kg: f64,
@@ -200,7 +203,8 @@ impl MassGeometry {
 }
 
 /// What to estimate.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EstimationSpec {
     /// The equations (each estimated on its own).
     pub equations: Vec<EquationSpec>,
@@ -246,7 +250,8 @@ impl EstimationSpec {
 }
 
 /// One estimated parameter.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Parameter {
     /// Name (`Z_alpha`, `M_de`, ...).
     pub name: String,
@@ -261,7 +266,8 @@ pub struct Parameter {
 }
 
 /// Fit diagnostics of one equation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EquationFit {
     /// Equation name.
     pub name: String,
@@ -292,7 +298,7 @@ pub struct EquationFit {
 impl EquationFit {
     /// The fit record of equation `eq` solved by `sol`: fit statistics and the regressor
     /// diagnostics of the solution; `samples` rows, coloured-residual lag `max_lag`.
-    pub fn from_solution(
+    pub(crate) fn from_solution(
         eq: &EquationSpec,
         sol: &LsSolution,
         samples: usize,
@@ -322,7 +328,8 @@ impl EquationFit {
 }
 
 /// The result of [`estimate`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimates {
     /// All parameters, equation by equation, regressor order.
     pub parameters: Vec<Parameter>,
@@ -333,7 +340,7 @@ pub struct Estimates {
     /// The reference airspeed V0 used, m/s (NaN when neither given nor measurable).
     pub airspeed_ref_mps: f64,
     /// The full solution of each equation, in equation order (covariances, residuals).
-    #[serde(skip)]
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub solutions: Vec<LsSolution>,
 }
 
@@ -365,7 +372,7 @@ pub struct Regression {
 
 /// Signals of one manoeuvre with the derived ones (qdot, alphadot, Vdot, qbar) filled in.
 #[derive(Debug, Clone)]
-pub struct Prepared<'a> {
+pub(crate) struct Prepared<'a> {
     /// The manoeuvre.
     pub manoeuvre: &'a Manoeuvre,
     derived: BTreeMap<Signal, Vec<f64>>,
@@ -527,7 +534,7 @@ fn check_spec(spec: &EstimationSpec) -> Result<(), IdentError> {
 
 /// Builds the regression of `eq` over `prepared` manoeuvres (stacked rows).
 /// `v0` is the reference airspeed (needed by `az/V0` and the airspeed regressor).
-pub fn build_regression_prepared(
+pub(crate) fn build_regression_prepared(
     prepared: &[Prepared<'_>],
     eq: &EquationSpec,
     v0: Option<f64>,
@@ -693,6 +700,32 @@ pub fn build_regression(
 ///   then be deviations from the reference (a warning says so).
 /// * Errors: missing signals (naming equation, manoeuvre, signal), too few samples or
 ///   collinear regressors (naming them); warnings for near-collinearity with numbers.
+///
+/// ```
+/// use ident_ls::{estimate, EquationSpec, EstimationSpec, Manoeuvre, OutputKind, Regressor, Signal};
+/// use std::collections::BTreeMap;
+///
+/// // qdot = -4 alpha - 6 de, noise-free and measured: the estimates are exact.
+/// let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.02).collect();
+/// let alpha: Vec<f64> = t.iter().map(|t| 0.01 * (1.3 * t).sin()).collect();
+/// let de: Vec<f64> = t.iter().map(|t| 0.02 * (0.7 * t).cos()).collect();
+/// let qdot: Vec<f64> = alpha.iter().zip(&de).map(|(a, d)| -4.0 * a - 6.0 * d).collect();
+/// let signals = BTreeMap::from([(Signal::Alpha, alpha), (Signal::Elevator, de), (Signal::Qdot, qdot)]);
+/// let m = Manoeuvre::new("example", t, signals)?;
+/// let spec = EstimationSpec {
+///     equations: vec![EquationSpec {
+///         name: "M".into(),
+///         output: OutputKind::Qdot,
+///         regressors: vec![Regressor::Alpha, Regressor::Elevator],
+///     }],
+///     airspeed_ref_mps: None,
+///     aircraft: None,
+///     differentiation: Default::default(),
+/// };
+/// let est = estimate(&[m], &spec)?;
+/// assert!((est.get("M_de").unwrap().estimate + 6.0).abs() < 1e-9);
+/// # Ok::<(), ident_ls::IdentError>(())
+/// ```
 pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estimates, IdentError> {
     check_spec(spec)?;
     if manoeuvres.is_empty() {

@@ -5,7 +5,6 @@
 //! ([`Unit::quantity`] equals [`Signal::quantity`]).
 
 use crate::error::IdentError;
-use serde::Serialize;
 use std::fmt;
 
 /// Standard gravity used for the `g` unit, m/s^2 (same value as `aero_model::G0_MPS2`).
@@ -15,7 +14,8 @@ const LBF_N: f64 = 4.448_221_615_260_5;
 const SLUG_KG: f64 = 14.593_902_937_206_4;
 
 /// What a unit (or a signal) measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Quantity {
     /// Angle (SI: rad).
     Angle,
@@ -54,7 +54,8 @@ impl fmt::Display for Quantity {
 }
 
 /// The canonical signals of a longitudinal flight-test record (all SI, radians).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Signal {
     /// True airspeed V, m/s.
     Airspeed,
@@ -84,11 +85,15 @@ pub enum Signal {
     Density,
     /// Altitude, m.
     Altitude,
+    /// The loaded excitation: the signal the flight-test system injects (added to the
+    /// elevator command), rad. Known exactly, it is the instrument of
+    /// [`crate::iv::estimate_iv`].
+    Loaded,
 }
 
 impl Signal {
     /// All signals.
-    pub const ALL: [Signal; 14] = [
+    pub const ALL: [Signal; 15] = [
         Signal::Airspeed,
         Signal::Alpha,
         Signal::Q,
@@ -103,6 +108,7 @@ impl Signal {
         Signal::Qbar,
         Signal::Density,
         Signal::Altitude,
+        Signal::Loaded,
     ];
 
     /// The canonical name (as written in IDENT.toml `[data.signals]`).
@@ -122,6 +128,7 @@ impl Signal {
             Signal::Qbar => "qbar",
             Signal::Density => "density",
             Signal::Altitude => "altitude",
+            Signal::Loaded => "loaded",
         }
     }
 
@@ -142,7 +149,7 @@ impl Signal {
     pub fn quantity(self) -> Quantity {
         match self {
             Signal::Airspeed => Quantity::Velocity,
-            Signal::Alpha | Signal::Theta | Signal::Elevator => Quantity::Angle,
+            Signal::Alpha | Signal::Theta | Signal::Elevator | Signal::Loaded => Quantity::Angle,
             Signal::Q | Signal::Alphadot => Quantity::AngularRate,
             Signal::Qdot => Quantity::AngularAcceleration,
             Signal::Az | Signal::Ax | Signal::Axk | Signal::Vdot => Quantity::Acceleration,
@@ -160,7 +167,8 @@ impl fmt::Display for Signal {
 }
 
 /// A unit a column may be given in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[allow(missing_docs)]
 pub enum Unit {
     Deg,

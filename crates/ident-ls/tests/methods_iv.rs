@@ -98,13 +98,7 @@ fn iv_removes_closed_loop_bias_of_least_squares() {
     for seed in 0..runs {
         let (m, loaded) = closed_loop(100 + seed);
         let ls = estimate(std::slice::from_ref(&m), &spec()).unwrap();
-        let iv = estimate_iv(
-            std::slice::from_ref(&m),
-            &spec(),
-            &[&loaded],
-            &IvOptions::default(),
-        )
-        .unwrap();
+        let iv = estimate_iv(&[with_loaded(&m, &loaded)], &spec(), &IvOptions::default()).unwrap();
         for (k, (name, truth)) in TRUE_M.iter().enumerate() {
             let a = ls.get(name).unwrap();
             let b = iv.get(name).unwrap();
@@ -137,34 +131,51 @@ fn iv_removes_closed_loop_bias_of_least_squares() {
     }
 }
 
+/// The manoeuvre with its loaded excitation as the signal [`Signal::Loaded`].
+fn with_loaded(m: &Manoeuvre, loaded: &[f64]) -> Manoeuvre {
+    let mut m = m.clone();
+    m.signals.insert(Signal::Loaded, loaded.to_vec());
+    m
+}
+
 #[test]
 fn iv_errors() {
     let (m, loaded) = closed_loop(1);
     let short = &loaded[..10];
-    assert!(estimate_iv(
-        std::slice::from_ref(&m),
-        &spec(),
-        &[short],
-        &IvOptions::default()
-    )
-    .unwrap_err()
-    .to_string()
-    .contains("loaded"));
+    assert!(
+        estimate_iv(&[with_loaded(&m, short)], &spec(), &IvOptions::default())
+            .unwrap_err()
+            .to_string()
+            .contains("loaded")
+    );
     let flat = vec![0.0; m.len()];
-    assert!(estimate_iv(
-        std::slice::from_ref(&m),
-        &spec(),
-        &[&flat],
-        &IvOptions::default()
-    )
-    .unwrap_err()
-    .to_string()
-    .contains("constant"));
-    assert!(estimate_iv(
-        std::slice::from_ref(&m),
-        &spec(),
-        &[],
-        &IvOptions::default()
-    )
-    .is_err());
+    assert!(
+        estimate_iv(&[with_loaded(&m, &flat)], &spec(), &IvOptions::default())
+            .unwrap_err()
+            .to_string()
+            .contains("constant")
+    );
+    assert!(estimate_iv(std::slice::from_ref(&m), &spec(), &IvOptions::default()).is_err());
+}
+
+#[test]
+fn iv_instrument_is_the_signal_named_in_the_options() {
+    let (m, loaded) = closed_loop(3);
+    let by_default =
+        estimate_iv(&[with_loaded(&m, &loaded)], &spec(), &IvOptions::default()).unwrap();
+    // The same series under another signal name, chosen in the options: the same estimates.
+    let mut other = m.clone();
+    other.signals.insert(Signal::Theta, loaded.clone());
+    let opts = IvOptions {
+        instrument: Signal::Theta,
+        ..IvOptions::default()
+    };
+    let named = estimate_iv(&[other], &spec(), &opts).unwrap();
+    assert_eq!(by_default.parameters, named.parameters);
+    // A manoeuvre without the instrument signal is an error naming it.
+    let err = estimate_iv(std::slice::from_ref(&m), &spec(), &opts).unwrap_err();
+    assert!(
+        err.to_string().contains("loaded") || err.to_string().contains("theta"),
+        "{err}"
+    );
 }

@@ -23,7 +23,9 @@
 
 use crate::error::IdentError;
 use faer::{Mat, MatRef, Par};
-use serde::Serialize;
+use stats::mat_to_rows;
+
+pub(crate) mod stats;
 
 /// Largest residual-autocorrelation lag in the coloured-residual correction.
 pub const MAX_LAG: usize = 1000;
@@ -36,7 +38,8 @@ pub const WARN_CONDITION: f64 = 100.0;
 pub const WARN_VIF: f64 = 10.0;
 
 /// The solution of one linear regression `z = H theta + v`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LsSolution {
     /// Regressor (parameter) names, in column order.
     pub names: Vec<String>,
@@ -77,7 +80,8 @@ pub struct LsSolution {
 
 /// Correlations and variance-inflation factors of the non-constant regressors (a constant
 /// column such as the bias has neither).
-#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Diagnostics {
     /// Names of the non-constant regressors.
     pub regressors: Vec<String>,
@@ -158,18 +162,25 @@ fn strongest_correlation(d: &Diagnostics) -> Option<(usize, usize, f64)> {
 }
 
 /// Solves `z = H theta + v` for one record (see [`least_squares_segments`]).
+///
+/// ```
+/// use ident_ls::{faer::Mat, least_squares};
+///
+/// // z = 2 x - 1, exactly: theta = (2, -1), standard errors at rounding level.
+/// let x: Vec<f64> = (0..20).map(|i| (i as f64 * 0.3).sin()).collect();
+/// let h = Mat::<f64>::from_fn(20, 2, |i, j| if j == 0 { x[i] } else { 1.0 });
+/// let z: Vec<f64> = x.iter().map(|x| 2.0 * x - 1.0).collect();
+/// let sol = least_squares(h.as_ref(), &z, &["x".into(), "bias".into()])?;
+/// assert!((sol.theta[0] - 2.0).abs() < 1e-12 && (sol.theta[1] + 1.0).abs() < 1e-12);
+/// assert!(sol.std_error[0] < 1e-10);
+/// # Ok::<(), ident_ls::IdentError>(())
+/// ```
 pub fn least_squares(
     h: MatRef<'_, f64>,
     z: &[f64],
     names: &[String],
 ) -> Result<LsSolution, IdentError> {
     least_squares_segments(h, z, names, &[h.nrows()], "regression")
-}
-
-fn mat_to_rows(m: MatRef<'_, f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
 }
 
 /// Solves `z = H theta + v` by QR of the column-scaled `H` (never the normal equations).
@@ -187,6 +198,61 @@ pub fn least_squares_segments(
     segments: &[usize],
     equation: &str,
 ) -> Result<LsSolution, IdentError> {
+    solve_with(h, z, names, segments, equation, ResidualModel::Colored)
+}
+
+/// How the residuals' correlation in time enters the second standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ResidualModel {
+    /// Morelli's coloured-residual covariance, the middle matrix in column-scaled
+    /// coordinates (least squares).
+    Colored,
+    /// The same sum applied to the unscaled `(H'H)^-1` (instrumental variables, where the
+    /// residuals are not those of the solved regression).
+    ColoredUnscaled,
+    /// Uncorrelated residuals (frequency domain): the coloured covariance is the ordinary one
+    /// and no lag sum is taken.
+    White,
+}
+
+/// [`least_squares_segments`] with the residual model chosen: QR solve, residuals, then the
+/// shared statistics tail.
+pub(crate) fn solve_with(
+    h: MatRef<'_, f64>,
+    z: &[f64],
+    names: &[String],
+    segments: &[usize],
+    equation: &str,
+    model: ResidualModel,
+) -> Result<LsSolution, IdentError> {
+    let qr = qr_solve(h, z, names, segments, equation)?;
+    let residuals = residuals_of(z, &qr.cols, &qr.theta);
+    let rss = dot(&residuals, &residuals);
+    Ok(finish(names, z, qr, residuals, rss, segments, model))
+}
+
+/// The QR solution of `z = H theta + v` before any statistics.
+pub(crate) struct QrSolution {
+    /// Estimates.
+    pub(crate) theta: Vec<f64>,
+    /// The columns of `H` (contiguous copies).
+    pub(crate) cols: Vec<Vec<f64>>,
+    /// The column scale factors `D` (`H_s = H D^-1`).
+    pub(crate) norms: Vec<f64>,
+    /// `R^-1`, `R` the triangular factor of `H_s`.
+    pub(crate) r_inv: Mat<f64>,
+    /// Condition number of `H_s`.
+    pub(crate) condition_number: f64,
+}
+
+/// Checks the shapes and sizes of a regression.
+fn check_dimensions(
+    h: MatRef<'_, f64>,
+    z: &[f64],
+    names: &[String],
+    segments: &[usize],
+    equation: &str,
+) -> Result<(), IdentError> {
     let (n_rows, p) = (h.nrows(), h.ncols());
     if names.len() != p || z.len() != n_rows || segments.iter().sum::<usize>() != n_rows {
         return Err(IdentError::Numerical(format!(
@@ -213,7 +279,20 @@ pub fn least_squares_segments(
             "least squares `{equation}`: non-finite output value"
         )));
     }
-    // Columns as contiguous vectors (one copy), then scaling to unit norm.
+    Ok(())
+}
+
+/// The columns of `h` as contiguous vectors and their scale factors: RMS `2^200` after
+/// scaling (a uniform, exact factor away from unit norm: the same condition number). faer's
+/// Householder norms keep a `x * sqrt(min_positive)` accumulator whose squares are
+/// subnormal, and very slow, for entries below 1; the large scale keeps every intermediate
+/// normal (down to the collinearity limit 1e-10). A zero column is an error naming it.
+fn scaled_columns(
+    h: MatRef<'_, f64>,
+    names: &[String],
+    equation: &str,
+) -> Result<(Vec<Vec<f64>>, Vec<f64>), IdentError> {
+    let (n_rows, p) = (h.nrows(), h.ncols());
     let cols: Vec<Vec<f64>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
     for (j, nj) in norms.iter_mut().enumerate() {
@@ -232,25 +311,32 @@ pub fn least_squares_segments(
             });
         }
     }
-    // Scale every column to RMS 2^200 (a uniform, exact factor away from unit norm: the same
-    // condition number). faer's Householder norms keep a `x * sqrt(min_positive)`
-    // accumulator whose squares are subnormal, and very slow, for entries below 1; the large
-    // scale keeps every intermediate normal (down to the collinearity limit 1e-10).
-    let big = 2f64.powi(200);
     let root_n = (n_rows as f64).sqrt();
     for nj in norms.iter_mut() {
-        *nj /= root_n * big;
+        *nj /= root_n * SCALE;
     }
-    let z_scale = {
-        let rms = dot(z, z).sqrt() / root_n;
-        if rms > 0.0 {
-            rms / big
-        } else {
-            1.0 / big
-        }
-    };
-    // QR (Householder, faer, in place) of the augmented [H_s | z]: its R holds R (p x p) and
-    // Q'z (column p), so one factorisation gives theta_s = R^-1 Q'z without forming Q.
+    Ok((cols, norms))
+}
+
+/// The uniform scale of the columns and the output (see [`scaled_columns`]).
+const SCALE: f64 = f64::from_bits((1023 + 200) << 52); // 2^200, exact
+
+/// The scale factor of the output `z` (its RMS over [`SCALE`]).
+fn output_scale(z: &[f64]) -> f64 {
+    let root_n = (z.len() as f64).sqrt();
+    let rms = dot(z, z).sqrt() / root_n;
+    if rms > 0.0 {
+        rms / SCALE
+    } else {
+        1.0 / SCALE
+    }
+}
+
+/// QR (Householder, faer, in place) of the augmented `[H_s | z_s]`: its `R` holds `R`
+/// (`p x p`) and `Q'z_s` (column `p`), so one factorisation gives `theta_s = R^-1 Q'z_s`
+/// without forming `Q`. Returns the `(p+1) x (p+1)` upper triangle.
+fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat<f64> {
+    let (n_rows, p) = (z.len(), cols.len());
     let mut hz = Mat::<f64>::zeros(n_rows, p + 1);
     for (j, c) in cols.iter().enumerate() {
         let inv = 1.0 / norms[j];
@@ -286,10 +372,18 @@ pub fn least_squares_segments(
         );
     }
     // The upper triangle of hz is R_aug (below it: the Householder vectors).
-    let r_aug = Mat::<f64>::from_fn(p + 1, p + 1, |i, j| if j >= i { hz[(i, j)] } else { 0.0 });
-    drop(hz);
-    let r = r_aug.get(..p, ..p);
-    // Condition number from the singular values of the small p x p factor R.
+    Mat::<f64>::from_fn(p + 1, p + 1, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
+}
+
+/// The condition number of `R` from its singular values; above [`COLLINEAR_CONDITION`] an
+/// error naming the regressors of the near-null direction (the right singular vector of the
+/// smallest singular value, entries within a factor 10 of its largest).
+fn checked_condition(
+    r: MatRef<'_, f64>,
+    names: &[String],
+    equation: &str,
+) -> Result<f64, IdentError> {
+    let p = r.ncols();
     let svd = r
         .svd()
         .map_err(|e| IdentError::Numerical(format!("SVD of R failed: {e:?}")))?;
@@ -315,74 +409,116 @@ pub fn least_squares_segments(
             condition_number: cond,
         });
     }
-    let mut r_inv = Mat::<f64>::zeros(p, p);
-    faer::linalg::triangular_inverse::invert_upper_triangular(r_inv.as_mut(), r, Par::Seq);
+    Ok(cond)
+}
+
+/// Checks, scales and solves `z = H theta + v` by QR; rank checked by the condition number.
+pub(crate) fn qr_solve(
+    h: MatRef<'_, f64>,
+    z: &[f64],
+    names: &[String],
+    segments: &[usize],
+    equation: &str,
+) -> Result<QrSolution, IdentError> {
+    check_dimensions(h, z, names, segments, equation)?;
+    let p = h.ncols();
+    let (cols, norms) = scaled_columns(h, names, equation)?;
+    let z_scale = output_scale(z);
+    let r_aug = augmented_r(&cols, &norms, z, z_scale);
+    let r = r_aug.get(..p, ..p);
+    let condition_number = checked_condition(r, names, equation)?;
+    let r_inv = stats::upper_triangular_inverse(r);
     let theta: Vec<f64> = (0..p)
         .map(|j| (j..p).map(|k| r_inv[(j, k)] * r_aug[(k, p)]).sum::<f64>() * z_scale / norms[j])
         .collect();
-    // Residuals.
+    Ok(QrSolution {
+        theta,
+        cols,
+        norms,
+        r_inv,
+        condition_number,
+    })
+}
+
+/// Residuals `z - H theta` (`cols` the columns of `H`).
+pub(crate) fn residuals_of(z: &[f64], cols: &[Vec<f64>], theta: &[f64]) -> Vec<f64> {
     let mut residuals = z.to_vec();
-    for (c, &tj) in cols.iter().zip(&theta) {
+    for (c, &tj) in cols.iter().zip(theta) {
         residuals.iter_mut().zip(c).for_each(|(r, v)| *r -= v * tj);
     }
-    let rss: f64 = dot(&residuals, &residuals);
-    let dof = (n_rows - p) as f64;
-    let s2 = rss / dof;
-    let zmean = z.iter().sum::<f64>() / n_rows as f64;
-    let sst: f64 = z.iter().map(|v| (v - zmean) * (v - zmean)).sum();
-    let r_squared = if sst > 0.0 { 1.0 - rss / sst } else { f64::NAN };
-    // (Hs'Hs)^-1 = R^-1 R^-T.
-    let p_s = &r_inv * r_inv.transpose();
-    // Coloured-residual middle matrix in scaled coordinates.
-    let (acov, max_lag, lag_truncated) = residual_autocovariance(&residuals, segments, dof);
-    let mut mid = colored_middle(&cols, &acov, segments);
-    for a in 0..p {
-        for c in 0..p {
-            mid[(a, c)] /= norms[a] * norms[c];
+    residuals
+}
+
+/// The statistics tail shared by every regression method: fit statistics from `rss`,
+/// covariances from `R^-1` ([`stats`]), standard errors with the negative-variance fallback,
+/// and the regressor diagnostics of `qr.cols`.
+pub(crate) fn finish(
+    names: &[String],
+    z: &[f64],
+    qr: QrSolution,
+    residuals: Vec<f64>,
+    rss: f64,
+    segments: &[usize],
+    model: ResidualModel,
+) -> LsSolution {
+    let n_rows = z.len();
+    let fit = stats::FitStatistics::new(z, rss, names.len());
+    let (p_s, hth_inv) = stats::information_inverse(&qr.r_inv, &qr.norms);
+    let cov = stats::scaled(&hth_inv, fit.residual_variance);
+    let (cov_c, max_lag, lag_truncated) = match model {
+        ResidualModel::Colored => stats::colored_covariance(
+            &qr.cols,
+            &residuals,
+            segments,
+            fit.dof,
+            &p_s,
+            Some(&qr.norms),
+        ),
+        ResidualModel::ColoredUnscaled => {
+            stats::colored_covariance(&qr.cols, &residuals, segments, fit.dof, &hth_inv, None)
         }
-    }
-    let cov_cs = &p_s * &mid * &p_s;
-    let hth_inv = Mat::<f64>::from_fn(p, p, |i, j| p_s[(i, j)] / (norms[i] * norms[j]));
-    let cov = Mat::<f64>::from_fn(p, p, |i, j| s2 * hth_inv[(i, j)]);
-    let cov_c = Mat::<f64>::from_fn(p, p, |i, j| cov_cs[(i, j)] / (norms[i] * norms[j]));
-    let std_error: Vec<f64> = (0..p).map(|j| cov[(j, j)].max(0.0).sqrt()).collect();
-    let mut colored_fallback = Vec::new();
-    let std_error_colored: Vec<f64> = (0..p)
-        .map(|j| {
-            let v = cov_c[(j, j)];
-            if v >= 0.0 {
-                v.sqrt()
-            } else {
-                colored_fallback.push(names[j].clone());
-                std_error[j]
+        ResidualModel::White => (cov.clone(), 0, false),
+    };
+    let se = match model {
+        ResidualModel::White => {
+            let ordinary = stats::standard_errors(cov.as_ref(), cov.as_ref(), names).ordinary;
+            stats::StdErrors {
+                colored: ordinary.clone(),
+                ordinary,
+                fallback: Vec::new(),
             }
-        })
-        .collect();
-    let diagnostics = diagnostics_of_columns(&cols, names);
-    Ok(LsSolution {
+        }
+        _ => stats::standard_errors(cov.as_ref(), cov_c.as_ref(), names),
+    };
+    let diagnostics = diagnostics_of_columns(&qr.cols, names);
+    LsSolution {
         names: names.to_vec(),
-        theta,
-        std_error,
-        std_error_colored,
+        theta: qr.theta,
+        std_error: se.ordinary,
+        std_error_colored: se.colored,
         covariance: mat_to_rows(cov.as_ref()),
         covariance_colored: mat_to_rows(cov_c.as_ref()),
         hth_inv: mat_to_rows(hth_inv.as_ref()),
-        residual_variance: s2,
-        residual_rms: (rss / n_rows as f64).sqrt(),
+        residual_variance: fit.residual_variance,
+        residual_rms: fit.residual_rms,
         residuals,
-        r_squared,
-        condition_number: cond,
+        r_squared: fit.r_squared,
+        condition_number: qr.condition_number,
         samples: n_rows,
         max_lag,
         lag_truncated,
-        colored_fallback,
+        colored_fallback: se.fallback,
         diagnostics,
-    })
+    }
 }
 
 /// Residual autocovariance `R(0..=L)` within segments (divided by `dof`), the lag `L` chosen
 /// as documented in the module, and whether the decay search hit the cap.
-pub fn residual_autocovariance(v: &[f64], segments: &[usize], dof: f64) -> (Vec<f64>, usize, bool) {
+pub(crate) fn residual_autocovariance(
+    v: &[f64],
+    segments: &[usize],
+    dof: f64,
+) -> (Vec<f64>, usize, bool) {
     let longest = segments.iter().copied().max().unwrap_or(0);
     let cap = MAX_LAG.min(longest.saturating_sub(1));
     // Short lags directly (most residuals decorrelate within a few), all lags up to the cap
@@ -484,12 +620,6 @@ fn column(h: MatRef<'_, f64>, j: usize) -> Vec<f64> {
         Some(cm) => cm.as_slice().to_vec(),
         None => c.iter().copied().collect(),
     }
-}
-
-/// Correlation matrix and VIFs of the non-constant columns of `h`.
-pub fn regressor_diagnostics(h: MatRef<'_, f64>, names: &[String]) -> Diagnostics {
-    let cols: Vec<Vec<f64>> = (0..h.ncols()).map(|j| column(h, j)).collect();
-    diagnostics_of_columns(&cols, names)
 }
 
 fn diagnostics_of_columns(cols: &[Vec<f64>], names: &[String]) -> Diagnostics {
