@@ -1,6 +1,5 @@
 //! Shared by the ATTAS tests: the real records (tests/data/attas, source in its README) and
 //! the published output-error estimates (tests/data/attas/published-oe.toml).
-#![allow(dead_code)]
 
 use ident_ls::{read_csv, ColumnSpec, Manoeuvre, Signal, Unit};
 use std::collections::BTreeMap;

@@ -2,8 +2,7 @@
 
 use ident_ls::{estimate, EstimationSpec, OutputKind, Signal};
 
-mod support;
-use support::{attas_manoeuvres as manoeuvres, published_oe};
+use crate::support::{attas_manoeuvres as manoeuvres, published_oe};
 
 #[test]
 fn attas_least_squares_signs_and_size() {

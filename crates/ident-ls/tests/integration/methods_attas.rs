@@ -7,8 +7,7 @@ use ident_ls::{
     OutputErrorOptions, OutputKind, Sensitivities,
 };
 
-mod support;
-use support::{attas_manoeuvres as manoeuvres, published_oe};
+use crate::support::{attas_manoeuvres as manoeuvres, published_oe};
 
 fn spec() -> EstimationSpec {
     EstimationSpec::short_period(OutputKind::Alphadot)

@@ -6,8 +6,6 @@ use aero_model::{research_trim, simulate_open_loop};
 use ident_ls::{check_kinematics, Differentiation, IdentError, Manoeuvre, Signal};
 use std::collections::BTreeMap;
 
-mod support;
-
 /// 60 s of the open-loop research airliner at 50 Hz: a 2 deg elevator doublet and a pulse,
 /// everything at the c.g. (no sensor noise).
 fn consistent() -> (aero_model::FlightRecord, f64) {
@@ -124,7 +122,7 @@ fn rate_and_specific_force_biases_are_found() {
 
 #[test]
 fn attas_alpha_is_sensed_about_13_m_ahead_of_the_accelerometers() {
-    let m = support::attas_manoeuvres();
+    let m = crate::support::attas_manoeuvres();
     let c = check_kinematics(&m, &Differentiation::default()).unwrap();
     let x = c.get("x_alpha_m").unwrap();
     eprintln!("{c:#?}");
@@ -160,7 +158,7 @@ fn a_missing_signal_is_named() {
 #[test]
 fn referring_attas_alpha_to_the_accelerometers_reconciles_the_two_z_forms() {
     use ident_ls::{estimate, refer_alpha, EstimationSpec, OutputKind};
-    let raw = support::attas_manoeuvres();
+    let raw = crate::support::attas_manoeuvres();
     let x = check_kinematics(&raw, &Differentiation::default())
         .unwrap()
         .get("x_alpha_m")

@@ -1,0 +1,13 @@
+//! The integration tests of `ident-ls`, one test binary (one link of the faer-heavy crate):
+//! each module is one former test file; `support` holds the shared ATTAS fixtures.
+
+mod attas;
+mod compat;
+mod coverage;
+mod io;
+mod methods_attas;
+mod methods_ftr;
+mod methods_iv;
+mod methods_output_error;
+mod support;
+mod synthetic;
