@@ -19,8 +19,9 @@
 //!   coefficient `CZ`, `CX`, `Cm` forms), [`build_regression`] and [`estimate`].
 //! * [`linear`]: [`Estimates::to_linear_model`] assembles the identified
 //!   [`aero_model::LinearModel`].
-//! * [`output_error`]: output-error maximum likelihood ([`output_error()`]), a folder by
-//!   operation (problem, integration, sensitivities, Gauss-Newton, noise, state form).
+//! * [`output_error`](mod@output_error): output-error maximum likelihood
+//!   ([`output_error()`]), a folder by operation (problem, integration, sensitivities,
+//!   Gauss-Newton, noise, state form).
 //! * [`ftr`]: Fourier-transform regression; [`iv`]: instrumental variables on a signal of the
 //!   manoeuvre (the loaded excitation, [`Signal::Loaded`], by default).
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
