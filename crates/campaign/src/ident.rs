@@ -292,7 +292,7 @@ impl LoadedIdent {
     /// regressors, too few samples) is an input error, a numerical failure is not.
     pub fn estimate(&self, method: Option<Method>) -> Result<Estimates> {
         let method = method.unwrap_or(self.method);
-        crate::method::estimate(method, &self.manoeuvres, &self.spec, None)
+        crate::method::estimate(method, &self.manoeuvres, &self.spec)
             .map_err(|e| e.at(self.path.display()))
     }
 

@@ -9,7 +9,8 @@
 //!   otherwise each is its own record.
 //! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`], default band).
 //! * `iv`: instrumental variables with the loaded excitation ([`ident_ls::iv::estimate_iv`]);
-//!   needs the loaded signal, so one manoeuvre with its `loaded` series.
+//!   needs the loaded signal, so one manoeuvre with its `loaded` series (signal
+//!   [`ident_ls::Signal::Loaded`]).
 
 use ident_ls::{Estimates, EstimationSpec, Manoeuvre};
 use std::fmt;
@@ -96,14 +97,13 @@ pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOp
     }
 }
 
-/// Runs the identification method on `manoeuvres`. `loaded` is the known loaded
-/// excitation of the (single) manoeuvre, rad, one value per sample: required by `iv`,
-/// ignored by the others.
+/// Runs the identification method on `manoeuvres`. `iv` needs the known loaded excitation
+/// of the (single) manoeuvre as its signal [`ident_ls::Signal::Loaded`] (rad); the others
+/// ignore it.
 pub fn estimate(
     method: Method,
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
-    loaded: Option<&[f64]>,
 ) -> crate::Result<Estimates> {
     let e = crate::CampaignError::Ident;
     match method {
@@ -123,18 +123,21 @@ pub fn estimate(
             ident_ls::ftr::estimate_ftr(manoeuvres, spec, &Default::default()).map_err(e)
         }
         Method::Iv => {
-            let Some(l) = loaded else {
+            if !manoeuvres
+                .iter()
+                .all(|m| m.signal(ident_ls::Signal::Loaded).is_some())
+            {
                 return Err(crate::error::input(
                     "method `iv` needs the loaded excitation (the injected signal), which this input does not give; run it from a campaign",
                 ));
-            };
+            }
             if manoeuvres.len() != 1 {
                 return Err(crate::error::input(format!(
                     "method `iv` takes one manoeuvre with its loaded excitation, got {} manoeuvres",
                     manoeuvres.len()
                 )));
             }
-            ident_ls::iv::estimate_iv(manoeuvres, spec, &[l], &Default::default()).map_err(e)
+            ident_ls::iv::estimate_iv(manoeuvres, spec, &Default::default()).map_err(e)
         }
     }
 }

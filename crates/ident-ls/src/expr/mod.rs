@@ -405,6 +405,7 @@ impl FromStr for Expr {
     }
 }
 
+#[cfg(feature = "serde")]
 impl serde::Serialize for Expr {
     /// As its canonical text.
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
@@ -412,6 +413,7 @@ impl serde::Serialize for Expr {
     }
 }
 
+#[cfg(feature = "serde")]
 impl<'de> serde::Deserialize<'de> for Expr {
     /// From a string, parsed by [`Expr::parse`] (a parse error becomes the deserializer's
     /// custom error, with its message), so that a model file can hold `regressor = "alpha^2"`.

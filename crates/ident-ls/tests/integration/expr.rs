@@ -780,6 +780,7 @@ proptest! {
     }
 }
 
+#[cfg(feature = "serde")]
 #[test]
 fn expressions_deserialize_from_toml_strings_and_serialize_as_their_label() {
     #[derive(serde::Deserialize)]
