@@ -175,7 +175,12 @@ fn axpy(x: &[f64; N_STATES], a: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
 /// Evaluates the equations of motion with a given thrust (used by trim, where thrust is
 /// an unknown, and by [`Airframe::evaluate`]).
 #[inline]
-pub fn evaluate_with_thrust(ac: &Aircraft, x: &State, de_rad: f64, thrust_n: f64) -> Evaluation {
+pub(crate) fn evaluate_with_thrust(
+    ac: &Aircraft,
+    x: &State,
+    de_rad: f64,
+    thrust_n: f64,
+) -> Evaluation {
     evaluate_core(
         ac,
         x,

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong in `aero-model`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum AeroError {
     /// An aircraft or flight-condition value is outside its physical range.
     #[error("invalid value for `{key}`: {value} ({reason})")]

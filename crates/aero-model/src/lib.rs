@@ -9,6 +9,7 @@
 //! seeded Gaussian sensor noise.
 //!
 //! Everything is SI and radians. This crate knows nothing of files, control laws or plots.
+//! The cargo feature `serde` (off by default) derives `serde::Serialize` on [`ModeSummary`].
 //!
 //! ```
 //! use aero_model::{research_airliner, trim, linearise, modes, TrimCondition};
@@ -46,7 +47,7 @@ pub use linear::{
     linearise, Derivatives, DiscreteModel, LinearModel, LinearResponse, Output, NX, NY,
 };
 pub use matrix::expm;
-pub use modes::{modes, LongitudinalModes, Mode};
+pub use modes::{modes, LongitudinalModes, Mode, ModeSummary};
 pub use record::{FlightRecord, Sample};
 pub use sensors::{Channel, NoiseModel, NoiseSource};
 pub use simulate::{check_state, sample_at, sample_from, simulate_open_loop};

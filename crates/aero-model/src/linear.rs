@@ -276,6 +276,18 @@ fn outputs_of(trim: &Trim, x: &State, de: f64) -> ([f64; NX], [f64; NY]) {
 }
 
 /// Linearises the nonlinear model at `trim` by central differences (altitude held).
+///
+/// ```
+/// use aero_model::{linearise, research_trim};
+///
+/// let lin = linearise(&research_trim()?)?;
+/// let d = lin.derivatives();
+/// // statically stable in pitch, pitch damping, nose-down elevator effectiveness
+/// assert!(d.m_alpha < 0.0 && d.m_q < 0.0 && d.m_de < 0.0);
+/// // the kinematic 1 of alphadot = ... + (1 + Z_q) q
+/// assert!((lin.a[1][2] - (1.0 + d.z_q)).abs() < 1e-12);
+/// # Ok::<(), aero_model::AeroError>(())
+/// ```
 pub fn linearise(trim: &Trim) -> Result<LinearModel, AeroError> {
     let x0 = trim.state;
     let de0 = trim.elevator_rad;

@@ -46,6 +46,38 @@ impl Mode {
     }
 }
 
+/// A mode as reports show it: natural frequency, damping ratio and damped period.
+///
+/// Serialised (feature `serde`) as `{ omega_rad_s, damping_ratio, period_s }`, `period_s`
+/// `null` for a real pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct ModeSummary {
+    /// Natural frequency, rad/s.
+    pub omega_rad_s: f64,
+    /// Damping ratio.
+    pub damping_ratio: f64,
+    /// Damped period, s (`None` when the pair is real).
+    pub period_s: Option<f64>,
+}
+
+impl ModeSummary {
+    /// The summary of `m` ([`Mode::period_s`] as the period).
+    pub fn of(m: &Mode) -> Self {
+        ModeSummary {
+            omega_rad_s: m.omega_rad_s,
+            damping_ratio: m.damping,
+            period_s: m.period_s(),
+        }
+    }
+
+    /// The damped period, or `2 pi / omega` for a non-oscillatory pair, s.
+    pub fn period_or_cycle_s(&self) -> f64 {
+        self.period_s
+            .unwrap_or(2.0 * std::f64::consts::PI / self.omega_rad_s)
+    }
+}
+
 /// The two longitudinal modes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LongitudinalModes {
@@ -117,40 +149,4 @@ pub fn modes(a: &[[f64; NX]; NX]) -> Result<LongitudinalModes, AeroError> {
         short_period: sp,
         phugoid: ph,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn block_diagonal_modes() {
-        // Two decoupled second-order systems: s^2 + 2 z w s + w^2.
-        let (w1, z1, w2, z2) = (2.0, 0.6, 0.2, 0.05);
-        let a = [
-            [0.0, 1.0, 0.0, 0.0],
-            [-w1 * w1, -2.0 * z1 * w1, 0.0, 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-            [0.0, 0.0, -w2 * w2, -2.0 * z2 * w2],
-        ];
-        let m = modes(&a).unwrap();
-        assert!((m.short_period.omega_rad_s - w1).abs() < 1e-10);
-        assert!((m.short_period.damping - z1).abs() < 1e-10);
-        assert!((m.phugoid.omega_rad_s - w2).abs() < 1e-10);
-        assert!((m.phugoid.damping - z2).abs() < 1e-10);
-        assert!(m.phugoid.oscillatory);
-    }
-
-    #[test]
-    fn unstable_real_split_is_flagged() {
-        let a = [
-            [-0.01, 0.0, 0.0, 0.0],
-            [0.0, -0.02, 0.0, 0.0],
-            [0.0, 0.0, 0.5, 0.0],
-            [0.0, 0.0, 0.0, -1.5],
-        ];
-        let m = modes(&a).unwrap();
-        assert!(!m.short_period.regular);
-        assert!(m.short_period.omega_rad_s.is_finite());
-    }
 }

@@ -93,6 +93,22 @@ fn solve3(j: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
 /// Fails with [`AeroError::NoTrim`] when the required angle of attack exceeds the stall
 /// limit (too slow), the elevator exceeds its position limit, the thrust would be
 /// negative (descent too steep for idle), or the iteration does not converge.
+///
+/// ```
+/// use aero_model::{research_airliner, trim, AeroError, TrimCondition};
+///
+/// let ac = research_airliner();
+/// let cond = TrimCondition { airspeed_mps: 68.0, altitude_m: 1000.0, flight_path_rad: 0.0 };
+/// let t = trim(&ac, cond)?;
+/// // level flight: no pitch rate, pitch attitude = angle of attack, about 1 g
+/// assert_eq!(t.state.q_rad_s, 0.0);
+/// assert!((t.state.theta_rad - t.state.alpha_rad).abs() < 1e-9);
+/// assert!((t.nz_g() - 1.0).abs() < 1e-6);
+/// // too slow to trim: an error, not a panic
+/// let slow = TrimCondition { airspeed_mps: 35.0, ..cond };
+/// assert!(matches!(trim(&ac, slow), Err(AeroError::NoTrim { .. })));
+/// # Ok::<(), AeroError>(())
+/// ```
 pub fn trim(aircraft: &Aircraft, cond: TrimCondition) -> Result<Trim, AeroError> {
     aircraft.validate()?;
     let fail = |reason: String| AeroError::NoTrim {

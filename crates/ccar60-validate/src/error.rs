@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong in `ccar60-validate`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ValidationError {
     /// A tolerance value is missing its physical meaning (not positive, not finite).
     #[error("invalid tolerance `{key}` = {value}: {reason}")]

@@ -24,7 +24,6 @@ use crate::error::ValidationError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
 use realfft::RealFftPlanner;
-use serde::Serialize;
 
 /// Fewest samples the estimator accepts.
 pub const MIN_SAMPLES: usize = 20;
@@ -49,8 +48,9 @@ const MAX_SIGMA_T: f64 = 60.0;
 const MIN_DIAG_R: f64 = 1e-9;
 
 /// Whether the oscillation decays or grows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum AmplitudeChange {
     /// Stable (`sigma < 0`): the amplitude halves in `amplitude_time_s`.
     Halving,
@@ -70,7 +70,8 @@ impl AmplitudeChange {
 }
 
 /// A fitted damped sinusoid with trend.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct SinusoidFit {
     /// Time origin `t[0]` of the fit, s.
     pub t0_s: f64,

@@ -16,7 +16,8 @@
 //!   (two sets of responses to a [`TestPlan`]).
 //! - [`Validation`]: the Table 2 rows ([`Check`]), overlays for plots ([`Trace`]),
 //!   per-channel statistics ([`ChannelStats`]), rendered by
-//!   [`Validation::render_text`] / [`Validation::render_markdown`] or serialised with serde.
+//!   [`Validation::render_text`] / [`Validation::render_markdown`] or serialised with serde
+//!   (cargo feature `serde`, off by default; it also derives `Deserialize` on the tolerances).
 //!
 //! This crate takes a model, never an estimator: identify first, then hand the
 //! [`aero_model::LinearModel`] over.
@@ -42,9 +43,10 @@ pub mod report;
 pub mod tolerance;
 pub mod validate;
 
+pub use aero_model::ModeSummary;
 pub use error::ValidationError;
 pub use fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
-pub use report::{ChannelStats, Check, ModeSummary, PhugoidCrossCheck, Trace, Validation};
+pub use report::{ChannelStats, Check, PhugoidCrossCheck, Trace, Validation};
 pub use tolerance::{PhugoidTolerances, RecordBands, ShortPeriodTolerances, ToleranceSet};
 pub use validate::{
     compare, compare_with, simulate_airframe_tests, simulate_model_tests,

@@ -1,10 +1,11 @@
 //! Result types of a validation and their Table 2 rendering (text and Markdown).
 
 use crate::fit::SinusoidFit;
-use serde::Serialize;
+use aero_model::ModeSummary;
 
 /// One objective-test comparison (one row of Table 2).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Check {
     /// `"phugoid"` or `"short period"`.
     pub subject: String,
@@ -38,7 +39,8 @@ pub struct Check {
 }
 
 /// A reference/model overlay for plotting (Fig. 10 style), with its tolerance band.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Trace {
     /// What is shown (`"short period pitch rate"`).
     pub name: String,
@@ -56,7 +58,8 @@ pub struct Trace {
 }
 
 /// Statistics of one channel of a measured-data validation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ChannelStats {
     /// Channel name (`"pitch angle"`, `"pitch rate"`, `"normal acceleration"`,
     /// `"angle of attack"`, `"airspeed"`).
@@ -76,19 +79,9 @@ pub struct ChannelStats {
     pub rms_error: f64,
 }
 
-/// Eigenvalue-based characteristics of one oscillatory mode (the cross-check).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ModeSummary {
-    /// Natural frequency, rad/s.
-    pub omega_rad_s: f64,
-    /// Damping ratio.
-    pub damping_ratio: f64,
-    /// Damped period, s (`None` when the pair is real).
-    pub period_s: Option<f64>,
-}
-
 /// The phugoid measurements and their eigenvalue cross-check.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct PhugoidCrossCheck {
     /// Start of the fitted free response, s.
     pub fit_start_s: f64,
@@ -104,7 +97,8 @@ pub struct PhugoidCrossCheck {
 }
 
 /// The outcome of a validation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Validation {
     /// Name of the tolerance set.
     pub tolerances: String,
@@ -114,7 +108,7 @@ pub struct Validation {
     /// The rows of Table 2.
     pub checks: Vec<Check>,
     /// Overlays for plotting (not serialised).
-    #[serde(skip)]
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub traces: Vec<Trace>,
     /// Measured-data validation: per-channel statistics (empty for a virtual flight test).
     pub channels: Vec<ChannelStats>,

@@ -6,11 +6,11 @@
 //! and [`ToleranceSet::faa_part60`] return the same values without a file.
 
 use crate::error::ValidationError;
-use serde::{Deserialize, Serialize};
 
 /// Phugoid tolerances (Part 60 App. A Table A2A test 2.c.9).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PhugoidTolerances {
     /// Period, +- percent of the reference (10).
     pub period_pct: f64,
@@ -21,8 +21,9 @@ pub struct PhugoidTolerances {
 }
 
 /// Short-period tolerances (Part 60 App. A Table A2A test 2.c.10).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ShortPeriodTolerances {
     /// Pitch angle, +- deg (1.5).
     pub pitch_angle_deg: f64,
@@ -37,8 +38,9 @@ pub struct ShortPeriodTolerances {
 
 /// Bands for the channels of a measured-data validation that Table A2A's tests 2.c.9 and
 /// 2.c.10 do not cover (optional in the file; the defaults are shown).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 pub struct RecordBands {
     /// Airspeed band, +- kt (3; the airspeed tolerance of Table A2A tests 2.c.1-2.c.4).
     pub airspeed_kt: f64,
@@ -57,8 +59,9 @@ impl Default for RecordBands {
 }
 
 /// A named set of objective-test tolerances with its source.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ToleranceSet {
     /// Short name shown in reports (`"CCAR-60"`).
     pub name: String,
@@ -69,7 +72,7 @@ pub struct ToleranceSet {
     /// Short-period test.
     pub short_period: ShortPeriodTolerances,
     /// Extra bands of a measured-data validation (`[record]`, optional).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub record: RecordBands,
 }
 

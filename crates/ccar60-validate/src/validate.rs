@@ -3,16 +3,18 @@
 
 use crate::error::ValidationError;
 use crate::fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
-use crate::report::{ChannelStats, Check, ModeSummary, PhugoidCrossCheck, Trace, Validation};
+use crate::report::{ChannelStats, Check, PhugoidCrossCheck, Trace, Validation};
 use crate::tolerance::ToleranceSet;
-use aero_model::{modes, simulate_open_loop, FlightRecord, LinearModel, Mode, Output, Trim};
-use serde::Serialize;
+use aero_model::{
+    modes, simulate_open_loop, FlightRecord, LinearModel, Mode, ModeSummary, Output, Trim,
+};
 
 /// One knot, m/s.
 const KT_MPS: f64 = 1852.0 / 3600.0;
 
 /// An elevator deflection history (deviation from trim, rad), sampled at `k dt`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ElevatorInput {
     /// `+amplitude` on `[start, start + step)`, `-amplitude` on `[start + step, start + 2 step)`.
     Doublet {
@@ -129,7 +131,8 @@ impl ElevatorInput {
 }
 
 /// The virtual flight test: inputs, record lengths and sample interval.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TestPlan {
     /// Sample interval of both simulations, s.
     pub dt_s: f64,
@@ -232,7 +235,8 @@ impl TestPlan {
 }
 
 /// Time histories of one side of a test, as deviations from the reference point (trim).
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Response {
     /// Time, s.
     pub t_s: Vec<f64>,
@@ -251,7 +255,8 @@ pub struct Response {
 }
 
 /// The responses of one side (reference or model) to both tests of a [`TestPlan`].
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TestResponses {
     /// Phugoid test.
     pub phugoid: Response,
@@ -260,7 +265,7 @@ pub struct TestResponses {
     /// The damped-sinusoid fit of the phugoid airspeed and the fit start it was made from,
     /// when computed once beforehand ([`TestResponses::with_phugoid_fit`]): a campaign
     /// compares many models with one reference.
-    #[serde(skip)]
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub phugoid_fit: Option<(f64, crate::fit::SinusoidFit)>,
 }
 
@@ -388,11 +393,7 @@ pub fn simulate_airframe_tests(
 }
 
 fn summary(m: &Mode) -> ModeSummary {
-    ModeSummary {
-        omega_rad_s: m.omega_rad_s,
-        damping_ratio: m.damping,
-        period_s: m.period_s(),
-    }
+    ModeSummary::of(m)
 }
 
 fn renamed(e: ValidationError, name: &str) -> ValidationError {
@@ -905,6 +906,21 @@ fn response_overlays(
 ///
 /// The phugoid eigenvalues of the model and of the linearisation of the reference are
 /// reported alongside as a cross-check; they are not the measurement.
+///
+/// ```
+/// use aero_model::{linearise, research_trim};
+/// use ccar60_validate::{validate_against_airframe, TestPlan, ToleranceSet};
+///
+/// let t = research_trim()?;
+/// let plan = TestPlan { dt_s: 0.05, ..TestPlan::default() };
+/// // a model with twice the true M_alpha fails the short-period tests
+/// let mut model = linearise(&t)?;
+/// model.a[2][1] *= 2.0;
+/// let v = validate_against_airframe(&model, &t, &ToleranceSet::ccar60(), &plan)?;
+/// assert!(!v.passed);
+/// assert!(v.checks.iter().any(|c| c.subject == "short period" && !c.passed));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn validate_against_airframe(
     model: &LinearModel,
     trim: &Trim,

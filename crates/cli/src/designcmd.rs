@@ -91,12 +91,16 @@ pub fn render(design: &Design, json: bool) -> String {
     let _ = writeln!(
         s,
         "  short period  omega {:.3} rad/s  damping {:.3}  period {:.1} s{psp}",
-        sp.omega_rad_s, sp.damping, sp.period_s
+        sp.omega_rad_s,
+        sp.damping_ratio,
+        sp.period_or_cycle_s()
     );
     let _ = writeln!(
         s,
         "  phugoid       omega {:.3} rad/s  damping {:.3}  period {:.1} s{pph}",
-        ph.omega_rad_s, ph.damping, ph.period_s
+        ph.omega_rad_s,
+        ph.damping_ratio,
+        ph.period_or_cycle_s()
     );
     let _ = writeln!(s);
     let scale = match d.eq10.scale {

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong when checking or sampling an excitation.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum ExcitationError {
     /// A field of an [`Excitation`](crate::Excitation) is outside its admissible range.
     #[error("invalid `{field}` of the {kind} excitation: {value} ({reason})")]

@@ -76,6 +76,14 @@ impl FromStr for Schedule {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Excitation {
     /// One step of height `amplitude` from start_s lasting width_s.
+    ///
+    /// ```
+    /// use excitation::Excitation;
+    ///
+    /// // 2 units for 0.3 s from 0.2 s, at 10 Hz
+    /// let p = Excitation::Pulse { amplitude: 2.0, start_s: 0.2, width_s: 0.3 };
+    /// assert_eq!(p.sample(10.0, 7), [0.0, 0.0, 2.0, 2.0, 2.0, 0.0, 0.0]);
+    /// ```
     Pulse {
         /// Height of the step (signed).
         amplitude: f64,
@@ -85,6 +93,14 @@ pub enum Excitation {
         width_s: f64,
     },
     /// The paper's "dipole square wave": +A for step_s then -A for step_s.
+    ///
+    /// ```
+    /// use excitation::Excitation;
+    ///
+    /// let d = Excitation::Doublet { amplitude: 1.0, start_s: 0.0, step_s: 0.2 };
+    /// assert_eq!(d.sample(10.0, 5), [1.0, 1.0, -1.0, -1.0, 0.0]);
+    /// assert_eq!(d.end_s(), 0.4);
+    /// ```
     Doublet {
         /// Height A of each half (signed: a negative value starts with the negative half).
         amplitude: f64,
@@ -94,6 +110,14 @@ pub enum Excitation {
         step_s: f64,
     },
     /// 3-2-1-1: +A for 3 step_s, -A for 2, +A for 1, -A for 1 (total 7 step_s).
+    ///
+    /// ```
+    /// use excitation::Excitation;
+    ///
+    /// let m = Excitation::ThreeTwoOneOne { amplitude: 0.5, start_s: 0.0, step_s: 1.0 };
+    /// assert_eq!(m.sample(1.0, 8), [0.5, 0.5, 0.5, -0.5, -0.5, 0.5, -0.5, 0.0]);
+    /// assert_eq!(m.kind(), "3211");
+    /// ```
     ThreeTwoOneOne {
         /// Height A of each step (signed).
         amplitude: f64,
@@ -103,6 +127,16 @@ pub enum Excitation {
         step_s: f64,
     },
     /// A sin(omega (t - start_s)) over duration_s.
+    ///
+    /// ```
+    /// use excitation::Excitation;
+    ///
+    /// let w = std::f64::consts::PI; // rad/s: a 2 s period
+    /// let s = Excitation::Sine { amplitude: 3.0, start_s: 1.0, omega_rad_s: w, duration_s: 4.0 };
+    /// assert_eq!(s.value_at(1.0), 0.0); // starts at phase zero
+    /// assert!((s.value_at(1.5) - 3.0).abs() < 1e-12); // a quarter period later
+    /// assert_eq!(s.value_at(5.0), 0.0); // off after the window
+    /// ```
     Sine {
         /// Amplitude A (signed).
         amplitude: f64,
@@ -116,6 +150,22 @@ pub enum Excitation {
     /// Phase-continuous frequency sweep A sin(phi(t)), phi(start)=0, instantaneous frequency
     /// going from start_rad_s to end_rad_s (either direction: high-to-low is allowed and is what the
     /// paper recommends) over duration_s, with a linear or logarithmic schedule.
+    ///
+    /// ```
+    /// use excitation::{Excitation, Schedule};
+    ///
+    /// // the paper's high-to-low sweep, 1.50 -> 0.15 rad/s over 50 s, logarithmic here
+    /// let s = Excitation::Sweep {
+    ///     amplitude: 1.0, start_s: 0.0, start_rad_s: 1.5, end_rad_s: 0.15, duration_s: 50.0,
+    ///     schedule: Schedule::Logarithmic,
+    /// };
+    /// s.validate()?;
+    /// let w = |t| s.instantaneous_frequency_rad_s(t).unwrap();
+    /// assert!((w(0.0) - 1.5).abs() < 1e-12);
+    /// assert!((w(25.0) - (1.5f64 * 0.15).sqrt()).abs() < 1e-12); // geometric mean half-way
+    /// assert_eq!(s.frequency_band_rad_s(), Some((0.15, 1.5)));
+    /// # Ok::<(), excitation::ExcitationError>(())
+    /// ```
     Sweep {
         /// Amplitude A (signed).
         amplitude: f64,

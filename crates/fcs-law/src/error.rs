@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong in `fcs-law`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum FcsError {
     /// A gain is negative or not finite.
     #[error("invalid control-law gain `{key}`: {value} (must be finite and >= 0)")]

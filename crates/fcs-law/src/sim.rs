@@ -26,6 +26,19 @@ pub struct ClosedLoopRun {
 
 /// Simulates the trimmed airframe under `law` with `loaded_rad[k]` (deviation, rad) added to
 /// the elevator command at sample `k`; `noise` is applied to the sensors.
+///
+/// ```
+/// use aero_model::{research_trim, NoiseModel};
+/// use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains};
+///
+/// let t = research_trim()?;
+/// // nothing loaded: the law holds the trim
+/// let run = simulate_closed_loop(&t, &ControlLaw::Fbw(FbwGains::default()), &[0.0; 200], 0.01, &NoiseModel::none())?;
+/// assert_eq!(run.truth.len(), 200);
+/// assert!(run.truth.alpha_rad.iter().all(|a| (a - t.state.alpha_rad).abs() < 1e-6));
+/// assert_eq!(run.rate_limited_steps + run.position_limited_steps, 0);
+/// # Ok::<(), fcs_law::FcsError>(())
+/// ```
 pub fn simulate_closed_loop(
     trim: &Trim,
     law: &ControlLaw,

@@ -28,10 +28,10 @@
 
 use crate::error::SpectralError;
 use crate::spectrum::{amplitude_at, amplitude_spectrum_padded, log_grid, Window};
-use serde::Serialize;
 
 /// Options of [`compare_signals`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct CompareOptions {
     /// Low end of the energy band, rad/s.
     pub band_lo_rad_s: f64,
@@ -66,7 +66,8 @@ impl Default for CompareOptions {
 }
 
 /// The comparison of a loaded signal and the final deflection.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct SpectralComparison {
     /// Cosine similarity of the amplitude spectra on the log grid.
     pub shape_correlation: f64,
@@ -91,7 +92,8 @@ pub struct SpectralComparison {
 }
 
 /// Amplitude spectra of the two signals on the comparison's log grid (for plots).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct SpectraOnGrid {
     /// The grid, rad/s.
     pub omega_rad_s: Vec<f64>,

@@ -1,127 +1,76 @@
-//! A minimal complex number for frequency responses and finite Fourier transforms.
+//! Complex arithmetic on [`num_complex::Complex64`] where this crate's results depend on the
+//! exact formula.
+//!
+//! `num-complex` divides by `(a conj(b)) / |b|^2`; the frequency responses divide by Smith's
+//! algorithm (Smith 1962, *Algorithm 116: Complex division*, CACM 5(8)), which does not
+//! overflow for large parts, so [`div`] keeps it. `e^{i phi}` is built from `sin_cos` in
+//! [`cis`]. The modulus is [`Complex64::norm`] (`hypot`), the argument [`Complex64::arg`]
+//! (`atan2`), as before.
 
-use serde::Serialize;
-use std::ops::{Add, Div, Mul, Neg, Sub};
+pub use num_complex::Complex64;
 
-/// A complex number `re + i im`.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct Complex {
-    /// Real part.
-    pub re: f64,
-    /// Imaginary part.
-    pub im: f64,
+/// `e^{i phi}`.
+#[inline]
+pub(crate) fn cis(phi: f64) -> Complex64 {
+    let (s, c) = phi.sin_cos();
+    Complex64::new(c, s)
 }
 
-impl Complex {
-    /// Zero.
-    pub const ZERO: Complex = Complex { re: 0.0, im: 0.0 };
-    /// One.
-    pub const ONE: Complex = Complex { re: 1.0, im: 0.0 };
+/// A real number.
+#[inline]
+pub(crate) const fn real(re: f64) -> Complex64 {
+    Complex64::new(re, 0.0)
+}
 
-    /// `re + i im`.
-    #[inline]
-    pub const fn new(re: f64, im: f64) -> Self {
-        Complex { re, im }
+/// `z / w` by Smith's algorithm.
+#[inline]
+pub(crate) fn div(z: Complex64, w: Complex64) -> Complex64 {
+    if w.re.abs() >= w.im.abs() {
+        let r = w.im / w.re;
+        let d = w.re + w.im * r;
+        Complex64::new((z.re + z.im * r) / d, (z.im - z.re * r) / d)
+    } else {
+        let r = w.re / w.im;
+        let d = w.re * r + w.im;
+        Complex64::new((z.re * r + z.im) / d, (z.im * r - z.re) / d)
     }
-    /// A real number.
-    #[inline]
-    pub const fn real(re: f64) -> Self {
-        Complex { re, im: 0.0 }
-    }
-    /// `e^{i phi}`.
-    #[inline]
-    pub fn cis(phi: f64) -> Self {
-        let (s, c) = phi.sin_cos();
-        Complex { re: c, im: s }
-    }
-    /// Modulus `|z|`.
-    #[inline]
-    pub fn abs(self) -> f64 {
-        self.re.hypot(self.im)
-    }
-    /// Squared modulus `|z|^2`.
-    #[inline]
-    pub fn norm_sqr(self) -> f64 {
-        self.re * self.re + self.im * self.im
-    }
-    /// Argument, rad in (-pi, pi].
-    #[inline]
-    pub fn arg(self) -> f64 {
-        self.im.atan2(self.re)
-    }
-    /// Complex conjugate.
-    #[inline]
-    pub fn conj(self) -> Self {
-        Complex {
-            re: self.re,
-            im: -self.im,
+}
+
+/// `G(i omega)` per grid point as serde writes it: each value a `{ "re": .., "im": .. }` map
+/// (the form of the crate's own complex type before `num-complex`).
+#[cfg(feature = "serde")]
+pub(crate) fn serialize_states<S, const N: usize>(
+    states: &[[Complex64; N]],
+    s: S,
+) -> Result<S::Ok, S::Error>
+where
+    S: serde::Serializer,
+{
+    use serde::ser::{SerializeSeq, SerializeStruct, SerializeTuple};
+    struct Z(Complex64);
+    impl serde::Serialize for Z {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let mut st = s.serialize_struct("Complex", 2)?;
+            st.serialize_field("re", &self.0.re)?;
+            st.serialize_field("im", &self.0.im)?;
+            st.end()
         }
     }
-    /// `z * k` for a real `k`.
-    #[inline]
-    pub fn scale(self, k: f64) -> Self {
-        Complex {
-            re: self.re * k,
-            im: self.im * k,
+    struct Row<'a, const N: usize>(&'a [Complex64; N]);
+    impl<const N: usize> serde::Serialize for Row<'_, N> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let mut t = s.serialize_tuple(N)?;
+            for z in self.0 {
+                t.serialize_element(&Z(*z))?;
+            }
+            t.end()
         }
     }
-    /// True when both parts are finite.
-    #[inline]
-    pub fn is_finite(self) -> bool {
-        self.re.is_finite() && self.im.is_finite()
+    let mut seq = s.serialize_seq(Some(states.len()))?;
+    for row in states {
+        seq.serialize_element(&Row(row))?;
     }
-}
-
-impl Add for Complex {
-    type Output = Complex;
-    #[inline]
-    fn add(self, o: Complex) -> Complex {
-        Complex::new(self.re + o.re, self.im + o.im)
-    }
-}
-
-impl Sub for Complex {
-    type Output = Complex;
-    #[inline]
-    fn sub(self, o: Complex) -> Complex {
-        Complex::new(self.re - o.re, self.im - o.im)
-    }
-}
-
-impl Mul for Complex {
-    type Output = Complex;
-    #[inline]
-    fn mul(self, o: Complex) -> Complex {
-        Complex::new(
-            self.re * o.re - self.im * o.im,
-            self.re * o.im + self.im * o.re,
-        )
-    }
-}
-
-impl Div for Complex {
-    type Output = Complex;
-    /// Smith's algorithm (no overflow for large parts).
-    #[inline]
-    fn div(self, o: Complex) -> Complex {
-        if o.re.abs() >= o.im.abs() {
-            let r = o.im / o.re;
-            let d = o.re + o.im * r;
-            Complex::new((self.re + self.im * r) / d, (self.im - self.re * r) / d)
-        } else {
-            let r = o.re / o.im;
-            let d = o.re * r + o.im;
-            Complex::new((self.re * r + self.im) / d, (self.im * r - self.re) / d)
-        }
-    }
-}
-
-impl Neg for Complex {
-    type Output = Complex;
-    #[inline]
-    fn neg(self) -> Complex {
-        Complex::new(-self.re, -self.im)
-    }
+    seq.end()
 }
 
 #[cfg(test)]
@@ -129,17 +78,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn division_inverts_multiplication() {
-        let a = Complex::new(1.5, -2.25);
+    fn smith_division_inverts_multiplication() {
+        let a = Complex64::new(1.5, -2.25);
         for b in [
-            Complex::new(0.3, 7.0),
-            Complex::new(-4.0, 0.01),
-            Complex::new(1e-3, -1e3),
+            Complex64::new(0.3, 7.0),
+            Complex64::new(-4.0, 0.01),
+            Complex64::new(1e-3, -1e3),
         ] {
-            let q = (a * b) / b;
-            assert!((q - a).abs() < 1e-12 * a.abs());
+            let q = div(a * b, b);
+            assert!((q - a).norm() < 1e-12 * a.norm());
         }
-        assert!((Complex::cis(0.7).abs() - 1.0).abs() < 1e-15);
-        assert!((Complex::cis(0.7).arg() - 0.7).abs() < 1e-15);
+        assert!((cis(0.7).norm() - 1.0).abs() < 1e-15);
+        assert!((cis(0.7).arg() - 0.7).abs() < 1e-15);
+        assert_eq!(real(2.5), Complex64::new(2.5, 0.0));
     }
 }

@@ -29,17 +29,15 @@
 use crate::compare::{
     compare_signals, spectra_on_grid, CompareOptions, SpectraOnGrid, SpectralComparison,
 };
+use crate::complex::{cis, Complex64};
 use crate::error::SpectralError;
 use crate::response::{
     fall_from, term_responses, Equation, Fall, FallReference, FallScale, FrequencyResponses,
 };
 use crate::spectrum::log_grid;
-use crate::Complex;
-use aero_model::{linearise, modes, Mode, NoiseModel, Trim};
+use aero_model::{linearise, modes, LinearModel, ModeSummary, NoiseModel, Trim};
 use excitation::{Excitation, Schedule};
 use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains, SimpleGains};
-use serde::Serialize;
-use std::f64::consts::PI;
 
 /// Options of [`design`].
 #[derive(Debug, Clone, PartialEq)]
@@ -101,38 +99,35 @@ impl Default for DesignOptions {
     }
 }
 
-/// A mode as the report shows it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ModeSummary {
-    /// Natural frequency, rad/s.
-    pub omega_rad_s: f64,
-    /// Damping ratio.
-    pub damping: f64,
-    /// Damped period (or `2 pi / omega` for a non-oscillatory pair), s.
-    pub period_s: f64,
-}
-
-impl ModeSummary {
-    fn of(m: &Mode) -> Self {
-        ModeSummary {
-            omega_rad_s: m.omega_rad_s,
-            damping: m.damping,
-            period_s: m.period_s().unwrap_or(2.0 * PI / m.omega_rad_s),
-        }
-    }
-}
-
 /// The open-loop modes of the linear model.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+///
+/// Serialised (feature `serde`) per mode as `{ omega_rad_s, damping, period_s }`, the period
+/// [`ModeSummary::period_or_cycle_s`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct DesignModes {
     /// Short period.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "serialize_mode"))]
     pub short_period: ModeSummary,
     /// Phugoid.
+    #[cfg_attr(feature = "serde", serde(serialize_with = "serialize_mode"))]
     pub phugoid: ModeSummary,
 }
 
+#[cfg(feature = "serde")]
+/// A design mode as the design's JSON spells it (`damping`, a period for every mode).
+fn serialize_mode<S: serde::Serializer>(m: &ModeSummary, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct;
+    let mut st = s.serialize_struct("ModeSummary", 3)?;
+    st.serialize_field("omega_rad_s", &m.omega_rad_s)?;
+    st.serialize_field("damping", &m.damping_ratio)?;
+    st.serialize_field("period_s", &m.period_or_cycle_s())?;
+    st.end()
+}
+
 /// `omega_high` per pitch-moment term, per equation and the upper limit (eqs. 10-13), rad/s.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[allow(non_snake_case)]
 pub struct OmegaHighTable {
     /// From `M_V V/de`.
@@ -152,7 +147,8 @@ pub struct OmegaHighTable {
 }
 
 /// Eq. 10 for one term.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TermOmegaHigh {
     /// Term name (`Z_alpha`).
     pub term: String,
@@ -163,7 +159,8 @@ pub struct TermOmegaHigh {
 }
 
 /// The recommended excitation (pasteable as a campaign `[[case]]`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Recommended {
     /// Always `"sweep"`.
     pub kind: &'static str,
@@ -211,7 +208,8 @@ impl Recommended {
 }
 
 /// Step 4: the amplitude search.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct AmplitudeSearch {
     /// The law it was done under.
     pub law: &'static str,
@@ -230,7 +228,8 @@ pub struct AmplitudeSearch {
 }
 
 /// One line of the signal-type ranking.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct RankEntry {
     /// Candidate kind (`sweep`, `3211`, ...).
     pub kind: &'static str,
@@ -291,7 +290,8 @@ pub struct DesignCurves {
 }
 
 /// The reading of eq. 10 the design used.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Eq10Reading {
     /// `k` in `|A1| = k |A2|`.
     pub k: f64,
@@ -304,7 +304,8 @@ pub struct Eq10Reading {
 }
 
 /// The result of [`design`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Design {
     /// The campaign's law (amplitude search).
     pub law: &'static str,
@@ -329,7 +330,7 @@ pub struct Design {
     /// Warnings and remarks (limits hit, empty ranges, ...).
     pub notes: Vec<String>,
     /// Curves for plots.
-    #[serde(skip)]
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub curves: DesignCurves,
 }
 
@@ -427,10 +428,10 @@ pub fn multistep_peak(levels: &[f64]) -> f64 {
     }
     edges.push((levels.len() as f64, -prev));
     let amp = |x: f64| {
-        let s = edges.iter().fold(Complex::ZERO, |acc, &(t, c)| {
-            acc + Complex::cis(-x * t).scale(c)
-        });
-        s.abs() / x
+        let s = edges
+            .iter()
+            .fold(Complex64::ZERO, |acc, &(t, c)| acc + cis(-x * t).scale(c));
+        s.norm() / x
     };
     let n = 2000;
     let xs: Vec<f64> = (0..=n)
@@ -612,6 +613,24 @@ fn default_ranking_laws(law: &ControlLaw) -> Vec<ControlLaw> {
 }
 
 /// Runs the design procedure of Fig. 6 for `trim` with the campaign's `law`.
+///
+/// The steps (see the [module documentation](self)), in the order they run: the open-loop
+/// modes, the frequency range by eqs. 10-14, the duration, the amplitude by simulation under
+/// the campaign's law and the signal-type ranking under each law.
+///
+/// ```
+/// use fcs_law::{ControlLaw, FbwGains};
+/// use spectral::{design, DesignOptions};
+///
+/// let t = aero_model::research_trim()?;
+/// let d = design(&t, &ControlLaw::Fbw(FbwGains::default()), &DesignOptions::default())?;
+/// // a high-to-low sweep covering the short period down to the phugoid
+/// let r = d.recommended;
+/// assert!(r.start_rad_s >= d.modes.short_period.omega_rad_s.floor());
+/// assert!(r.end_rad_s < r.start_rad_s);
+/// assert_eq!(d.ranking_for("fbw")[0].rank, 1);
+/// # Ok::<(), spectral::SpectralError>(())
+/// ```
 pub fn design(
     trim: &Trim,
     law: &ControlLaw,
@@ -621,6 +640,44 @@ pub fn design(
     law.validate()?;
     let mut notes = Vec::new();
     let lin = linearise(trim)?;
+    let modes = open_loop_modes(&lin, &mut notes)?;
+    let range = frequency_range(&lin, &modes, options, &mut notes)?;
+    let (duration_s, record_s) = duration(&modes, options, &mut notes);
+    let sized = amplitude(trim, law, options, &range, duration_s, record_s, &mut notes)?;
+    let (ranking, runs, band) = rank_signals(
+        trim, law, options, &modes, &range, duration_s, &sized, &mut notes,
+    )?;
+
+    Ok(Design {
+        law: law.name(),
+        eq10: Eq10Reading {
+            k: options.k,
+            scale: options.fall_scale,
+            reference: options.fall_reference,
+            range_rad_s: options.response_range_rad_s,
+        },
+        modes,
+        omega_high_rad_s: range.table,
+        omega_high_terms: range.terms,
+        omega_high_range_rad_s: range.range,
+        band_rad_s: band,
+        recommended: sized.recommended,
+        amplitude_search: sized.search,
+        signal_ranking: ranking,
+        notes,
+        curves: DesignCurves {
+            responses: range.responses,
+            runs,
+        },
+    })
+}
+
+/// The open-loop short-period and phugoid modes of `lin`, with notes when a mode is not
+/// oscillatory or unstable.
+fn open_loop_modes(
+    lin: &LinearModel,
+    notes: &mut Vec<String>,
+) -> Result<DesignModes, SpectralError> {
     let m = modes(&lin.a)?;
     let sp = ModeSummary::of(&m.short_period);
     let ph = ModeSummary::of(&m.phugoid);
@@ -630,11 +687,34 @@ pub fn design(
     if m.short_period.damping <= 0.0 || m.phugoid.damping <= 0.0 {
         notes.push("modes: the open-loop model has an unstable mode; the term responses are those of an unstable system".into());
     }
+    Ok(DesignModes {
+        short_period: sp,
+        phugoid: ph,
+    })
+}
 
-    // Step 2: eqs. 10-14.
+/// Step 2 (and 3): the term responses, eq. 10 per term, `omega_high` per equation and the
+/// upper limit (eqs. 11-13), the range of eq. 14 and the sweep's ends.
+struct FrequencyRange {
+    responses: FrequencyResponses,
+    terms: Vec<TermOmegaHigh>,
+    table: OmegaHighTable,
+    range: [f64; 2],
+    start_rad_s: f64,
+    end_rad_s: f64,
+}
+
+/// Step 2 (eqs. 10-14): `omega_high` from the falls of the term responses; step 3: the low
+/// end `omega_p`.
+fn frequency_range(
+    lin: &LinearModel,
+    modes: &DesignModes,
+    options: &DesignOptions,
+    notes: &mut Vec<String>,
+) -> Result<FrequencyRange, SpectralError> {
     let [rlo, rhi] = options.response_range_rad_s;
     let grid = log_grid(rlo, rhi, options.response_points)?;
-    let responses = term_responses(&lin, &grid)?;
+    let responses = term_responses(lin, &grid)?;
     let mut terms = Vec::new();
     for t in &responses.terms {
         let fall = fall_from(
@@ -683,8 +763,8 @@ pub fn design(
             ));
         }
     }
-    let w_sp = sp.omega_rad_s;
-    let w_p = ph.omega_rad_s;
+    let w_sp = modes.short_period.omega_rad_s;
+    let w_p = modes.phugoid.omega_rad_s;
     let top = match upper {
         Some(u) => (3.0 * w_sp).min(u),
         None => {
@@ -711,24 +791,60 @@ pub fn design(
             ),
         });
     }
+    Ok(FrequencyRange {
+        responses,
+        terms,
+        table,
+        range,
+        start_rad_s,
+        end_rad_s,
+    })
+}
 
-    // Step 5: duration.
+/// Step 5: `(sweep duration, record length)`, s: the record is `record_margin` phugoid
+/// periods rounded up to `record_round_s`, the sweep lasts the record and at least one
+/// short-period period.
+fn duration(modes: &DesignModes, options: &DesignOptions, notes: &mut Vec<String>) -> (f64, f64) {
+    let sp = modes.short_period;
+    let ph = modes.phugoid;
     let round = options.record_round_s;
-    let record_s = ((options.record_margin * ph.period_s / round).ceil() * round).max(round);
+    let record_s =
+        ((options.record_margin * ph.period_or_cycle_s() / round).ceil() * round).max(round);
     let mut duration_s = record_s;
-    if duration_s < sp.period_s {
-        duration_s = (sp.period_s / round).ceil() * round;
+    if duration_s < sp.period_or_cycle_s() {
+        duration_s = (sp.period_or_cycle_s() / round).ceil() * round;
         notes.push("duration: the sweep is lengthened to one short-period period".into());
     }
     let record_s = record_s.max(duration_s);
+    (duration_s, record_s)
+}
+
+/// Step 4's outcome: the recommended sweep, how its amplitude was found, and the search
+/// problem (reused for the ranking laws).
+struct Sized<'a> {
+    recommended: Recommended,
+    search: AmplitudeSearch,
+    problem: AmplitudeProblem<'a>,
+}
+
+/// Step 4: the loaded amplitude of the sweep that gives the requested angle-of-attack
+/// excursion under the campaign's `law`, rounded, and a check run with it.
+#[allow(clippy::too_many_arguments)]
+fn amplitude<'a>(
+    trim: &'a Trim,
+    law: &ControlLaw,
+    options: &DesignOptions,
+    range: &FrequencyRange,
+    duration_s: f64,
+    record_s: f64,
+    notes: &mut Vec<String>,
+) -> Result<Sized<'a>, SpectralError> {
     let dt = options.dt_s;
     let n_rec = (record_s / dt).round() as usize;
-
-    // Step 4: amplitude under the campaign's law.
     let unit_sweep = Recommended {
         kind: "sweep",
-        start_rad_s,
-        end_rad_s,
+        start_rad_s: range.start_rad_s,
+        end_rad_s: range.end_rad_s,
         amplitude_deg: 1.0,
         duration_s,
         record_s,
@@ -744,7 +860,7 @@ pub fn design(
         target,
         a_max,
     };
-    let (a_rad, mut sims) = amplitude_for(&problem, law, &mut notes)?;
+    let (a_rad, mut sims) = amplitude_for(&problem, law, notes)?;
     let q = options.amplitude_round_deg;
     let amplitude_deg = ((a_rad.to_degrees() / q).round() * q * 1e6).round() / 1e6;
     let recommended = Recommended {
@@ -759,7 +875,7 @@ pub fn design(
             check.rate_limited, check.position_limited, law.name()
         ));
     }
-    let amplitude_search = AmplitudeSearch {
+    let search = AmplitudeSearch {
         law: law.name(),
         target_alpha_deg: options.alpha_excursion_deg,
         achieved_alpha_deg: check.max_dalpha_rad.to_degrees(),
@@ -768,8 +884,32 @@ pub fn design(
         rate_limited_steps: check.rate_limited,
         position_limited_steps: check.position_limited,
     };
+    Ok(Sized {
+        recommended,
+        search,
+        problem,
+    })
+}
 
-    // Step 1: signal-type ranking.
+/// Step 1 (Section 4.1): every candidate loaded at the same energy under each ranking law,
+/// the loaded signal compared with the final deflection, ranked per law. Returns the
+/// ranking (law by law, best first), the runs and the comparison band.
+#[allow(clippy::too_many_arguments)]
+fn rank_signals(
+    trim: &Trim,
+    law: &ControlLaw,
+    options: &DesignOptions,
+    modes: &DesignModes,
+    range: &FrequencyRange,
+    duration_s: f64,
+    sized: &Sized<'_>,
+    notes: &mut Vec<String>,
+) -> Result<(Vec<RankEntry>, Vec<CandidateRun>, [f64; 2]), SpectralError> {
+    let [rlo, rhi] = options.response_range_rad_s;
+    let w_sp = modes.short_period.omega_rad_s;
+    let w_p = modes.phugoid.omega_rad_s;
+    let (start_rad_s, end_rad_s) = (range.start_rad_s, range.end_rad_s);
+    let dt = options.dt_s;
     let band = options.band_rad_s.unwrap_or([w_p, 3.0 * w_sp]);
     let cmp_opts = CompareOptions {
         band_lo_rad_s: band[0],
@@ -820,7 +960,7 @@ pub fn design(
     let n_rank = (rank_record / dt).round() as usize;
     let unit_energy: Vec<f64> = shapes
         .iter()
-        .map(|e| Ok(crate::energy(&e.try_sample(1.0 / dt, n_rank)?, dt)))
+        .map(|e| Ok(excitation::energy(&e.try_sample(1.0 / dt, n_rank)?, dt)))
         .collect::<Result<_, SpectralError>>()?;
     let laws = options
         .ranking_laws
@@ -833,10 +973,9 @@ pub fn design(
         rl.validate()?;
         // Reference: the sweep amplitude that gives the requested excursion under this law.
         let a_ref = if rl == law {
-            recommended.amplitude_deg.to_radians()
+            sized.recommended.amplitude_deg.to_radians()
         } else {
-            let (a, s) = amplitude_for(&problem, rl, &mut notes)?;
-            sims += s;
+            let (a, _) = amplitude_for(&sized.problem, rl, notes)?;
             a
         };
         let mut e_ref = a_ref * a_ref * unit_energy[0];
@@ -917,47 +1056,28 @@ pub fn design(
                 rl.name(), 4usize.pow(attempt), 2usize.pow(attempt), options.ranking_alpha_limit_deg, a_ref.to_degrees(), first_reason
             ));
         }
-        let mut entries = entries;
-        let mut order: Vec<usize> = (0..entries.len()).collect();
-        order.sort_by(|&a, &b| entries[b].score.total_cmp(&entries[a].score));
-        for (r, &i) in order.iter().enumerate() {
-            entries[i].score_rank = r + 1;
-        }
-        order.sort_by(|&a, &b| {
-            entries[b]
-                .eligible
-                .cmp(&entries[a].eligible)
-                .then(entries[b].score.total_cmp(&entries[a].score))
-        });
-        for (r, &i) in order.iter().enumerate() {
-            entries[i].rank = r + 1;
-        }
-        let mut sorted: Vec<RankEntry> = order.iter().map(|&i| entries[i].clone()).collect();
-        ranking.append(&mut sorted);
+        ranking.append(&mut ranked(entries));
         runs.extend(law_runs);
     }
-    let _ = sims;
+    Ok((ranking, runs, band))
+}
 
-    Ok(Design {
-        law: law.name(),
-        eq10: Eq10Reading {
-            k: options.k,
-            scale: options.fall_scale,
-            reference: options.fall_reference,
-            range_rad_s: options.response_range_rad_s,
-        },
-        modes: DesignModes {
-            short_period: sp,
-            phugoid: ph,
-        },
-        omega_high_rad_s: table,
-        omega_high_terms: terms,
-        omega_high_range_rad_s: range,
-        band_rad_s: band,
-        recommended,
-        amplitude_search,
-        signal_ranking: ranking,
-        notes,
-        curves: DesignCurves { responses, runs },
-    })
+/// Ranks one law's entries: `score_rank` by score alone, `rank` eligible candidates first,
+/// then by score; returned in `rank` order.
+fn ranked(mut entries: Vec<RankEntry>) -> Vec<RankEntry> {
+    let mut order: Vec<usize> = (0..entries.len()).collect();
+    order.sort_by(|&a, &b| entries[b].score.total_cmp(&entries[a].score));
+    for (r, &i) in order.iter().enumerate() {
+        entries[i].score_rank = r + 1;
+    }
+    order.sort_by(|&a, &b| {
+        entries[b]
+            .eligible
+            .cmp(&entries[a].eligible)
+            .then(entries[b].score.total_cmp(&entries[a].score))
+    });
+    for (r, &i) in order.iter().enumerate() {
+        entries[i].rank = r + 1;
+    }
+    order.iter().map(|&i| entries[i].clone()).collect()
 }

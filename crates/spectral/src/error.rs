@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can go wrong in `spectral`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SpectralError {
     /// A signal is too short to analyse.
     #[error("signal `{name}` has {len} samples, at least {min} are needed")]

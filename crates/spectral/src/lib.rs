@@ -15,8 +15,8 @@
 //!   [`aero_model::LinearModel`] and the amplitude of each term of the X, Z and M equations
 //!   per unit elevator; [`fall_of`] applies eq. 10 to one curve (see [`response`]);
 //! - [`design`]: the whole procedure of Fig. 6 (see [`design`](mod@design)), returning a
-//!   serialisable [`Design`] whose [`Recommended`] sweep pastes into a campaign
-//!   ([`Recommended::to_toml_case`]).
+//!   [`Design`] (serialisable with the `serde` feature, off by default) whose [`Recommended`]
+//!   sweep pastes into a campaign ([`Recommended::to_toml_case`]).
 //!
 //! ```
 //! use spectral::{amplitude_spectrum, fourier_at, log_grid, term_responses, Window};
@@ -30,7 +30,7 @@
 //! let (w_peak, f_peak) = s.peak(0.0).unwrap();
 //! assert!((w_peak - w0).abs() < 1e-12 && (f_peak - 0.1 * 40.0 / 2.0).abs() < 1e-9);
 //! // the same number from the chosen-frequency transform
-//! assert!((fourier_at(&x, dt, &[w0])?[0].abs() - f_peak).abs() < 1e-9);
+//! assert!((fourier_at(&x, dt, &[w0])?[0].norm() - f_peak).abs() < 1e-9);
 //!
 //! // Term responses of the research airliner over 0.1-10 rad/s (Fig. 9).
 //! let t = aero_model::research_trim()?;
@@ -43,7 +43,7 @@
 #![deny(missing_docs)]
 
 pub mod compare;
-pub mod complex;
+mod complex;
 pub mod design;
 pub mod error;
 pub mod response;
@@ -52,17 +52,21 @@ pub mod spectrum;
 pub use compare::{
     compare_signals, spectra_on_grid, CompareOptions, SpectraOnGrid, SpectralComparison,
 };
-pub use complex::Complex;
+pub use complex::Complex64;
 pub use design::{
     design, multistep_peak, AmplitudeSearch, CandidateRun, Design, DesignCurves, DesignModes,
-    DesignOptions, Eq10Reading, ModeSummary, OmegaHighTable, RankEntry, Recommended, TermOmegaHigh,
+    DesignOptions, Eq10Reading, OmegaHighTable, RankEntry, Recommended, TermOmegaHigh,
 };
 pub use error::SpectralError;
+/// Signal energy `dt sum x_k^2` (the left side of Parseval), from the excitation crate.
+pub use excitation::energy;
+/// The complex-number crate of [`Complex64`] (as realfft uses it).
+pub use num_complex;
 pub use response::{
     fall_from, fall_of, state_response, term_responses, Equation, Fall, FallReference, FallScale,
     FrequencyResponses, TermResponse, STATE_NAMES,
 };
 pub use spectrum::{
-    amplitude_at, amplitude_spectrum, amplitude_spectrum_padded, energy, fourier_at, log_grid,
-    Spectrum, Window,
+    amplitude_at, amplitude_spectrum, amplitude_spectrum_padded, fourier_at, log_grid, Spectrum,
+    Window,
 };

@@ -16,13 +16,13 @@
 //! Fig. 9 plots. The kinematic `1 q` in the Z equation is not a derivative and is not a term;
 //! the `Z_q q` term is. Terms whose derivative is exactly zero are omitted.
 
-use crate::complex::Complex;
+use crate::complex::{div, real, Complex64};
 use crate::error::SpectralError;
 use aero_model::{LinearModel, NX};
-use serde::Serialize;
 
 /// One of the three force/moment equations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Equation {
     /// Along the flight path (drag): `Vdot`.
     X,
@@ -65,7 +65,8 @@ impl Equation {
 pub const STATE_NAMES: [&str; NX] = ["V", "alpha", "q", "theta"];
 
 /// The amplitude response of one term of one equation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TermResponse {
     /// Derivative name (`M_V`, `M_alpha`, `M_q`, `M_theta`, `M_de`, ...).
     pub name: String,
@@ -87,12 +88,17 @@ impl TermResponse {
 }
 
 /// Frequency responses of a linear model per unit elevator on a frequency grid.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct FrequencyResponses {
     /// The grid, rad/s.
     pub omega_rad_s: Vec<f64>,
     /// `G(i omega)` per grid point, state order `[V, alpha, q, theta]` (units per rad).
-    pub states: Vec<[Complex; NX]>,
+    #[cfg_attr(
+        feature = "serde",
+        serde(serialize_with = "crate::complex::serialize_states")
+    )]
+    pub states: Vec<[Complex64; NX]>,
     /// Every non-zero term of the X, Z and M equations, in equation order X, Z, M and state
     /// order V, alpha, q, theta, then the elevator term.
     pub terms: Vec<TermResponse>,
@@ -101,7 +107,7 @@ pub struct FrequencyResponses {
 impl FrequencyResponses {
     /// `|G_state(i omega)|` on the grid (e.g. `state = 2` for `q/de`).
     pub fn state_amplitude(&self, state: usize) -> Vec<f64> {
-        self.states.iter().map(|g| g[state].abs()).collect()
+        self.states.iter().map(|g| g[state].norm()).collect()
     }
 
     /// The left side of `eq` per unit elevator, `|i omega G_row|` (`qdot/de` for M), which
@@ -111,7 +117,7 @@ impl FrequencyResponses {
         self.omega_rad_s
             .iter()
             .zip(&self.states)
-            .map(|(&w, g)| (Complex::new(0.0, w) * g[state]).abs())
+            .map(|(&w, g)| (Complex64::new(0.0, w) * g[state]).norm())
             .collect()
     }
 
@@ -132,14 +138,14 @@ pub fn state_response(
     a: &[[f64; NX]; NX],
     b: &[f64; NX],
     omega_rad_s: f64,
-) -> Result<[Complex; NX], SpectralError> {
-    let mut m = [[Complex::ZERO; NX + 1]; NX];
+) -> Result<[Complex64; NX], SpectralError> {
+    let mut m = [[Complex64::ZERO; NX + 1]; NX];
     for i in 0..NX {
         for j in 0..NX {
-            m[i][j] = Complex::real(-a[i][j]);
+            m[i][j] = real(-a[i][j]);
         }
-        m[i][i] = m[i][i] + Complex::new(0.0, omega_rad_s);
-        m[i][NX] = Complex::real(b[i]);
+        m[i][i] = m[i][i] + Complex64::new(0.0, omega_rad_s);
+        m[i][NX] = real(b[i]);
     }
     let scale = a
         .iter()
@@ -148,27 +154,27 @@ pub fn state_response(
         .max(f64::MIN_POSITIVE);
     for col in 0..NX {
         let p = (col..NX)
-            .max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()))
+            .max_by(|&x, &y| m[x][col].norm().total_cmp(&m[y][col].norm()))
             .unwrap_or(col);
-        let pivot = m[p][col].abs();
+        let pivot = m[p][col].norm();
         if pivot.is_nan() || pivot <= 1e-13 * scale {
             return Err(SpectralError::Singular { omega_rad_s });
         }
         m.swap(col, p);
         for row in col + 1..NX {
-            let f = m[row][col] / m[col][col];
+            let f = div(m[row][col], m[col][col]);
             for k in col..=NX {
                 m[row][k] = m[row][k] - f * m[col][k];
             }
         }
     }
-    let mut g = [Complex::ZERO; NX];
+    let mut g = [Complex64::ZERO; NX];
     for i in (0..NX).rev() {
         let mut s = m[i][NX];
         for k in i + 1..NX {
             s = s - m[i][k] * g[k];
         }
-        g[i] = s / m[i][i];
+        g[i] = div(s, m[i][i]);
     }
     if g.iter().all(|z| z.is_finite()) {
         Ok(g)
@@ -217,7 +223,7 @@ pub fn term_responses(
                 equation: eq,
                 state: Some(j),
                 coefficient: c,
-                amplitude: states.iter().map(|g| g[j].abs() * c.abs()).collect(),
+                amplitude: states.iter().map(|g| g[j].norm() * c.abs()).collect(),
             });
         }
         let c = lin.b[eq.row()];
@@ -239,7 +245,8 @@ pub fn term_responses(
 }
 
 /// How the fall of an amplitude curve is measured in eq. 10.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum FallScale {
     /// In decibels, `20 log10 |T|`, as on a Bode diagram (the default).
     #[default]
@@ -249,7 +256,8 @@ pub enum FallScale {
 }
 
 /// Where the fall of eq. 10 is measured from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum FallReference {
     /// From the curve's maximum over the range (the default): `|A2|` is the fall from the
     /// maximum to the lowest point above it.
@@ -261,7 +269,8 @@ pub enum FallReference {
 }
 
 /// Eq. 10 applied to one amplitude curve.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Fall {
     /// Frequency the fall is measured from (the curve's maximum on the grid, or the low end
     /// of the range for [`FallReference::LowEnd`]), rad/s.

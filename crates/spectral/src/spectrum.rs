@@ -18,7 +18,7 @@
 //! `m = 0 ..= N_fft / 2` (one-sided), with `N_fft >= N` (zeros appended: zero padding refines
 //! the grid, it adds no information). [`fourier_at`] evaluates the same sum at any
 //! frequencies, by direct summation with a recursive rotation `e^{-i omega dt}` re-seeded
-//! exactly every [`RESEED`] samples; a 50 s record has FFT bins 0.126 rad/s apart, too coarse
+//! exactly every 512 samples; a 50 s record has FFT bins 0.126 rad/s apart, too coarse
 //! for 0.1-10 rad/s on a log axis, so the design uses `fourier_at` on a [`log_grid`].
 //!
 //! # Parseval
@@ -33,17 +33,17 @@
 //! `integral x^2 dt = (1/pi) integral_0^inf |F|^2 d omega`. [`Spectrum::energy`] is the right
 //! side, [`crate::energy`] the left.
 
-use crate::complex::Complex;
+use crate::complex::{cis, Complex64};
 use crate::error::SpectralError;
 use realfft::RealFftPlanner;
-use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Samples after which [`fourier_at`] recomputes the rotating phasor exactly.
-pub const RESEED: usize = 512;
+pub(crate) const RESEED: usize = 512;
 
 /// Data window applied to the samples before the transform (no gain correction).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Window {
     /// `w_k = 1`: right for transients (pulse, doublet, 3211, a sweep inside a quiet record)
     /// that start and end near zero, and the only window for which Parseval holds for the
@@ -73,7 +73,8 @@ impl Window {
 }
 
 /// A one-sided amplitude spectrum on FFT bins.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Spectrum {
     /// Bin frequencies `2 pi m / (N_fft dt)`, rad/s, `m = 0 ..= N_fft / 2`.
     pub omega_rad_s: Vec<f64>,
@@ -253,7 +254,7 @@ pub fn fourier_at(
     x: &[f64],
     dt_s: f64,
     omegas_rad_s: &[f64],
-) -> Result<Vec<Complex>, SpectralError> {
+) -> Result<Vec<Complex64>, SpectralError> {
     check_signal("x", x, 1)?;
     check_dt(dt_s)?;
     if let Some(&w) = omegas_rad_s.iter().find(|w| !w.is_finite()) {
@@ -266,12 +267,12 @@ pub fn fourier_at(
     Ok(omegas_rad_s
         .iter()
         .map(|&w| {
-            let rot = Complex::cis(-w * dt_s);
-            let mut acc = Complex::ZERO;
-            let mut p = Complex::ONE;
+            let rot = cis(-w * dt_s);
+            let mut acc = Complex64::ZERO;
+            let mut p = Complex64::ONE;
             for (k, &v) in x.iter().enumerate() {
                 if k % RESEED == 0 {
-                    p = Complex::cis(-w * dt_s * k as f64);
+                    p = cis(-w * dt_s * k as f64);
                 }
                 acc = acc + p.scale(v);
                 p = p * rot;
@@ -285,7 +286,7 @@ pub fn fourier_at(
 pub fn amplitude_at(x: &[f64], dt_s: f64, omegas_rad_s: &[f64]) -> Result<Vec<f64>, SpectralError> {
     Ok(fourier_at(x, dt_s, omegas_rad_s)?
         .into_iter()
-        .map(Complex::abs)
+        .map(Complex64::norm)
         .collect())
 }
 
@@ -324,9 +325,4 @@ pub fn log_grid(lo_rad_s: f64, hi_rad_s: f64, n: usize) -> Result<Vec<f64>, Spec
             }
         })
         .collect())
-}
-
-/// Signal energy `dt sum x_k^2` (the left side of Parseval), signal unit^2 s.
-pub fn energy(x: &[f64], dt_s: f64) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>() * dt_s
 }

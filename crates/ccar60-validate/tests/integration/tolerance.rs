@@ -2,8 +2,8 @@
 
 use ccar60_validate::{ToleranceSet, ValidationError};
 
-const CCAR60: &str = include_str!("../../../configs/tolerances/ccar60.toml");
-const PART60: &str = include_str!("../../../configs/tolerances/faa-part60.toml");
+const CCAR60: &str = include_str!("../../../../configs/tolerances/ccar60.toml");
+const PART60: &str = include_str!("../../../../configs/tolerances/faa-part60.toml");
 
 #[test]
 fn shipped_files_parse_and_match_the_builtins() {

@@ -3,9 +3,14 @@
 
 use aero_model::{linearise, Derivatives, LinearModel};
 use spectral::{
-    fall_from, fall_of, log_grid, state_response, term_responses, Complex, Equation, FallReference,
-    FallScale,
+    fall_from, fall_of, log_grid, state_response, term_responses, Complex64, Equation,
+    FallReference, FallScale,
 };
+
+/// A real number as a complex one.
+fn real(re: f64) -> Complex64 {
+    Complex64::new(re, 0.0)
+}
 
 /// A short-period-only model: V and theta decoupled (all X, Z_V, M_V zero).
 fn short_period_model() -> (LinearModel, Derivatives) {
@@ -30,30 +35,28 @@ fn short_period_terms_match_the_closed_form() {
     let names: Vec<&str> = r.terms.iter().map(|t| t.name.as_str()).collect();
     assert_eq!(names, ["Z_alpha", "Z_q", "Z_de", "M_alpha", "M_q", "M_de"]);
     for (i, &w) in grid.iter().enumerate() {
-        let s = Complex::new(0.0, w);
+        let s = Complex64::new(0.0, w);
         // Delta = (s - Za)(s - Mq) - (1 + Zq) Ma
-        let delta = (s - Complex::real(d.z_alpha)) * (s - Complex::real(d.m_q))
-            - Complex::real((1.0 + d.z_q) * d.m_alpha);
-        let alpha =
-            (s.scale(d.z_de) + Complex::real((1.0 + d.z_q) * d.m_de - d.z_de * d.m_q)) / delta;
-        let q = (s.scale(d.m_de) + Complex::real(d.m_alpha * d.z_de - d.z_alpha * d.m_de)) / delta;
+        let delta = (s - real(d.z_alpha)) * (s - real(d.m_q)) - real((1.0 + d.z_q) * d.m_alpha);
+        let alpha = (s.scale(d.z_de) + real((1.0 + d.z_q) * d.m_de - d.z_de * d.m_q)) / delta;
+        let q = (s.scale(d.m_de) + real(d.m_alpha * d.z_de - d.z_alpha * d.m_de)) / delta;
         let g = r.states[i];
-        assert!((g[1] - alpha).abs() < 1e-12 * alpha.abs());
-        assert!((g[2] - q).abs() < 1e-12 * q.abs());
-        assert!(g[0].abs() < 1e-15, "V is decoupled");
+        assert!((g[1] - alpha).norm() < 1e-12 * alpha.norm());
+        assert!((g[2] - q).norm() < 1e-12 * q.norm());
+        assert!(g[0].norm() < 1e-15, "V is decoupled");
         // theta = q / s
-        assert!((g[3] - q / s).abs() < 1e-12 * (q / s).abs());
+        assert!((g[3] - q / s).norm() < 1e-12 * (q / s).norm());
         let amp = |n: &str| r.term(n).unwrap().amplitude[i];
-        assert!((amp("M_alpha") - d.m_alpha.abs() * alpha.abs()).abs() < 1e-12);
-        assert!((amp("M_q") - d.m_q.abs() * q.abs()).abs() < 1e-12);
-        assert!((amp("Z_alpha") - d.z_alpha.abs() * alpha.abs()).abs() < 1e-12);
-        assert!((amp("Z_q") - d.z_q.abs() * q.abs()).abs() < 1e-12);
+        assert!((amp("M_alpha") - d.m_alpha.abs() * alpha.norm()).abs() < 1e-12);
+        assert!((amp("M_q") - d.m_q.abs() * q.norm()).abs() < 1e-12);
+        assert!((amp("Z_alpha") - d.z_alpha.abs() * alpha.norm()).abs() < 1e-12);
+        assert!((amp("Z_q") - d.z_q.abs() * q.norm()).abs() < 1e-12);
         assert_eq!(amp("M_de"), d.m_de.abs());
         // the left side qdot/de = |s q/de| = |M_alpha alpha + M_q q + M_de|
-        let sum = alpha.scale(d.m_alpha) + q.scale(d.m_q) + Complex::real(d.m_de);
+        let sum = alpha.scale(d.m_alpha) + q.scale(d.m_q) + real(d.m_de);
         let lhs = r.lhs_amplitude(Equation::M)[i];
-        assert!((lhs - (s * q).abs()).abs() < 1e-12 * lhs);
-        assert!((lhs - sum.abs()).abs() < 1e-12 * lhs);
+        assert!((lhs - (s * q).norm()).abs() < 1e-12 * lhs);
+        assert!((lhs - sum.norm()).abs() < 1e-12 * lhs);
     }
 }
 
@@ -63,14 +66,14 @@ fn airliner_responses_solve_the_linear_system() {
     let lin = linearise(&t).unwrap();
     for w in [0.1, 0.153, 0.548, 1.37, 10.0] {
         let g = state_response(&lin.a, &lin.b, w).unwrap();
-        let norm = g.iter().map(|z| z.abs()).fold(0.0, f64::max);
+        let norm = g.iter().map(|z| z.norm()).fold(0.0, f64::max);
         for i in 0..4 {
             // (i w I - A) g - b = 0
-            let mut r = Complex::new(0.0, w) * g[i] - Complex::real(lin.b[i]);
+            let mut r = Complex64::new(0.0, w) * g[i] - real(lin.b[i]);
             for j in 0..4 {
                 r = r - g[j].scale(lin.a[i][j]);
             }
-            assert!(r.abs() < 1e-10 * (1.0 + w) * norm, "row {i} at {w}: {r:?}");
+            assert!(r.norm() < 1e-10 * (1.0 + w) * norm, "row {i} at {w}: {r:?}");
         }
     }
     // a pole on the imaginary axis is an error
@@ -116,7 +119,7 @@ fn eq10_peak_reference_measures_from_a_resonance() {
     let grid = log_grid(0.1, 10.0, 2001).unwrap();
     let amp: Vec<f64> = grid
         .iter()
-        .map(|&w| (Complex::ONE / Complex::new(1.0 - w * w, 0.2 * w)).abs())
+        .map(|&w| (Complex64::ONE / Complex64::new(1.0 - w * w, 0.2 * w)).norm())
         .collect();
     let f = fall_of(&grid, &amp, 0.65, FallScale::Decibel).unwrap();
     assert!((f.peak_rad_s - (1.0f64 - 2.0 * 0.01).sqrt()).abs() < 0.01);

@@ -34,7 +34,7 @@ fn sine_on_a_bin_peaks_there_with_amplitude_a_t_over_2() {
     }
     // the chosen-frequency transform agrees at the bin
     let f = fourier_at(&sine(a, w0, dt, n), dt, &[w0]).unwrap()[0];
-    assert!((f.abs() - a * t / 2.0).abs() < 1e-9 * a * t);
+    assert!((f.norm() - a * t / 2.0).abs() < 1e-9 * a * t);
     // and its phase: sum sin(w t) e^{-iwt} = -i N/2
     assert!((f.arg() + PI / 2.0).abs() < 1e-9);
 }

@@ -33,7 +33,7 @@ fn modes_are_those_of_the_linear_model() {
     let d = fbw_design();
     let m = modes(&linearise(airliner()).unwrap().a).unwrap();
     assert_eq!(d.modes.short_period.omega_rad_s, m.short_period.omega_rad_s);
-    assert_eq!(d.modes.phugoid.damping, m.phugoid.damping);
+    assert_eq!(d.modes.phugoid.damping_ratio, m.phugoid.damping);
 }
 
 #[test]

@@ -1,0 +1,48 @@
+//! Seeded sensor noise (moved from the unit tests).
+
+use aero_model::{Channel, NoiseModel, NoiseSource};
+
+#[test]
+fn same_seed_same_noise_other_seed_other_noise() {
+    let m = NoiseModel::none()
+        .with(Channel::Alpha, 0.01)
+        .with(Channel::Q, 0.02);
+    let mut a = NoiseSource::new(m);
+    let mut b = NoiseSource::new(m);
+    let mut c = NoiseSource::new(NoiseModel { seed: 1, ..m });
+    let da: Vec<_> = (0..100).map(|_| a.next_draw()).collect();
+    let db: Vec<_> = (0..100).map(|_| b.next_draw()).collect();
+    let dc: Vec<_> = (0..100).map(|_| c.next_draw()).collect();
+    assert_eq!(da, db);
+    assert_ne!(da, dc);
+    assert!(da.iter().all(|d| d[Channel::Airspeed as usize] == 0.0));
+}
+
+#[test]
+fn standard_deviation_is_as_asked() {
+    let m = NoiseModel::none().with(Channel::Az, 0.5);
+    let mut s = NoiseSource::new(m);
+    let n = 20_000;
+    let v: Vec<f64> = (0..n)
+        .map(|_| s.next_draw()[Channel::Az as usize])
+        .collect();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    assert!(mean.abs() < 0.02, "mean {mean}");
+    assert!((sd - 0.5).abs() < 0.01, "sd {sd}");
+}
+
+#[test]
+fn channels_are_independent_streams() {
+    // Adding noise on Q must not change the Alpha draws.
+    let m1 = NoiseModel::none().with(Channel::Alpha, 1.0);
+    let m2 = m1.with(Channel::Q, 1.0);
+    let mut a = NoiseSource::new(m1);
+    let mut b = NoiseSource::new(m2);
+    for _ in 0..50 {
+        assert_eq!(
+            a.next_draw()[Channel::Alpha as usize],
+            b.next_draw()[Channel::Alpha as usize]
+        );
+    }
+}

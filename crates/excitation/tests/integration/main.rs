@@ -1,0 +1,4 @@
+//! The integration tests of excitation, one test binary (`cargo test -p excitation --test integration`).
+
+mod properties;
+mod signals;
