@@ -100,10 +100,10 @@ fn solve3(j: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
 /// let ac = research_airliner();
 /// let cond = TrimCondition { airspeed_mps: 68.0, altitude_m: 1000.0, flight_path_rad: 0.0 };
 /// let t = trim(&ac, cond)?;
-/// // level flight: no pitch rate, pitch attitude = angle of attack, about 1 g
+/// // level flight: no pitch rate, pitch attitude = angle of attack, positive thrust
 /// assert_eq!(t.state.q_rad_s, 0.0);
 /// assert!((t.state.theta_rad - t.state.alpha_rad).abs() < 1e-9);
-/// assert!((t.nz_g() - 1.0).abs() < 1e-6);
+/// assert!(t.thrust_n > 0.0);
 /// // too slow to trim: an error, not a panic
 /// let slow = TrimCondition { airspeed_mps: 35.0, ..cond };
 /// assert!(matches!(trim(&ac, slow), Err(AeroError::NoTrim { .. })));

@@ -98,8 +98,8 @@ fn recommendation_has_the_structure_of_eq_15() {
     assert_eq!(d.omega_high_range_rad_s, [w_sp, top]);
     // high to low; duration and record per Section 4.2 (4) and conclusions 4-5
     assert!(r.start_rad_s > r.end_rad_s);
-    assert!(r.duration_s >= d.modes.short_period.period_s);
-    assert!(r.record_s >= d.modes.phugoid.period_s);
+    assert!(r.duration_s >= d.modes.short_period.period_or_cycle_s());
+    assert!(r.record_s >= d.modes.phugoid.period_or_cycle_s());
     assert!(r.duration_s <= r.record_s);
 }
 
