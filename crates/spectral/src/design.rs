@@ -891,6 +891,10 @@ fn amplitude<'a>(
     })
 }
 
+/// What [`rank_signals`] returns: the ranking (law by law, best first), the runs and the
+/// comparison band.
+type Ranking = (Vec<RankEntry>, Vec<CandidateRun>, [f64; 2]);
+
 /// Step 1 (Section 4.1): every candidate loaded at the same energy under each ranking law,
 /// the loaded signal compared with the final deflection, ranked per law. Returns the
 /// ranking (law by law, best first), the runs and the comparison band.
@@ -904,7 +908,7 @@ fn rank_signals(
     duration_s: f64,
     sized: &Sized<'_>,
     notes: &mut Vec<String>,
-) -> Result<(Vec<RankEntry>, Vec<CandidateRun>, [f64; 2]), SpectralError> {
+) -> Result<Ranking, SpectralError> {
     let [rlo, rhi] = options.response_range_rad_s;
     let w_sp = modes.short_period.omega_rad_s;
     let w_p = modes.phugoid.omega_rad_s;

@@ -144,7 +144,7 @@ pub fn state_response(
         for j in 0..NX {
             m[i][j] = real(-a[i][j]);
         }
-        m[i][i] = m[i][i] + Complex64::new(0.0, omega_rad_s);
+        m[i][i] += Complex64::new(0.0, omega_rad_s);
         m[i][NX] = real(b[i]);
     }
     let scale = a
@@ -164,7 +164,7 @@ pub fn state_response(
         for row in col + 1..NX {
             let f = div(m[row][col], m[col][col]);
             for k in col..=NX {
-                m[row][k] = m[row][k] - f * m[col][k];
+                m[row][k] -= f * m[col][k];
             }
         }
     }
@@ -172,7 +172,7 @@ pub fn state_response(
     for i in (0..NX).rev() {
         let mut s = m[i][NX];
         for k in i + 1..NX {
-            s = s - m[i][k] * g[k];
+            s -= m[i][k] * g[k];
         }
         g[i] = div(s, m[i][i]);
     }

@@ -274,8 +274,8 @@ pub fn fourier_at(
                 if k % RESEED == 0 {
                     p = cis(-w * dt_s * k as f64);
                 }
-                acc = acc + p.scale(v);
-                p = p * rot;
+                acc += p.scale(v);
+                p *= rot;
             }
             acc.scale(dt_s)
         })

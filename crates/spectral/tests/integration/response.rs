@@ -71,7 +71,7 @@ fn airliner_responses_solve_the_linear_system() {
             // (i w I - A) g - b = 0
             let mut r = Complex64::new(0.0, w) * g[i] - real(lin.b[i]);
             for j in 0..4 {
-                r = r - g[j].scale(lin.a[i][j]);
+                r -= g[j].scale(lin.a[i][j]);
             }
             assert!(r.norm() < 1e-10 * (1.0 + w) * norm, "row {i} at {w}: {r:?}");
         }
