@@ -14,7 +14,7 @@
 //! - [`term_responses`]: `G(i omega) = (i omega I - A)^{-1} B` of an aero-model
 //!   [`aero_model::LinearModel`] and the amplitude of each term of the X, Z and M equations
 //!   per unit elevator; [`fall_of`] applies eq. 10 to one curve (see [`response`]);
-//! - [`design`]: the whole procedure of Fig. 6 (see [`design`](mod@design)), returning a
+//! - [`design()`]: the whole procedure of Fig. 6 (see [`design`](mod@design)), returning a
 //!   [`Design`] (serialisable with the `serde` feature, off by default) whose [`Recommended`]
 //!   sweep pastes into a campaign ([`Recommended::to_toml_case`]).
 //!
