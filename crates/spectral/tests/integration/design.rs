@@ -33,7 +33,7 @@ fn modes_are_those_of_the_linear_model() {
     let d = fbw_design();
     let m = modes(&linearise(airliner()).unwrap().a).unwrap();
     assert_eq!(d.modes.short_period.omega_rad_s, m.short_period.omega_rad_s);
-    assert_eq!(d.modes.phugoid.damping, m.phugoid.damping);
+    assert_eq!(d.modes.phugoid.damping_ratio, m.phugoid.damping);
 }
 
 #[test]
@@ -98,8 +98,8 @@ fn recommendation_has_the_structure_of_eq_15() {
     assert_eq!(d.omega_high_range_rad_s, [w_sp, top]);
     // high to low; duration and record per Section 4.2 (4) and conclusions 4-5
     assert!(r.start_rad_s > r.end_rad_s);
-    assert!(r.duration_s >= d.modes.short_period.period_s);
-    assert!(r.record_s >= d.modes.phugoid.period_s);
+    assert!(r.duration_s >= d.modes.short_period.period_or_cycle_s());
+    assert!(r.record_s >= d.modes.phugoid.period_or_cycle_s());
     assert!(r.duration_s <= r.record_s);
 }
 
