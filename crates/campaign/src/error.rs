@@ -91,9 +91,13 @@ pub type Result<T, E = CampaignError> = std::result::Result<T, E>;
 /// Longest word (run of non-blank characters) that [`single_line`] prints in full.
 pub const MAX_WORD_CHARS: usize = 256;
 
-/// A message as one line: its lines trimmed and joined by spaces, and every word longer
-/// than [`MAX_WORD_CHARS`] characters (a 1 MB key or value echoed by a parser) replaced by
-/// its first 64 characters, `...` and its length.
+/// Longest message (in characters) that [`single_line`] prints in full.
+pub const MAX_LINE_CHARS: usize = 1000;
+
+/// A message as one line: its lines trimmed and joined by spaces; every word longer than
+/// [`MAX_WORD_CHARS`] characters (a 1 MB key or value echoed by a parser) replaced by its
+/// first 64 characters, `...` and its length; and a line still longer than
+/// [`MAX_LINE_CHARS`] (a parser quoting a long record) cut there, with `...` and its length.
 pub fn single_line(msg: &str) -> String {
     let line = msg
         .lines()
@@ -104,6 +108,17 @@ pub fn single_line(msg: &str) -> String {
     if line.len() <= MAX_WORD_CHARS {
         return line;
     }
+    let line = abbreviate_words(&line);
+    let n = line.chars().count();
+    if n <= MAX_LINE_CHARS {
+        return line;
+    }
+    let mut cut: String = line.chars().take(MAX_LINE_CHARS).collect();
+    cut.push_str(&format!("...({n} characters)"));
+    cut
+}
+
+fn abbreviate_words(line: &str) -> String {
     let mut out = String::with_capacity(line.len().min(4096));
     for (i, word) in line.split(' ').enumerate() {
         if i > 0 {

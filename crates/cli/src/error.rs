@@ -68,4 +68,17 @@ mod tests {
         assert!(l.len() < 200, "{}", l.len());
         assert_eq!(one_line(&input_error("a\n b ")), "a b");
     }
+
+    #[test]
+    fn a_long_message_of_short_words_is_cut_to_one_short_line() {
+        // A CSV parser quoting a long record: many short words, none abbreviated.
+        let e = input_error(format!(
+            "rec.csv: row 2: unterminated quote in {}",
+            "ab, ".repeat(2000)
+        ));
+        let l = one_line(&e);
+        assert!(l.starts_with("rec.csv: row 2: unterminated quote"), "{l}");
+        assert!(l.ends_with("characters)"), "{l}");
+        assert!(l.chars().count() < 1100, "{}", l.len());
+    }
 }
