@@ -1,6 +1,9 @@
 //! Lag sums of the coloured-residual correction by FFT: the residual autocovariance at every
-//! lag up to a cap, and a column filtered by a symmetric lag kernel, each in O(N log N)
-//! instead of O(N L). Both work within segments (manoeuvres): no lag crosses a boundary.
+//! lag up to a cap ([`lagged_products`]), and the quadratic forms of columns with a symmetric
+//! lag kernel ([`quadratic_forms`]), each in O(N log N) instead of O(N L). Both work within
+//! segments (manoeuvres): no lag crosses a boundary. These are the kernels under the
+//! coloured-residual standard errors of every estimator (Morelli 1999); they are public so
+//! that they can be tested and used alone.
 
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -37,7 +40,7 @@ fn inverse_plan(n: usize) -> Arc<dyn ComplexToReal<f64>> {
 }
 
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).
-pub(crate) fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
+pub fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
     let mut out = vec![0.0; cap + 1];
     let mut start = 0;
     for &len in segments {
@@ -83,7 +86,7 @@ pub(crate) fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<
 /// truncated lag sum at every sample of the segment, and by Parseval
 /// `M[a][c] = (1/n) sum_f Re(H_a(f) conj(H_c(f))) K(f)` with `K` real (the kernel is
 /// symmetric). That is `p + 1` forward transforms per segment and no inverse one.
-pub(crate) fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Vec<f64> {
+pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Vec<f64> {
     let p = cols.len();
     let l = acov.len().saturating_sub(1);
     let mut mid = vec![0.0; p * p];
@@ -165,86 +168,4 @@ pub(crate) fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize
         }
     }
     mid
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn series(n: usize, seed: u64) -> Vec<f64> {
-        let mut x = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (0..n)
-            .map(|_| {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-            })
-            .collect()
-    }
-
-    #[test]
-    fn fft_lag_products_equal_the_direct_sums() {
-        let v = series(3000, 1);
-        let segs = [1200, 1800];
-        let cap = 400;
-        let fast = lagged_products(&v, &segs, cap);
-        for k in [0, 1, 47, 48, 200, 400] {
-            let mut direct = 0.0;
-            let mut s = 0;
-            for &len in &segs {
-                for t in 0..len - k {
-                    direct += v[s + t] * v[s + t + k];
-                }
-                s += len;
-            }
-            assert!(
-                (fast[k] - direct).abs() < 1e-9 * (1.0 + direct.abs()),
-                "lag {k}: {} vs {direct}",
-                fast[k]
-            );
-        }
-    }
-
-    /// The quadratic forms by brute force: every pair of samples of a segment.
-    fn brute_forms(cols: &[Vec<f64>], acov: &[f64], segs: &[usize]) -> Vec<f64> {
-        let p = cols.len();
-        let l = acov.len() - 1;
-        let mut m = vec![0.0; p * p];
-        let mut s = 0;
-        for &len in segs {
-            for a in 0..p {
-                for c in 0..p {
-                    let mut acc = 0.0;
-                    for t in 0..len {
-                        for u in t.saturating_sub(l)..(t + l + 1).min(len) {
-                            acc += cols[a][s + t] * acov[t.abs_diff(u)] * cols[c][s + u];
-                        }
-                    }
-                    m[a * p + c] += acc;
-                }
-            }
-            s += len;
-        }
-        m
-    }
-
-    #[test]
-    fn quadratic_forms_equal_the_brute_force_sums_long_and_short_kernels() {
-        let cols: Vec<Vec<f64>> = (0..3).map(|j| series(900, 10 + j)).collect();
-        let segs = [350, 550];
-        for lags in [5, 12, 13, 47, 48, 120, 349, 600] {
-            let acov: Vec<f64> = (0..lags).map(|k| (-(k as f64) / 40.0).exp()).collect();
-            let fast = quadratic_forms(&cols, &acov, &segs);
-            let slow = brute_forms(&cols, &acov, &segs);
-            for (i, (f, b)) in fast.iter().zip(&slow).enumerate() {
-                assert!(
-                    (f - b).abs() < 1e-9 * (1.0 + b.abs()),
-                    "{lags} lags, entry {i}: {f} vs {b}"
-                );
-            }
-        }
-    }
 }

@@ -11,6 +11,7 @@
 //!
 //! * [`units`]: canonical [`Signal`]s, [`Unit`]s and their conversion to SI.
 //! * [`data`]: [`Manoeuvre`] (checked, uniform time) and [`read_csv`].
+//! * [`lagsum`]: the FFT lag sums under the coloured-residual standard errors.
 //! * [`diff`]: the smoothed differentiator for `qdot`, `alphadot`, `Vdot` ([`Differentiation`]).
 //! * [`expr`]: the expression language of the open model structure ([`expr::Expr`] parsed,
 //!   printed and compiled to a column [`expr::Program`]).
@@ -73,7 +74,7 @@ pub mod error;
 pub mod expr;
 pub mod ftr;
 pub mod iv;
-mod lagsum;
+pub mod lagsum;
 pub mod linear;
 pub mod model;
 pub mod output_error;

@@ -6,6 +6,7 @@ mod compat;
 mod coverage;
 mod expr;
 mod io;
+mod lagsum;
 mod methods_attas;
 mod methods_ftr;
 mod methods_iv;
