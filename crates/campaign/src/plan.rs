@@ -658,7 +658,7 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
         }
         // Cases are written to directories named after them: two names must not share one.
         let slug = crate::run::slug(&c.name, 0, 1);
-        if slug.is_empty() {
+        if !c.name.chars().any(|ch| ch.is_ascii_alphanumeric()) {
             return Err(err(
                 "name",
                 format!(

@@ -189,7 +189,11 @@ enum Slot {
     Held(Box<CaseOutcome>, usize),
 }
 
-/// A file-system-safe directory name for a case.
+/// A file-system-safe directory name for a case: ASCII letters, digits, `.` and `-` kept,
+/// every other run of characters one `_`. The name is always a single plain component
+/// inside the output directory: a name of dots only (`.`, `..`) or an empty one becomes
+/// `case`, and one that would collide with the run's own report files (`report.json`,
+/// `report.md`) gets `_case` appended.
 pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
     let mut s: String = name
         .chars()
@@ -204,13 +208,21 @@ pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
     while s.contains("__") {
         s = s.replace("__", "_");
     }
-    let s = s.trim_matches('_').to_string();
-    if seeds > 1 {
-        format!("{s}_seed{seed}")
-    } else {
-        s
+    let mut s = s.trim_matches('_').to_string();
+    if s.chars().all(|c| c == '.') {
+        s = "case".to_string();
     }
+    if seeds > 1 {
+        s = format!("{s}_seed{seed}");
+    }
+    if REPORT_FILES.contains(&s.as_str()) {
+        s.push_str("_case");
+    }
+    s
 }
+
+/// The files a run writes at the top of its output directory, beside the case directories.
+pub const REPORT_FILES: [&str; 2] = ["report.json", "report.md"];
 
 /// Runs the campaign's cases (each for `opts.seeds` noise seeds) and returns the report and
 /// the shared reference (trim, linear model, the airframe's validation responses).
@@ -335,4 +347,37 @@ pub fn run_plan(
         },
         r,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::slug;
+
+    #[test]
+    fn a_case_directory_is_one_plain_component_that_never_escapes_the_output() {
+        for (name, want) in [
+            ("..", "case"),
+            (".", "case"),
+            ("", "case"),
+            ("/ /", "case"),
+            ("../../etc", ".._.._etc"),
+            ("report.json", "report.json_case"),
+            ("report.md", "report.md_case"),
+            (
+                "row01 2.75-0.15 rad/s, 20 deg",
+                "row01_2.75-0.15_rad_s_20_deg",
+            ),
+        ] {
+            let s = slug(name, 1, 1);
+            assert_eq!(s, want, "{name:?}");
+            let p = std::path::Path::new(&s);
+            assert_eq!(p.components().count(), 1, "{s}");
+            assert!(matches!(
+                p.components().next(),
+                Some(std::path::Component::Normal(_))
+            ));
+        }
+        assert_eq!(slug("..", 4, 3), "case_seed4");
+        assert_eq!(slug("row01", 2, 3), "row01_seed2");
+    }
 }

@@ -281,6 +281,15 @@ fn campaign_file_errors() {
         &campaign().replace("name = \"short\"", "name = \"???\""),
     );
     names(&f.bad_run(), &["campaign.toml:23", "case.name"]);
+    // Nor may it climb out of --out: `..` is refused the same way.
+    f.write(
+        "campaign.toml",
+        &campaign().replace("name = \"short\"", "name = \"..\""),
+    );
+    names(
+        &f.bad_run(),
+        &["campaign.toml:23", "case.name", "letter or digit"],
+    );
     // Empty file, whitespace only, binary garbage, a TOML syntax error, no cases.
     for (text, want) in [
         ("", "empty"),
