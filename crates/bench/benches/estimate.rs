@@ -60,6 +60,7 @@ fn spec() -> EstimationSpec {
         airspeed_ref_mps: None,
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     }
 }
 

@@ -27,18 +27,29 @@
 //! poly_order = 2
 //! [[equation]]
 //! name = "Z"
-//! output = "az/V0"              # or "alphadot", "qdot", "axk", "vdot", "CZ", "CX", "Cm"
+//! output = "az/V0"              # or "alphadot", "qdot", "axk", "vdot", "CZ", "CX", "Cm",
+//!                               # "CL", "CD", a signal, or an expression
 //! regressors = ["alpha", "elevator", "bias"]
 //! ```
+//!
+//! The open model structure (docs/model-files.md): `[data.signals]` maps any column under any
+//! name (a canonical name gets its meaning, any other is the user's signal, in any unit);
+//! `[data.derived]` computes signals from others; regressors and outputs are expressions;
+//! `fixed`, `start`, `bounds` per equation; `[[state]]`, `[[observation]]`, `[output_error]`,
+//! `[iv]`, `[ftr]` (read by [`crate::modelfile`]).
 //!
 //! Every problem with the file or the data is an input error (exit status 2) naming the file,
 //! the key (with its line), and for data the CSV file, column and row.
 
 use crate::error::{input, Result};
 use crate::method::Method;
+use crate::modelfile::{
+    read_model, EquationFile, FtrFile, IvFile, ModelParts, ObservationFile, OutputErrorFile,
+    StateFile,
+};
 use ident_ls::{
-    read_csv, ColumnSpec, Differentiation, EquationSpec, Estimates, EstimationSpec, Manoeuvre,
-    MassGeometry, OutputKind, Regressor, Signal, Unit,
+    read_csv, ColumnSpec, Differentiation, Estimates, EstimationSpec, Manoeuvre, MassGeometry,
+    Signal, Unit,
 };
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -52,7 +63,14 @@ struct IdentToml {
     aircraft: Option<AircraftToml>,
     differentiation: Option<DiffToml>,
     #[serde(default)]
-    equation: Vec<EquationToml>,
+    equation: Vec<EquationFile>,
+    #[serde(default)]
+    state: Vec<StateFile>,
+    #[serde(default)]
+    observation: Vec<ObservationFile>,
+    output_error: Option<OutputErrorFile>,
+    iv: Option<IvFile>,
+    ftr: Option<FtrFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -65,6 +83,7 @@ struct DataToml {
     airspeed_ref_mps: Option<f64>,
     alpha_vane_ahead_m: Option<f64>,
     signals: BTreeMap<String, SignalToml>,
+    derived: Option<BTreeMap<String, String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -88,14 +107,6 @@ struct AircraftToml {
 struct DiffToml {
     half_window_s: Option<f64>,
     poly_order: Option<usize>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct EquationToml {
-    name: String,
-    output: String,
-    regressors: Vec<String>,
 }
 
 /// A checked identification file: the manoeuvres (read, converted, windowed) and the spec.
@@ -155,32 +166,30 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
             at(&text, "files")
         )));
     }
-    // Signals.
+    // Signals: a canonical name keeps its meaning (and its unit must fit it); any other name
+    // is the user's own signal, in any unit.
     let mut columns = Vec::new();
     for (name, s) in &data.signals {
-        let signal = Signal::parse(name).map_err(|e| {
-            input(format!(
-                "{file}: key `data.signals.{name}`{}: {e}",
-                at(&text, name)
-            ))
-        })?;
         let unit = Unit::parse(&s.unit).map_err(|e| {
             input(format!(
                 "{file}: key `data.signals.{name}.unit`{}: {e}",
                 at(&text, name)
             ))
         })?;
-        unit.check_for(signal).map_err(|e| {
-            input(format!(
-                "{file}: key `data.signals.{name}.unit`{}: {e}",
-                at(&text, name)
-            ))
-        })?;
-        columns.push(ColumnSpec {
-            signal,
+        let spec = ColumnSpec {
+            name: name.clone(),
             column: s.column.clone(),
             unit,
-        });
+        };
+        spec.check().map_err(|e| {
+            let key = if Signal::parse(name).is_ok() {
+                format!("data.signals.{name}.unit")
+            } else {
+                format!("data.signals.{name}")
+            };
+            input(format!("{file}: key `{key}`{}: {e}", at(&text, name)))
+        })?;
+        columns.push(spec);
     }
     // Window.
     for (k, v) in [
@@ -206,29 +215,30 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
             )));
         }
     }
-    // Equations.
+    // Equations and the rest of the model.
     if doc.equation.is_empty() {
         return Err(input(format!(
             "{file}: no [[equation]] tables: nothing to estimate"
         )));
     }
-    let mut equations = Vec::new();
-    for (i, e) in doc.equation.iter().enumerate() {
-        let where_ = format!("{file}: [[equation]] {} (`{}`)", i + 1, e.name);
-        let output = OutputKind::parse(&e.output)
-            .map_err(|err| input(format!("{where_}, key `output`: {err}")))?;
-        let regressors = e
-            .regressors
-            .iter()
-            .map(|r| Regressor::parse(r))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|err| input(format!("{where_}, key `regressors`: {err}")))?;
-        equations.push(EquationSpec {
-            name: e.name.clone(),
-            output,
-            regressors,
-        });
-    }
+    let mut spec = EstimationSpec::default();
+    let signal_names = columns.iter().map(|c| c.name.clone()).collect();
+    read_model(
+        path,
+        &text,
+        &ModelParts {
+            equations: &doc.equation,
+            equation_section: "equation",
+            derived: data.derived.as_ref(),
+            states: &doc.state,
+            observations: &doc.observation,
+            output_error: doc.output_error.as_ref(),
+            iv: doc.iv.as_ref(),
+            ftr: doc.ftr.as_ref(),
+        },
+        Some(&signal_names),
+        &mut spec,
+    )?;
     let mut differentiation = Differentiation::default();
     if let Some(d) = &doc.differentiation {
         if let Some(h) = d.half_window_s {
@@ -257,6 +267,10 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
                 .window(a.unwrap_or(f64::NEG_INFINITY), b.unwrap_or(f64::INFINITY))
                 .map_err(|e| input(format!("{file}: [data] window: {e}")))?,
         };
+        let m = ident_ls::with_derived(std::slice::from_ref(&m), &spec.derived, &differentiation)
+            .map_err(|e| input(format!("{file}: [data.derived]: {e}")))?
+            .into_owned()
+            .remove(0);
         let m = match data.alpha_vane_ahead_m {
             None => m,
             Some(x) => ident_ls::refer_alpha(&m, x).map_err(|e| {
@@ -275,10 +289,10 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
         files,
         manoeuvres,
         spec: EstimationSpec {
-            equations,
             airspeed_ref_mps: data.airspeed_ref_mps,
             aircraft,
             differentiation,
+            ..spec
         },
         alpha_vane_ahead_m: data.alpha_vane_ahead_m,
         time_column: data.time.clone(),

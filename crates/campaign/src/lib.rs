@@ -41,6 +41,7 @@ mod aircraft;
 pub mod error;
 pub mod ident;
 pub mod method;
+mod modelfile;
 pub mod paper;
 pub mod pipeline;
 mod plan;

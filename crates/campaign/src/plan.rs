@@ -620,6 +620,7 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
             mean_chord_m: aircraft.geometry.mean_chord_m,
         }),
         differentiation: Differentiation::default(),
+        ..Default::default()
     };
 
     let validation = match &f.validation {

@@ -24,8 +24,12 @@ pub struct Manoeuvre {
     pub name: String,
     /// Time, s (strictly increasing, uniform).
     pub t_s: Vec<f64>,
-    /// Signals, SI, one value per time sample.
+    /// Canonical signals, SI, one value per time sample.
     pub signals: BTreeMap<Signal, Vec<f64>>,
+    /// Signals under the user's own names (any column of a record: `w`, `thrust`, `CL`,
+    /// ...), SI, one value per time sample. A name here is never a canonical signal's name
+    /// ([`Signal::name`]): those live in `signals`.
+    pub named: BTreeMap<String, Vec<f64>>,
 }
 
 /// A time-axis problem: index of the offending sample and the message.
@@ -111,7 +115,12 @@ impl Manoeuvre {
                 ));
             }
         }
-        Ok(Manoeuvre { name, t_s, signals })
+        Ok(Manoeuvre {
+            name,
+            t_s,
+            signals,
+            named: BTreeMap::new(),
+        })
     }
 
     /// Number of samples.
@@ -138,6 +147,60 @@ impl Manoeuvre {
         self.signals.get(&s).map(Vec::as_slice)
     }
 
+    /// A signal by name: a canonical one ([`Signal::parse`]) or one of [`Manoeuvre::named`].
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        match Signal::parse(name) {
+            Ok(s) => self.signal(s),
+            Err(_) => self.named.get(name).map(Vec::as_slice),
+        }
+    }
+
+    /// Every signal name present, canonical ones first (in [`Signal`] order), then the named.
+    pub fn names(&self) -> Vec<&str> {
+        self.signals
+            .keys()
+            .map(|s| s.name())
+            .chain(self.named.keys().map(String::as_str))
+            .collect()
+    }
+
+    /// Adds (or replaces) a signal by name: a canonical name goes to `signals`, any other to
+    /// `named`. Errors (naming the manoeuvre, the signal and the 1-based sample) when the
+    /// length differs from the time axis or a value is not finite.
+    pub fn insert(&mut self, name: &str, values: Vec<f64>) -> Result<(), IdentError> {
+        if values.len() != self.t_s.len() {
+            return Err(IdentError::data(
+                &self.name,
+                Some(name),
+                None,
+                None,
+                format!(
+                    "{} values but {} time samples",
+                    values.len(),
+                    self.t_s.len()
+                ),
+            ));
+        }
+        if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+            return Err(IdentError::data(
+                &self.name,
+                Some(name),
+                Some(i + 1),
+                None,
+                format!("value {} is not a finite number", values[i]),
+            ));
+        }
+        match Signal::parse(name) {
+            Ok(s) => {
+                self.signals.insert(s, values);
+            }
+            Err(_) => {
+                self.named.insert(name.to_string(), values);
+            }
+        }
+        Ok(())
+    }
+
     /// The samples with `t0_s <= t <= t1_s` (a tolerance of 1e-6 of a step on both ends).
     /// Errors (naming the manoeuvre and the window) when fewer than [`MIN_SAMPLES`] remain.
     pub fn window(&self, t0_s: f64, t1_s: f64) -> Result<Manoeuvre, IdentError> {
@@ -156,10 +219,16 @@ impl Manoeuvre {
             .iter()
             .map(|(k, v)| (*k, v[i0..=i1].to_vec()))
             .collect();
+        let named = self
+            .named
+            .iter()
+            .map(|(k, v)| (k.clone(), v[i0..=i1].to_vec()))
+            .collect();
         Ok(Manoeuvre {
             name: self.name.clone(),
             t_s: self.t_s[i0..=i1].to_vec(),
             signals,
+            named,
         })
     }
 
@@ -178,15 +247,63 @@ impl Manoeuvre {
     }
 }
 
-/// Which CSV column holds a canonical signal, and in which unit.
+/// Which CSV column holds a signal, under which name, and in which unit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnSpec {
-    /// The canonical signal.
-    pub signal: Signal,
+    /// The signal's name: a canonical one ([`Signal::name`]: `alpha`, `q`, ...) or the
+    /// user's own (`w`, `thrust`, `pilot`), which must be a valid expression name
+    /// (`[A-Za-z_][A-Za-z0-9_]*`).
+    pub name: String,
     /// The CSV column header.
     pub column: String,
     /// The unit of the column's values.
     pub unit: Unit,
+}
+
+impl ColumnSpec {
+    /// A column of canonical signal `signal`.
+    pub fn canonical(signal: Signal, column: impl Into<String>, unit: Unit) -> Self {
+        ColumnSpec {
+            name: signal.name().to_string(),
+            column: column.into(),
+            unit,
+        }
+    }
+
+    /// The canonical signal of this column, when its name is one.
+    pub fn signal(&self) -> Option<Signal> {
+        Signal::parse(&self.name).ok()
+    }
+
+    /// Checks the column: a canonical signal's unit must measure its quantity (a named
+    /// signal takes any unit); a named signal's name must be a valid expression name and not
+    /// a reserved word (`bias`).
+    pub fn check(&self) -> Result<(), IdentError> {
+        match self.signal() {
+            Some(s) => self.unit.check_for(s),
+            None => check_signal_name(&self.name),
+        }
+    }
+}
+
+/// Checks a user's signal name: `[A-Za-z_][A-Za-z0-9_]*`, not `bias` (the constant
+/// regressor).
+pub fn check_signal_name(name: &str) -> Result<(), IdentError> {
+    let mut chars = name.chars();
+    let ok_start = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
+    if !ok_start || !chars.all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err(IdentError::Spec(format!(
+            "signal name `{name}` is not a name an expression can use (letters, digits and `_`, not starting with a digit)"
+        )));
+    }
+    if name == "bias" {
+        return Err(IdentError::Spec(
+            "`bias` is the constant regressor and cannot name a signal".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Reads one manoeuvre from a CSV file with a header row. `time_column` is in seconds.
@@ -214,16 +331,15 @@ pub fn read_csv_bytes(
 ) -> Result<Manoeuvre, IdentError> {
     let file = source;
     for (i, c) in columns.iter().enumerate() {
-        c.unit
-            .check_for(c.signal)
+        c.check()
             .map_err(|e| IdentError::data(file, Some(&c.column), None, None, e.to_string()))?;
-        if columns[..i].iter().any(|o| o.signal == c.signal) {
+        if columns[..i].iter().any(|o| o.name == c.name) {
             return Err(IdentError::data(
                 file,
                 Some(&c.column),
                 None,
                 None,
-                format!("signal `{}` is mapped twice", c.signal),
+                format!("signal `{}` is mapped twice", c.name),
             ));
         }
     }
@@ -358,10 +474,114 @@ pub fn read_csv_bytes(
             format!("{} data rows; at least {MIN_SAMPLES} are needed", t.len()),
         ));
     }
-    let signals = columns
-        .iter()
-        .zip(vals)
-        .map(|(c, v)| (c.signal, v))
-        .collect();
-    Manoeuvre::new(file, t, signals)
+    let mut signals = BTreeMap::new();
+    let mut named = BTreeMap::new();
+    for (c, v) in columns.iter().zip(vals) {
+        match c.signal() {
+            Some(s) => {
+                signals.insert(s, v);
+            }
+            None => {
+                named.insert(c.name.clone(), v);
+            }
+        }
+    }
+    let mut m = Manoeuvre::new(file, t, signals)?;
+    m.named = named;
+    Ok(m)
+}
+
+/// The manoeuvres with the derived signals of a model added (`[data.derived]`: `alpha =
+/// atan(w / 44.5695)`), evaluated in order over each manoeuvre's columns, SI. `deriv(x)` is
+/// the smoothed derivative `diff` of `x`. A derived signal a manoeuvre already has is kept as
+/// it is (so deriving twice changes nothing); borrowed when there is nothing to derive.
+///
+/// Errors: a name that is neither a signal of the manoeuvre nor an earlier derived signal
+/// (naming the derived signal and the unknown name), a value that is not finite (naming the
+/// derived signal, the manoeuvre and the sample).
+pub fn with_derived<'a>(
+    manoeuvres: &'a [Manoeuvre],
+    derived: &[crate::model::NamedExpr],
+    diff: &crate::diff::Differentiation,
+) -> Result<std::borrow::Cow<'a, [Manoeuvre]>, IdentError> {
+    if derived.is_empty()
+        || manoeuvres
+            .iter()
+            .all(|m| derived.iter().all(|d| m.column(&d.name).is_some()))
+    {
+        return Ok(std::borrow::Cow::Borrowed(manoeuvres));
+    }
+    let mut out = manoeuvres.to_vec();
+    for m in &mut out {
+        for d in derived {
+            if m.column(&d.name).is_some() {
+                continue;
+            }
+            let values = eval_on(m, &d.expr, diff).map_err(|e| match e {
+                EvalError::Unknown(name) => IdentError::Spec(format!(
+                    "derived signal `{}`: unknown signal `{name}` in `{}` (signals of `{}`: {})",
+                    d.name,
+                    d.expr,
+                    m.name,
+                    m.names().join(", ")
+                )),
+                EvalError::Ident(e) => e,
+            })?;
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(IdentError::data(
+                    &m.name,
+                    Some(&d.name),
+                    Some(i + 1),
+                    None,
+                    format!(
+                        "derived signal `{} = {}` is {} here (outside its domain?)",
+                        d.name, d.expr, values[i]
+                    ),
+                ));
+            }
+            m.insert(&d.name, values)?;
+        }
+    }
+    Ok(std::borrow::Cow::Owned(out))
+}
+
+/// Why an expression could not be evaluated over a manoeuvre.
+pub(crate) enum EvalError {
+    /// A name that is no column.
+    Unknown(String),
+    /// The differentiator failed.
+    Ident(IdentError),
+}
+
+/// Evaluates `expr` over the columns of `m` (by [`Manoeuvre::column`]).
+pub(crate) fn eval_on(
+    m: &Manoeuvre,
+    expr: &crate::expr::Expr,
+    diff: &crate::diff::Differentiation,
+) -> Result<Vec<f64>, EvalError> {
+    eval_with(expr, m.len(), m.dt_s(), |name| m.column(name), diff)
+}
+
+/// Evaluates `expr` over `n` samples, the columns found by `column`.
+pub(crate) fn eval_with<'c>(
+    expr: &crate::expr::Expr,
+    n: usize,
+    dt_s: f64,
+    column: impl Fn(&str) -> Option<&'c [f64]>,
+    diff: &crate::diff::Differentiation,
+) -> Result<Vec<f64>, EvalError> {
+    let names = expr.names();
+    let mut cols: Vec<&[f64]> = Vec::with_capacity(names.len());
+    for name in &names {
+        match column(name) {
+            Some(c) => cols.push(c),
+            None => return Err(EvalError::Unknown((*name).to_string())),
+        }
+    }
+    let program = expr
+        .compile(|name| names.iter().position(|n| *n == name))
+        .map_err(|e| EvalError::Ident(IdentError::Spec(e.to_string())))?;
+    program
+        .try_eval(&cols, n, |y| diff.differentiate(y, dt_s))
+        .map_err(EvalError::Ident)
 }

@@ -199,7 +199,7 @@ pub(crate) fn highest_excited_hz(x: &[f64], dt_s: f64) -> f64 {
     nyq
 }
 
-fn derivative_state(o: OutputKind) -> Option<Signal> {
+fn derivative_state(o: &OutputKind) -> Option<Signal> {
     match o {
         OutputKind::Alphadot => Some(Signal::Alpha),
         OutputKind::Qdot => Some(Signal::Q),
@@ -214,6 +214,7 @@ pub fn estimate_ftr(
     spec: &EstimationSpec,
     opts: &FtrOptions,
 ) -> Result<Estimates, IdentError> {
+    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
     let freqs = ftr_frequencies(manoeuvres, opts)?;
     let omegas: Vec<f64> = freqs.iter().map(|f| 2.0 * PI * f).collect();
     let nf = omegas.len();
@@ -235,6 +236,10 @@ pub fn estimate_ftr(
         warnings,
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
+        band_rad_s: Some([
+            omegas.iter().copied().fold(f64::INFINITY, f64::min),
+            omegas.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ]),
     })
 }
 
@@ -252,20 +257,28 @@ fn ftr_equation(
     nf: usize,
 ) -> Result<EqResult, IdentError> {
     // Time-domain regressors (and, for non-derivative outputs, the output).
-    let deriv = derivative_state(eq.output);
+    let deriv = derivative_state(&eq.output);
     let one = EstimationSpec {
         equations: vec![eq.clone()],
         ..spec.clone()
     };
+    let names_all = eq.parameter_names();
+    let fixed_value = |j: usize| spec.parameters.fixed.get(&names_all[j]).copied();
     let cols: Vec<usize> = eq
         .regressors
         .iter()
         .enumerate()
-        .filter(|(_, r)| **r != Regressor::Bias)
+        .filter(|(j, r)| **r != Regressor::Bias && fixed_value(*j).is_none())
         .map(|(j, _)| j)
         .collect();
-    let bias_col = eq.regressors.iter().position(|r| *r == Regressor::Bias);
-    let names_all = eq.parameter_names();
+    // Fixed non-bias terms move to the output (their transforms and means subtracted).
+    let fixed_cols: Vec<(usize, f64)> = eq
+        .regressors
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| **r != Regressor::Bias)
+        .filter_map(|(j, _)| fixed_value(j).map(|v| (j, v)))
+        .collect();
     let names: Vec<String> = cols.iter().map(|&j| names_all[j].clone()).collect();
     let p = cols.len();
     if p == 0 {
@@ -365,6 +378,18 @@ fn ftr_equation(
             z[base + 2 * k] = *re;
             z[base + 2 * k + 1] = *im;
         }
+        let mut zmean = zmean;
+        for &(j, v) in &fixed_cols {
+            let col: Vec<f64> = (0..n).map(|i| reg.h[(i, j)]).collect();
+            let cm = trap_mean(&col, dt);
+            zmean -= v * cm;
+            let cc: Vec<f64> = col.iter().map(|x| x - cm).collect();
+            for (k, &w) in omegas.iter().enumerate() {
+                let (re, im) = finite_fourier(&cc, dt, w);
+                z[base + 2 * k] -= v * re;
+                z[base + 2 * k + 1] -= v * im;
+            }
+        }
         mean_z += zmean * t_len;
         for (c, &j) in cols.iter().enumerate() {
             let col: Vec<f64> = (0..n).map(|i| reg.h[(i, j)]).collect();
@@ -396,7 +421,16 @@ fn ftr_equation(
     let mut params = Vec::new();
     let mut c = 0;
     for (j, r) in eq.regressors.iter().enumerate() {
-        if *r == Regressor::Bias {
+        if let Some(v) = fixed_value(j) {
+            params.push(Parameter {
+                name: names_all[j].clone(),
+                equation: eq.name.clone(),
+                estimate: v,
+                std_error: f64::NAN,
+                std_error_colored: f64::NAN,
+                fixed: true,
+            });
+        } else if *r == Regressor::Bias {
             let b = mean_z
                 - mean_h
                     .iter()
@@ -420,6 +454,7 @@ fn ftr_equation(
                 estimate: b,
                 std_error: se,
                 std_error_colored: se,
+                fixed: false,
             });
         } else {
             params.push(Parameter {
@@ -428,11 +463,11 @@ fn ftr_equation(
                 estimate: sol.theta[c],
                 std_error: sol.std_error[c],
                 std_error_colored: sol.std_error_colored[c],
+                fixed: false,
             });
             c += 1;
         }
     }
-    let _ = bias_col;
     let warnings = sol.collinearity_warnings(&eq.name);
     let fit = EquationFit::from_solution(eq, &sol, rows, 0);
     Ok(((fit, sol), params, warnings))

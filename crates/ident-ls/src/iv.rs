@@ -5,9 +5,9 @@
 //! measured regressors (alpha, q, elevator) are correlated with their own errors and equation
 //! error is biased. The loaded excitation (the signal the flight-test system injects) is
 //! known exactly and uncorrelated with that noise; so are its lagged copies. They are the
-//! instruments: `Z = [1, u(t), u(t - d), u(t - 2d), ..., u(t - L)]`, stacked over manoeuvres
+//! instruments: `Z = [1, u(t), u(t - d), u(t - 2d), ..., u(t - L)]` (one lag block per instrument signal), stacked over manoeuvres
 //! (samples before a record's start take its first value). `u` is a signal of each
-//! manoeuvre like any other, chosen by [`IvOptions::instrument`] (by default
+//! manoeuvre like any other, chosen by [`IvOptions::instruments`] (several signals give one lag block each; by default
 //! [`Signal::Loaded`], the loaded excitation). This is two-stage least squares (Morelli &
 //! Klein, *Aircraft System Identification*, sec. 5.5):
 //!
@@ -28,18 +28,19 @@
 
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
-use crate::model::{build_regression, EquationFit, Estimates, EstimationSpec, Parameter};
+use crate::model::{build_regression, EquationFit, Estimates, EstimationSpec};
 use crate::solve::{finish, qr_solve, residuals_of, stats, LsSolution, ResidualModel};
 use crate::units::Signal;
 use faer::Mat;
 
 /// Options of [`estimate_iv`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct IvOptions {
-    /// The signal of each manoeuvre whose lagged copies are the instruments (default: the
-    /// loaded excitation, [`Signal::Loaded`]).
-    pub instrument: Signal,
+    /// The signals of each manoeuvre (by name: canonical or the user's own, such as a pilot
+    /// input `pilot`) whose lagged copies are the instruments; empty: the loaded excitation,
+    /// [`Signal::Loaded`] (the default).
+    pub instruments: Vec<String>,
     /// Longest instrument lag, s.
     pub max_lag_s: f64,
     /// Spacing of the instrument lags, s (rounded to whole samples, at least one).
@@ -49,16 +50,17 @@ pub struct IvOptions {
 impl Default for IvOptions {
     fn default() -> Self {
         IvOptions {
-            instrument: Signal::Loaded,
+            instruments: Vec::new(),
             max_lag_s: 3.0,
             lag_step_s: 0.1,
         }
     }
 }
 
-/// The instrument matrix of one manoeuvre (`n x (1 + lags)`), see the module documentation.
+/// The instrument matrix of one manoeuvre (`n x (1 + k lags)` for `k` instrument signals),
+/// see the module documentation.
 pub(crate) fn instruments(
-    loaded: &[f64],
+    signals: &[&[f64]],
     dt_s: f64,
     opts: &IvOptions,
 ) -> Result<Mat<f64>, IdentError> {
@@ -75,19 +77,20 @@ pub(crate) fn instruments(
     let step = ((opts.lag_step_s / dt_s).round() as usize).max(1);
     let max = (opts.max_lag_s / dt_s).round() as usize;
     let lags: Vec<usize> = (0..=max).step_by(step).collect();
-    let n = loaded.len();
-    Ok(Mat::<f64>::from_fn(n, 1 + lags.len(), |i, c| {
+    let n = signals.first().map_or(0, |s| s.len());
+    let nl = lags.len();
+    Ok(Mat::<f64>::from_fn(n, 1 + nl * signals.len(), |i, c| {
         if c == 0 {
             1.0
         } else {
-            let l = lags[c - 1];
-            loaded[i.saturating_sub(l)]
+            let (k, l) = ((c - 1) / nl, lags[(c - 1) % nl]);
+            signals[k][i.saturating_sub(l)]
         }
     }))
 }
 
 /// Instrumental-variable estimation of every equation of `spec`, the instruments built from
-/// the signal `opts.instrument` of every manoeuvre (by default the loaded excitation,
+/// the signals `opts.instruments` of every manoeuvre (by default the loaded excitation,
 /// [`Signal::Loaded`], rad).
 ///
 /// Errors: a manoeuvre without the instrument signal, or with a constant one; too few
@@ -121,6 +124,7 @@ pub(crate) fn instruments(
 ///     airspeed_ref_mps: None,
 ///     aircraft: None,
 ///     differentiation: Default::default(),
+///     ..Default::default()
 /// };
 /// let est = estimate_iv(&[m], &spec, &IvOptions::default())?;
 /// assert!((est.get("M_alpha").unwrap().estimate + 4.0).abs() < 1e-6);
@@ -134,11 +138,25 @@ pub fn estimate_iv(
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
-    let loaded = instrument_signals(manoeuvres, opts.instrument)?;
+    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    let names: Vec<String> = if opts.instruments.is_empty() {
+        vec![Signal::Loaded.name().to_string()]
+    } else {
+        opts.instruments.clone()
+    };
+    let mut per: Vec<Vec<&[f64]>> = vec![Vec::new(); manoeuvres.len()];
+    for name in &names {
+        for (k, l) in instrument_signals(manoeuvres, name)?
+            .into_iter()
+            .enumerate()
+        {
+            per[k].push(l);
+        }
+    }
     // Instruments, stacked.
     let blocks: Vec<Mat<f64>> = manoeuvres
         .iter()
-        .zip(loaded)
+        .zip(&per)
         .map(|(m, l)| instruments(l, m.dt_s(), opts))
         .collect::<Result<_, _>>()?;
     let nz = blocks[0].ncols();
@@ -174,7 +192,8 @@ pub fn estimate_iv(
     let mut warnings = Vec::new();
     let mut solutions = Vec::new();
     for eq in &spec.equations {
-        let reg = build_regression(manoeuvres, spec, eq)?;
+        let free = build_regression(manoeuvres, spec, eq)?.without_fixed(&spec.parameters.fixed);
+        let reg = &free.regression;
         let p = reg.names.len();
         if nz < p {
             return Err(IdentError::Spec(format!(
@@ -188,15 +207,7 @@ pub fn estimate_iv(
         let sol = two_stage(&hhat, &reg.h, &reg.z, &reg.names, &reg.segments, &eq.name)?;
         let n = sol.samples;
         let max_lag = sol.max_lag;
-        for (j, name) in reg.names.iter().enumerate() {
-            parameters.push(Parameter {
-                name: name.clone(),
-                equation: eq.name.clone(),
-                estimate: sol.theta[j],
-                std_error: sol.std_error[j],
-                std_error_colored: sol.std_error_colored[j],
-            });
-        }
+        parameters.extend(free.parameters(&eq.name, &sol));
         warnings.extend(sol.collinearity_warnings(&eq.name));
         equations.push(EquationFit::from_solution(eq, &sol, n, max_lag));
         solutions.push(sol);
@@ -207,6 +218,7 @@ pub fn estimate_iv(
         warnings,
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
+        band_rad_s: None,
     })
 }
 
@@ -238,14 +250,13 @@ fn two_stage(
 }
 
 /// The instrument signal of every manoeuvre, checked: present, finite and not constant.
-fn instrument_signals(
-    manoeuvres: &[Manoeuvre],
-    instrument: Signal,
-) -> Result<Vec<&[f64]>, IdentError> {
-    let column = instrument.name();
+fn instrument_signals<'a>(
+    manoeuvres: &'a [Manoeuvre],
+    column: &str,
+) -> Result<Vec<&'a [f64]>, IdentError> {
     let mut out = Vec::with_capacity(manoeuvres.len());
     for m in manoeuvres {
-        let l = m.signal(instrument).ok_or_else(|| {
+        let l = m.column(column).ok_or_else(|| {
             IdentError::data(
                 &m.name,
                 Some(column),
@@ -261,7 +272,7 @@ fn instrument_signals(
                 None,
                 None,
                 format!(
-                    "the loaded excitation has {} samples, the manoeuvre {}",
+                    "the instrument has {} samples, the manoeuvre {}",
                     l.len(),
                     m.len()
                 ),
@@ -273,7 +284,7 @@ fn instrument_signals(
                 Some(column),
                 Some(i + 1),
                 None,
-                "loaded excitation value is not a finite number",
+                "instrument value is not a finite number",
             ));
         }
         let (lo, hi) = l
@@ -287,7 +298,7 @@ fn instrument_signals(
                 Some(column),
                 None,
                 None,
-                "the loaded excitation is constant: it cannot serve as an instrument",
+                "the instrument is constant: it cannot serve as an instrument",
             ));
         }
         out.push(l);

@@ -59,6 +59,7 @@
 //!     airspeed_ref_mps: None,
 //!     aircraft: None,
 //!     differentiation: Default::default(),
+//!     ..Default::default()
 //! };
 //! let est = estimate(&[m], &spec)?;
 //! assert!((est.get("M_alpha").unwrap().estimate + 4.0).abs() < 1e-9);
@@ -87,13 +88,16 @@ pub mod units;
 pub use faer;
 
 pub use compat::{check_kinematics, refer_alpha, KinematicCheck};
-pub use data::{read_csv, read_csv_bytes, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE};
+pub use data::{
+    read_csv, read_csv_bytes, with_derived, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE,
+};
 pub use diff::Differentiation;
 pub use error::{IdentError, Location};
 pub use linear::ReferenceCondition;
 pub use model::{
     build_regression, estimate, reference_airspeed, EquationFit, EquationSpec, Estimates,
-    EstimationSpec, MassGeometry, OutputKind, Parameter, Regression, Regressor,
+    EstimationSpec, ExprRegressor, MassGeometry, MethodSettings, NamedExpr, OutputKind, Parameter,
+    ParameterSettings, Regression, Regressor,
 };
 pub use output_error::{
     estimate_output_error, output_error, InitialState, InputInterpolation, NoiseCovariance,

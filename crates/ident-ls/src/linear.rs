@@ -88,6 +88,13 @@ impl Estimates {
                 OutputKind::Axk | OutputKind::Vdot | OutputKind::CX => Row::X,
                 OutputKind::AzOverV0 | OutputKind::Alphadot | OutputKind::CZ => Row::Z,
                 OutputKind::Qdot | OutputKind::Cm => Row::M,
+                OutputKind::CL | OutputKind::CD | OutputKind::Expr(_) => {
+                    notes.push(format!(
+                        "equation `{}` (output {}) is left out of the linear model, which reads the outputs axk, vdot, CX, az/V0, alphadot, CZ, qdot, Cm",
+                        eq.name, eq.output
+                    ));
+                    continue;
+                }
             };
             let slot = &mut chosen[row as usize];
             match slot {
@@ -162,7 +169,15 @@ impl Estimates {
                     }
                     Regressor::Theta => r[3] += v,
                     Regressor::Elevator => b += v,
-                    Regressor::Bias => {}
+                    Regressor::Bias | Regressor::Expr(_) => {}
+                }
+            }
+            for term in &eq.terms {
+                if let Regressor::Expr(e) = term {
+                    notes.push(format!(
+                        "{}_{} left out of the linear model: regressor `{}` is not one of its states or inputs",
+                        eq.name, e.label, e.expr
+                    ));
                 }
             }
             Ok((r, b))

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 /// The left-hand side `z` of an equation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum OutputKind {
     /// `a_z / V0` (body-z specific force over the reference airspeed), 1/s.
@@ -29,11 +29,19 @@ pub enum OutputKind {
     CX,
     /// Pitching-moment coefficient `Iyy qdot / (qbar S c)`.
     Cm,
+    /// Wind-axis lift coefficient `CL = -CZ cos(alpha) + CX sin(alpha)` (from the
+    /// accelerometers: thrust included unless the model has a thrust term).
+    CL,
+    /// Wind-axis drag coefficient `CD = -CX cos(alpha) - CZ sin(alpha)`.
+    CD,
+    /// Any signal or expression of signals (`az`, `deriv(w)`, `az - thrust/45000`), in the
+    /// signals' SI units; `deriv(x)` is the smoothed derivative ([`Differentiation`]).
+    Expr(crate::expr::Expr),
 }
 
 impl OutputKind {
-    /// All outputs.
-    pub const ALL: [OutputKind; 8] = [
+    /// The named (canonical) outputs.
+    pub const ALL: [OutputKind; 10] = [
         OutputKind::AzOverV0,
         OutputKind::Alphadot,
         OutputKind::Qdot,
@@ -42,10 +50,12 @@ impl OutputKind {
         OutputKind::CZ,
         OutputKind::CX,
         OutputKind::Cm,
+        OutputKind::CL,
+        OutputKind::CD,
     ];
-    /// The name as written in IDENT.toml.
-    pub fn name(self) -> &'static str {
-        match self {
+    /// The name as written in IDENT.toml (an expression output: its canonical text).
+    pub fn name(&self) -> std::borrow::Cow<'static, str> {
+        std::borrow::Cow::Borrowed(match self {
             OutputKind::AzOverV0 => "az/V0",
             OutputKind::Alphadot => "alphadot",
             OutputKind::Qdot => "qdot",
@@ -54,34 +64,45 @@ impl OutputKind {
             OutputKind::CZ => "CZ",
             OutputKind::CX => "CX",
             OutputKind::Cm => "Cm",
-        }
+            OutputKind::CL => "CL",
+            OutputKind::CD => "CD",
+            OutputKind::Expr(e) => return std::borrow::Cow::Owned(e.to_string()),
+        })
     }
-    /// Parses `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, `CZ`, `CX`, `Cm`.
+    /// Parses `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, `CZ`, `CX`, `Cm`, `CL`, `CD`; any
+    /// other text is read as an expression over signals ([`OutputKind::Expr`]).
     pub fn parse(s: &str) -> Result<OutputKind, IdentError> {
-        OutputKind::ALL
-            .iter()
-            .copied()
-            .find(|o| o.name() == s.trim())
-            .ok_or_else(|| IdentError::UnknownName {
+        if let Some(o) = OutputKind::ALL.iter().find(|o| o.name() == s.trim()) {
+            return Ok(o.clone());
+        }
+        crate::expr::Expr::parse(s)
+            .map(OutputKind::Expr)
+            .map_err(|e| IdentError::UnknownName {
                 what: "output",
                 name: s.to_string(),
-                expected: OutputKind::ALL.map(OutputKind::name).join(", "),
+                expected: format!(
+                    "{}, or an expression of signals ({e})",
+                    OutputKind::ALL.map(|o| o.name()).join(", ")
+                ),
             })
     }
-    /// True for the coefficient forms (`CZ`, `CX`, `Cm`).
-    pub fn is_coefficient(self) -> bool {
-        matches!(self, OutputKind::CZ | OutputKind::CX | OutputKind::Cm)
+    /// True for the coefficient forms (`CZ`, `CX`, `Cm`, `CL`, `CD`).
+    pub fn is_coefficient(&self) -> bool {
+        matches!(
+            self,
+            OutputKind::CZ | OutputKind::CX | OutputKind::Cm | OutputKind::CL | OutputKind::CD
+        )
     }
 }
 
 impl fmt::Display for OutputKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.write_str(&self.name())
     }
 }
 
 /// A regressor (a column of `H`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Regressor {
     /// `V - V0`, m/s.
@@ -98,10 +119,23 @@ pub enum Regressor {
     Elevator,
     /// A constant 1 (absorbs trim offsets and sensor biases).
     Bias,
+    /// Any signal or expression of signals (`w`, `thrust`, `alpha^2`, `alpha*elevator`,
+    /// `max(alpha - 0.2, 0)`), SI, with its parameter label.
+    Expr(ExprRegressor),
+}
+
+/// A regressor written as an expression, and the label of its parameter (`Z_<label>`).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ExprRegressor {
+    /// The expression.
+    pub expr: crate::expr::Expr,
+    /// The label in the parameter name: the expression's canonical text unless named.
+    pub label: String,
 }
 
 impl Regressor {
-    /// All regressors.
+    /// The canonical regressors.
     pub const ALL: [Regressor; 7] = [
         Regressor::Airspeed,
         Regressor::Alpha,
@@ -111,8 +145,9 @@ impl Regressor {
         Regressor::Elevator,
         Regressor::Bias,
     ];
-    /// The short name used in parameter names: `V`, `alpha`, `q`, `qhat`, `theta`, `de`, `0`.
-    pub fn short_name(self) -> &'static str {
+    /// The short name used in parameter names: `V`, `alpha`, `q`, `qhat`, `theta`, `de`, `0`;
+    /// an expression regressor's label.
+    pub fn short_name(&self) -> &str {
         match self {
             Regressor::Airspeed => "V",
             Regressor::Alpha => "alpha",
@@ -121,9 +156,12 @@ impl Regressor {
             Regressor::Theta => "theta",
             Regressor::Elevator => "de",
             Regressor::Bias => "0",
+            Regressor::Expr(e) => &e.label,
         }
     }
-    /// Parses `airspeed` | `V`, `alpha`, `q`, `qhat`, `theta`, `elevator` | `de`, `bias`.
+    /// Parses `airspeed` | `V`, `alpha`, `q`, `qhat`, `theta`, `elevator` | `de`, `bias`;
+    /// any other text is an expression over signals (a plain signal name such as `w` or
+    /// `thrust` included), labelled by its canonical text.
     pub fn parse(s: &str) -> Result<Regressor, IdentError> {
         match s.trim() {
             "airspeed" | "V" => Ok(Regressor::Airspeed),
@@ -133,12 +171,23 @@ impl Regressor {
             "theta" => Ok(Regressor::Theta),
             "elevator" | "de" => Ok(Regressor::Elevator),
             "bias" => Ok(Regressor::Bias),
-            _ => Err(IdentError::UnknownName {
-                what: "regressor",
-                name: s.to_string(),
-                expected: "airspeed (V), alpha, q, qhat, theta, elevator (de), bias".into(),
-            }),
+            _ => {
+                let expr =
+                    crate::expr::Expr::parse(s).map_err(|e| IdentError::UnknownName {
+                        what: "regressor",
+                        name: s.to_string(),
+                        expected: format!(
+                            "airspeed (V), alpha, q, qhat, theta, elevator (de), bias, or an expression of signals ({e})"
+                        ),
+                    })?;
+                Ok(Regressor::expression(expr, None))
+            }
         }
+    }
+    /// An expression regressor, labelled `label` or else by the expression's canonical text.
+    pub fn expression(expr: crate::expr::Expr, label: Option<String>) -> Regressor {
+        let label = label.unwrap_or_else(|| expr.label());
+        Regressor::Expr(ExprRegressor { expr, label })
     }
 }
 
@@ -202,8 +251,49 @@ impl MassGeometry {
     }
 }
 
-/// What to estimate.
+/// A named expression: a derived signal (`[data.derived]`), a state equation (`[[state]]`)
+/// or an observation (`[[observation]]`).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct NamedExpr {
+    /// The name it defines.
+    pub name: String,
+    /// Its value (a derived signal, a state's time derivative, an observed output).
+    pub expr: crate::expr::Expr,
+}
+
+/// Parameters held fixed, and the start values and bounds of output error, by parameter
+/// name (`Z_q`, `M_alpha2`).
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ParameterSettings {
+    /// Parameters held at a value, not estimated (every method).
+    pub fixed: BTreeMap<String, f64>,
+    /// Output-error start values (default: the equation-error estimates).
+    pub start: BTreeMap<String, f64>,
+    /// Output-error bounds `[low, high]` (bounded Gauss-Newton).
+    pub bounds: BTreeMap<String, [f64; 2]>,
+}
+
+/// The settings of the methods that read more than the equations.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MethodSettings {
+    /// Output error: the measured signals matched (states, equation outputs, observations);
+    /// empty: the states.
+    pub outputs: Vec<String>,
+    /// Output error: estimate the initial state of each record (else the first measured
+    /// sample).
+    pub estimate_initial_states: bool,
+    /// Instrumental variables: the signals whose lagged copies are the instruments; empty:
+    /// the loaded excitation.
+    pub instruments: Vec<String>,
+    /// Fourier-transform regression: the band, rad/s; `None`: the excited band.
+    pub ftr_band_rad_s: Option<[f64; 2]>,
+}
+
+/// What to estimate: the one model specification every method reads.
+#[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EstimationSpec {
     /// The equations (each estimated on its own).
@@ -213,8 +303,40 @@ pub struct EstimationSpec {
     pub airspeed_ref_mps: Option<f64>,
     /// Mass and geometry (coefficient form and `qhat`).
     pub aircraft: Option<MassGeometry>,
-    /// How `qdot`, `alphadot`, `Vdot` are obtained when a manoeuvre has no such column.
+    /// How `qdot`, `alphadot`, `Vdot` (and `deriv(x)`) are obtained when a manoeuvre has no
+    /// such column.
     pub differentiation: Differentiation,
+    /// Signals computed from others, in order (`alpha = atan(w / 44.5695)`), SI; added to
+    /// every manoeuvre before estimation ([`crate::data::with_derived`]).
+    pub derived: Vec<NamedExpr>,
+    /// Output error: the state equations (`wdot = Z + 44.5695*q`); empty: the canonical
+    /// states of the `alphadot`, `qdot`, `vdot` equations.
+    pub states: Vec<NamedExpr>,
+    /// Output error: matched outputs written as expressions of states, signals, equations.
+    pub observations: Vec<NamedExpr>,
+    /// Fixed parameters, start values, bounds.
+    pub parameters: ParameterSettings,
+    /// Method settings (output error, IV, FTR).
+    pub settings: MethodSettings,
+}
+
+impl EstimationSpec {
+    /// True when the spec is today's closed model: canonical regressors and outputs only, no
+    /// derived signals, states, observations, fixed parameters or bounds (the linear output
+    /// error handles it).
+    pub fn is_canonical(&self) -> bool {
+        self.derived.is_empty()
+            && self.states.is_empty()
+            && self.observations.is_empty()
+            && self.parameters.fixed.is_empty()
+            && self.parameters.bounds.is_empty()
+            && self.equations.iter().all(|e| {
+                !matches!(
+                    e.output,
+                    OutputKind::Expr(_) | OutputKind::CL | OutputKind::CD
+                ) && !e.regressors.iter().any(|r| matches!(r, Regressor::Expr(_)))
+            })
+    }
 }
 
 impl EstimationSpec {
@@ -245,6 +367,7 @@ impl EstimationSpec {
             airspeed_ref_mps: None,
             aircraft: None,
             differentiation: Differentiation::default(),
+            ..Default::default()
         }
     }
 }
@@ -263,6 +386,9 @@ pub struct Parameter {
     pub std_error: f64,
     /// Standard error corrected for coloured residuals.
     pub std_error_colored: f64,
+    /// Held at its value, not estimated (its standard errors are NaN).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub fixed: bool,
 }
 
 /// Fit diagnostics of one equation.
@@ -307,7 +433,7 @@ impl EquationFit {
         let prefix = format!("{}_", eq.name);
         EquationFit {
             name: eq.name.clone(),
-            output: eq.output,
+            output: eq.output.clone(),
             terms: eq.regressors.clone(),
             samples,
             r_squared: sol.r_squared,
@@ -342,6 +468,9 @@ pub struct Estimates {
     /// The full solution of each equation, in equation order (covariances, residuals).
     #[cfg_attr(feature = "serde", serde(skip))]
     pub solutions: Vec<LsSolution>,
+    /// The frequency band a frequency-domain method used, rad/s (`None` in the time domain).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub band_rad_s: Option<[f64; 2]>,
 }
 
 impl Estimates {
@@ -423,9 +552,40 @@ impl<'a> Prepared<'a> {
             .signal(s)
             .or_else(|| self.derived.get(&s).map(Vec::as_slice))
     }
+
+    /// A signal by name (canonical, measured or derived, or one of the manoeuvre's named).
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        match Signal::parse(name) {
+            Ok(s) => self.get(s),
+            Err(_) => self.manoeuvre.named.get(name).map(Vec::as_slice),
+        }
+    }
+
+    /// Evaluates an expression over this manoeuvre; a missing name is a
+    /// [`IdentError::MissingSignal`] of equation `eq`, `needed_for` what.
+    pub fn eval(
+        &self,
+        expr: &crate::expr::Expr,
+        eq: &str,
+        needed_for: &str,
+        diff: &Differentiation,
+    ) -> Result<Vec<f64>, IdentError> {
+        let m = self.manoeuvre;
+        crate::data::eval_with(expr, m.len(), m.dt_s(), |n| self.column(n), diff).map_err(|e| {
+            match e {
+                crate::data::EvalError::Unknown(name) => IdentError::MissingSignal {
+                    equation: eq.to_string(),
+                    manoeuvre: m.name.clone(),
+                    signal: name,
+                    needed_for: needed_for.to_string(),
+                },
+                crate::data::EvalError::Ident(e) => e,
+            }
+        })
+    }
 }
 
-fn needed_signals(spec: &EstimationSpec) -> Vec<Signal> {
+pub(crate) fn needed_signals(spec: &EstimationSpec) -> Vec<Signal> {
     let mut v = Vec::new();
     for eq in &spec.equations {
         match eq.output {
@@ -436,6 +596,20 @@ fn needed_signals(spec: &EstimationSpec) -> Vec<Signal> {
         }
         if eq.output.is_coefficient() {
             v.push(Signal::Qbar);
+        }
+        let exprs = eq
+            .regressors
+            .iter()
+            .filter_map(|r| match r {
+                Regressor::Expr(e) => Some(&e.expr),
+                _ => None,
+            })
+            .chain(match &eq.output {
+                OutputKind::Expr(e) => Some(e),
+                _ => None,
+            });
+        for e in exprs {
+            v.extend(e.names().iter().filter_map(|n| Signal::parse(n).ok()));
         }
     }
     v
@@ -501,7 +675,10 @@ fn check_spec(spec: &EstimationSpec) -> Result<(), IdentError> {
             )));
         }
         for (k, r) in eq.regressors.iter().enumerate() {
-            if eq.regressors[..k].contains(r) {
+            if eq.regressors[..k]
+                .iter()
+                .any(|o| o == r || o.short_name() == r.short_name())
+            {
                 return Err(IdentError::Spec(format!(
                     "equation `{}`: regressor `{}` is listed twice",
                     eq.name,
@@ -522,6 +699,42 @@ fn check_spec(spec: &EstimationSpec) -> Result<(), IdentError> {
     if let Some(a) = &spec.aircraft {
         a.check()?;
     }
+    let names: Vec<String> = spec
+        .equations
+        .iter()
+        .flat_map(EquationSpec::parameter_names)
+        .collect();
+    for (what, keys) in [
+        ("fixed", spec.parameters.fixed.keys().collect::<Vec<_>>()),
+        ("start", spec.parameters.start.keys().collect()),
+        ("bounds", spec.parameters.bounds.keys().collect()),
+    ] {
+        if let Some(k) = keys.into_iter().find(|k| !names.contains(k)) {
+            return Err(IdentError::Spec(format!(
+                "{what}: `{k}` is not a parameter of the model (parameters: {})",
+                names.join(", ")
+            )));
+        }
+    }
+    for (k, v) in &spec.parameters.fixed {
+        if !v.is_finite() {
+            return Err(IdentError::Spec(format!(
+                "fixed: `{k}` = {v} is not a finite number"
+            )));
+        }
+    }
+    for eq in &spec.equations {
+        if eq
+            .parameter_names()
+            .iter()
+            .all(|n| spec.parameters.fixed.contains_key(n))
+        {
+            return Err(IdentError::Spec(format!(
+                "equation `{}`: every parameter is fixed; nothing to estimate",
+                eq.name
+            )));
+        }
+    }
     if let Some(v) = spec.airspeed_ref_mps {
         if !(v.is_finite() && v > 0.0) {
             return Err(IdentError::Spec(format!(
@@ -539,6 +752,7 @@ pub(crate) fn build_regression_prepared(
     eq: &EquationSpec,
     v0: Option<f64>,
     aircraft: Option<&MassGeometry>,
+    diff: &Differentiation,
 ) -> Result<Regression, IdentError> {
     let needs_v0 =
         eq.output == OutputKind::AzOverV0 || eq.regressors.contains(&Regressor::Airspeed);
@@ -575,6 +789,38 @@ pub(crate) fn build_regression_prepared(
             OutputKind::Qdot => z.extend_from_slice(need(pm, Signal::Qdot, eq, &out_name)?),
             OutputKind::Axk => z.extend_from_slice(need(pm, Signal::Axk, eq, &out_name)?),
             OutputKind::Vdot => z.extend_from_slice(need(pm, Signal::Vdot, eq, &out_name)?),
+            OutputKind::Expr(ref e) => {
+                z.extend(pm.eval(e, &eq.name, &out_name, diff)?);
+            }
+            OutputKind::CL | OutputKind::CD => {
+                let ac = aircraft.ok_or_else(|| {
+                    IdentError::Spec(format!("equation `{}` needs [aircraft] data", eq.name))
+                })?;
+                let qbar = need(pm, Signal::Qbar, eq, &out_name)?;
+                let ax = need(pm, Signal::Ax, eq, &out_name)?;
+                let az = need(pm, Signal::Az, eq, &out_name)?;
+                let alpha = need(pm, Signal::Alpha, eq, &out_name)?;
+                let k = ac.mass_kg / ac.wing_area_m2;
+                for i in 0..n {
+                    let qb = qbar[i];
+                    if qb.is_nan() || qb <= 0.0 {
+                        return Err(IdentError::data(
+                            &pm.manoeuvre.name,
+                            Some("qbar"),
+                            Some(i + 1),
+                            None,
+                            format!("dynamic pressure {qb} Pa is not positive (coefficient form)"),
+                        ));
+                    }
+                    let (cz, cx) = (k * az[i] / qb, k * ax[i] / qb);
+                    let (sa, ca) = alpha[i].sin_cos();
+                    z.push(if eq.output == OutputKind::CL {
+                        -cz * ca + cx * sa
+                    } else {
+                        -cx * ca - cz * sa
+                    });
+                }
+            }
             OutputKind::CZ | OutputKind::CX | OutputKind::Cm => {
                 let ac = aircraft.ok_or_else(|| {
                     IdentError::Spec(format!("equation `{}` needs [aircraft] data", eq.name))
@@ -611,6 +857,12 @@ pub(crate) fn build_regression_prepared(
                 Regressor::Bias => {
                     for i in 0..n {
                         col[start + i] = 1.0;
+                    }
+                }
+                Regressor::Expr(e) => {
+                    let y = pm.eval(&e.expr, &eq.name, &rname, diff)?;
+                    for i in 0..n {
+                        col[start + i] = y[i];
                     }
                 }
                 Regressor::Airspeed => {
@@ -673,6 +925,7 @@ pub fn build_regression(
     spec: &EstimationSpec,
     eq: &EquationSpec,
 ) -> Result<Regression, IdentError> {
+    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
     let needed = needed_signals(spec);
     let prepared = manoeuvres
         .iter()
@@ -683,6 +936,7 @@ pub fn build_regression(
         eq,
         reference_airspeed(manoeuvres, spec),
         spec.aircraft.as_ref(),
+        &spec.differentiation,
     )
 }
 
@@ -721,6 +975,7 @@ pub fn build_regression(
 ///     airspeed_ref_mps: None,
 ///     aircraft: None,
 ///     differentiation: Default::default(),
+///     ..Default::default()
 /// };
 /// let est = estimate(&[m], &spec)?;
 /// assert!((est.get("M_de").unwrap().estimate + 6.0).abs() < 1e-9);
@@ -731,6 +986,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
+    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
     let needed = needed_signals(spec);
     let prepared = manoeuvres
         .iter()
@@ -742,18 +998,22 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     let mut warnings = Vec::new();
     let mut solutions = Vec::new();
     for eq in &spec.equations {
-        let reg = build_regression_prepared(&prepared, eq, v0, spec.aircraft.as_ref())?;
-        let sol =
-            least_squares_segments(reg.h.as_ref(), &reg.z, &reg.names, &reg.segments, &eq.name)?;
-        for (j, name) in reg.names.iter().enumerate() {
-            parameters.push(Parameter {
-                name: name.clone(),
-                equation: eq.name.clone(),
-                estimate: sol.theta[j],
-                std_error: sol.std_error[j],
-                std_error_colored: sol.std_error_colored[j],
-            });
-        }
+        let reg = build_regression_prepared(
+            &prepared,
+            eq,
+            v0,
+            spec.aircraft.as_ref(),
+            &spec.differentiation,
+        )?;
+        let reg = reg.without_fixed(&spec.parameters.fixed);
+        let sol = least_squares_segments(
+            reg.regression.h.as_ref(),
+            &reg.regression.z,
+            &reg.regression.names,
+            &reg.regression.segments,
+            &eq.name,
+        )?;
+        parameters.extend(reg.parameters(&eq.name, &sol));
         if !eq.regressors.contains(&Regressor::Bias) {
             warnings.push(format!(
                 "equation `{}` has no bias regressor: the signals are used as given, so they must be deviations from the reference condition (trim offsets otherwise bias the estimates)",
@@ -775,5 +1035,88 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         warnings,
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
+        band_rad_s: None,
     })
+}
+
+/// A regression with its fixed parameters moved to the output: `z - sum_f theta_f h_f`
+/// over the free columns (the fixed ones kept, in model order, to report them).
+#[derive(Debug, Clone)]
+pub(crate) struct FreeRegression {
+    /// The regression of the free parameters.
+    pub regression: Regression,
+    /// Every parameter in model order: its name and `Some(value)` when fixed.
+    pub all: Vec<(String, Option<f64>)>,
+}
+
+impl Regression {
+    /// Moves the columns of parameters in `fixed` to the output (bit-identical to `self`
+    /// when none is fixed).
+    pub(crate) fn without_fixed(self, fixed: &BTreeMap<String, f64>) -> FreeRegression {
+        let all: Vec<(String, Option<f64>)> = self
+            .names
+            .iter()
+            .map(|n| (n.clone(), fixed.get(n).copied()))
+            .collect();
+        if all.iter().all(|(_, f)| f.is_none()) {
+            return FreeRegression {
+                regression: self,
+                all,
+            };
+        }
+        let mut z = self.z;
+        let free: Vec<usize> = (0..all.len()).filter(|&j| all[j].1.is_none()).collect();
+        for (j, (_, f)) in all.iter().enumerate() {
+            if let Some(v) = f {
+                let col = self.h.col(j);
+                for (i, zi) in z.iter_mut().enumerate() {
+                    *zi -= v * col[i];
+                }
+            }
+        }
+        let h = Mat::from_fn(self.h.nrows(), free.len(), |i, k| self.h[(i, free[k])]);
+        FreeRegression {
+            regression: Regression {
+                equation: self.equation,
+                names: free.iter().map(|&j| all[j].0.clone()).collect(),
+                h,
+                z,
+                segments: self.segments,
+            },
+            all,
+        }
+    }
+}
+
+impl FreeRegression {
+    /// The parameters of equation `eq` in model order: the free ones from `sol`, the fixed
+    /// ones at their values with NaN standard errors.
+    pub(crate) fn parameters(&self, eq: &str, sol: &LsSolution) -> Vec<Parameter> {
+        let mut k = 0;
+        self.all
+            .iter()
+            .map(|(name, f)| match f {
+                Some(v) => Parameter {
+                    name: name.clone(),
+                    equation: eq.to_string(),
+                    estimate: *v,
+                    std_error: f64::NAN,
+                    std_error_colored: f64::NAN,
+                    fixed: true,
+                },
+                None => {
+                    let p = Parameter {
+                        name: name.clone(),
+                        equation: eq.to_string(),
+                        estimate: sol.theta[k],
+                        std_error: sol.std_error[k],
+                        std_error_colored: sol.std_error_colored[k],
+                        fixed: false,
+                    };
+                    k += 1;
+                    p
+                }
+            })
+            .collect()
+    }
 }

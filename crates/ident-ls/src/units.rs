@@ -35,6 +35,8 @@ pub enum Quantity {
     Force,
     /// Length (m).
     Length,
+    /// A pure number (coefficients, ratios, throttle fraction).
+    Dimensionless,
 }
 
 impl fmt::Display for Quantity {
@@ -49,6 +51,7 @@ impl fmt::Display for Quantity {
             Quantity::Density => "density",
             Quantity::Force => "force",
             Quantity::Length => "length",
+            Quantity::Dimensionless => "dimensionless",
         })
     }
 }
@@ -191,9 +194,11 @@ pub enum Unit {
     Lbf,
     Metre,
     Foot,
+    /// A pure number (`1`).
+    One,
 }
 
-const UNIT_TABLE: [(&str, Unit); 20] = [
+const UNIT_TABLE: [(&str, Unit); 21] = [
     ("deg", Unit::Deg),
     ("rad", Unit::Rad),
     ("deg/s", Unit::DegPerS),
@@ -214,18 +219,20 @@ const UNIT_TABLE: [(&str, Unit); 20] = [
     ("lbf", Unit::Lbf),
     ("m", Unit::Metre),
     ("ft", Unit::Foot),
+    ("1", Unit::One),
 ];
 
 impl Unit {
     /// Parses a unit string. Accepted (case-sensitive): `deg`, `rad`, `deg/s`, `rad/s`,
     /// `deg/s^2`, `rad/s^2`, `m/s`, `ft/s`, `kt`, `g`, `m/s^2`, `ft/s^2`, `Pa`, `lbf/ft^2`,
-    /// `kg/m^3`, `slug/ft^3`, `N`, `lbf`, `m`, `ft`; also the aliases `s2` for `s^2`,
+    /// `kg/m^3`, `slug/ft^3`, `N`, `lbf`, `m`, `ft`, `1` (a pure number); also the aliases `s2` for `s^2`,
     /// `m3`/`ft3`/`ft2` without the caret, `kn`/`kts` for `kt`, `psf` for `lbf/ft^2`.
     pub fn parse(s: &str) -> Result<Unit, IdentError> {
         let t = s.trim();
         let norm = match t {
             "kts" | "kn" => "kt".to_string(),
             "psf" => "lbf/ft^2".to_string(),
+            "-" | "none" => "1".to_string(),
             _ => t
                 .replace("s2", "s^2")
                 .replace("m3", "m^3")
@@ -258,9 +265,13 @@ impl Unit {
         match self {
             Unit::Deg | Unit::DegPerS | Unit::DegPerS2 => deg,
             Unit::Rad | Unit::RadPerS | Unit::RadPerS2 => 1.0,
-            Unit::MPerS | Unit::MPerS2 | Unit::Pa | Unit::KgPerM3 | Unit::Newton | Unit::Metre => {
-                1.0
-            }
+            Unit::MPerS
+            | Unit::MPerS2
+            | Unit::Pa
+            | Unit::KgPerM3
+            | Unit::Newton
+            | Unit::Metre
+            | Unit::One => 1.0,
             Unit::FtPerS | Unit::FtPerS2 | Unit::Foot => FT_M,
             Unit::Knot => 1852.0 / 3600.0,
             Unit::G => G0_MPS2,
@@ -288,6 +299,7 @@ impl Unit {
             Unit::KgPerM3 | Unit::SlugPerFt3 => Quantity::Density,
             Unit::Newton | Unit::Lbf => Quantity::Force,
             Unit::Metre | Unit::Foot => Quantity::Length,
+            Unit::One => Quantity::Dimensionless,
         }
     }
 

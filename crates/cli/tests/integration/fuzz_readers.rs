@@ -168,12 +168,12 @@ proptest! {
 fn columns() -> Vec<ColumnSpec> {
     vec![
         ColumnSpec {
-            signal: Signal::Alpha,
+            name: Signal::Alpha.name().into(),
             column: "alpha_deg".into(),
             unit: Unit::Deg,
         },
         ColumnSpec {
-            signal: Signal::Q,
+            name: Signal::Q.name().into(),
             column: "q_dps".into(),
             unit: Unit::DegPerS,
         },
@@ -255,7 +255,7 @@ proptest! {
                 // Whatever it accepted is finite and strictly increasing in time.
                 prop_assert!(m.t_s.windows(2).all(|w| w[1] > w[0]));
                 for c in columns() {
-                    prop_assert!(m.signal(c.signal).unwrap().iter().all(|v| v.is_finite()));
+                    prop_assert!(m.column(&c.name).unwrap().iter().all(|v| v.is_finite()));
                 }
             }
         }

@@ -236,6 +236,25 @@ pub fn output_error(
     opts: &OutputErrorOptions,
 ) -> Result<OutputErrorFit, IdentError> {
     check_options(opts)?;
+    if !spec.parameters.fixed.is_empty() || !spec.parameters.bounds.is_empty() {
+        return Err(IdentError::Spec(
+            "the linear output error holds no parameter fixed and takes no bounds: use the nonlinear output error (output_error::nonlinear), which aeroid runs when a model has fixed parameters, bounds, [[state]] equations or expressions".into(),
+        ));
+    }
+    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    let merged;
+    let opts = if spec.parameters.start.is_empty() {
+        opts
+    } else {
+        let mut o = opts.clone();
+        for (k, v) in &spec.parameters.start {
+            if !o.start.iter().any(|(n, _)| n == k) {
+                o.start.push((k.clone(), *v));
+            }
+        }
+        merged = o;
+        &merged
+    };
     let prob = build_problem(manoeuvres, spec, opts)?;
     let start = start_values(manoeuvres, spec, opts, &prob)?;
     let mut solver = Solver::new(&prob, opts, start.theta.len())?;
@@ -255,6 +274,7 @@ pub fn output_error(
             estimate: relaxed.theta[j],
             std_error: se.ordinary[j],
             std_error_colored: se.colored[j],
+            fixed: false,
         })
         .collect();
     if !se.fallback.is_empty() {
@@ -438,7 +458,7 @@ fn equation_fits(
         let lsfit = ls.and_then(|l| l.equation(&eq.name));
         equations.push(EquationFit {
             name: eq.name.clone(),
-            output: eq.output,
+            output: eq.output.clone(),
             terms: eq.regressors.clone(),
             samples: nt,
             r_squared: if sst > 0.0 { 1.0 - sse / sst } else { f64::NAN },
@@ -499,6 +519,7 @@ fn assemble(
             warnings,
             airspeed_ref_mps: reference_airspeed(manoeuvres, spec).unwrap_or(f64::NAN),
             solutions: Vec::new(),
+            band_rad_s: None,
         },
         states: prob
             .states

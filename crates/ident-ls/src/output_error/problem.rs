@@ -71,7 +71,7 @@ pub(super) struct Record {
     pub(super) y: Vec<f64>,
 }
 
-pub(super) fn state_of(output: OutputKind) -> Option<Signal> {
+pub(super) fn state_of(output: &OutputKind) -> Option<Signal> {
     match output {
         OutputKind::Alphadot => Some(Signal::Alpha),
         OutputKind::Qdot => Some(Signal::Q),
@@ -80,7 +80,7 @@ pub(super) fn state_of(output: OutputKind) -> Option<Signal> {
     }
 }
 
-pub(super) fn regressor_state(r: Regressor) -> Option<Signal> {
+pub(super) fn regressor_state(r: &Regressor) -> Option<Signal> {
     match r {
         Regressor::Alpha => Some(Signal::Alpha),
         Regressor::Q => Some(Signal::Q),
@@ -115,6 +115,28 @@ pub(super) fn regressor_series(
     };
     Ok(match r {
         Regressor::Bias => vec![1.0; m.len()],
+        Regressor::Expr(ref e) => {
+            if let Some(s) = e
+                .expr
+                .names()
+                .iter()
+                .find(|n| matches!(**n, "alpha" | "q" | "airspeed"))
+            {
+                return Err(IdentError::Spec(format!(
+                    "equation `{}`: regressor `{}` uses the state `{s}`; the linear output error takes it only as a measured input: write the model with [[state]] equations (the nonlinear output error)",
+                    eq.name, e.expr
+                )));
+            }
+            crate::data::eval_on(m, &e.expr, &spec.differentiation).map_err(|err| match err {
+                crate::data::EvalError::Unknown(name) => IdentError::MissingSignal {
+                    equation: eq.name.clone(),
+                    manoeuvre: m.name.clone(),
+                    signal: name,
+                    needed_for: format!("regressor {} (output error)", e.label),
+                },
+                crate::data::EvalError::Ident(e) => e,
+            })?
+        }
         Regressor::Airspeed => get(Signal::Airspeed)?.iter().map(|v| v - v0).collect(),
         Regressor::Alpha => get(Signal::Alpha)?.to_vec(),
         Regressor::Q => get(Signal::Q)?.to_vec(),
@@ -169,7 +191,7 @@ pub(super) fn build_problem(
     }
     let mut states = Vec::new();
     for eq in &spec.equations {
-        let s = state_of(eq.output).ok_or_else(|| {
+        let s = state_of(&eq.output).ok_or_else(|| {
             IdentError::Spec(format!(
                 "output error integrates state derivatives: equation `{}` has output `{}`; use alphadot, qdot or vdot",
                 eq.name, eq.output
@@ -227,10 +249,10 @@ pub(super) fn build_problem(
             )));
         }
         for (r, n) in eq.regressors.iter().zip(eq.parameter_names()) {
-            let source = match regressor_state(*r).and_then(|s| states.iter().position(|x| *x == s))
+            let source = match regressor_state(r).and_then(|s| states.iter().position(|x| *x == s))
             {
                 Some(c) => Source::State(c),
-                None => Source::Input(input_index(*r, row, &mut inputs)),
+                None => Source::Input(input_index(r.clone(), row, &mut inputs)),
             };
             terms.push(Term { row, source });
             names.push(n);
@@ -254,7 +276,7 @@ pub(super) fn build_problem(
         let n = m.len();
         let mut u = vec![0.0; n * nu];
         for (j, (r, e)) in inputs.iter().enumerate() {
-            let s = regressor_series(m, *r, &spec.equations[*e], v0v, spec)?;
+            let s = regressor_series(m, r.clone(), &spec.equations[*e], v0v, spec)?;
             for i in 0..n {
                 u[i * nu + j] = s[i];
             }

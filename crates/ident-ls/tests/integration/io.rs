@@ -65,7 +65,7 @@ fn unit_conversions_match_their_definitions() {
 fn cols(spec: &[(Signal, &str, &str)]) -> Vec<ColumnSpec> {
     spec.iter()
         .map(|(s, c, u)| ColumnSpec {
-            signal: *s,
+            name: s.name().to_string(),
             column: c.to_string(),
             unit: Unit::parse(u).unwrap(),
         })

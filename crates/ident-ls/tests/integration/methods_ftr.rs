@@ -36,6 +36,7 @@ fn spec(name: &str, output: OutputKind) -> EstimationSpec {
         airspeed_ref_mps: None,
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     }
 }
 
@@ -76,7 +77,7 @@ fn ftr_exact_on_periodic_noise_free_records() {
         ("M", OutputKind::Qdot, [-4.0, -1.5, -6.0, 0.1]),
         ("Z", OutputKind::Alphadot, [-0.8, 0.05, -0.1, 0.01]),
     ] {
-        let m = periodic(output, k);
+        let m = periodic(output.clone(), k);
         let est = estimate_ftr(&[m], &spec(name, output), &opts).unwrap();
         for (suffix, truth) in ["alpha", "q", "de", "0"].iter().zip(k) {
             let p = est.get(&format!("{name}_{suffix}")).unwrap();

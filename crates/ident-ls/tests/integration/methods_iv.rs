@@ -86,6 +86,7 @@ fn spec() -> EstimationSpec {
         airspeed_ref_mps: None,
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     }
 }
 
@@ -167,7 +168,7 @@ fn iv_instrument_is_the_signal_named_in_the_options() {
     let mut other = m.clone();
     other.signals.insert(Signal::Theta, loaded.clone());
     let opts = IvOptions {
-        instrument: Signal::Theta,
+        instruments: vec!["theta".into()],
         ..IvOptions::default()
     };
     let named = estimate_iv(&[other], &spec(), &opts).unwrap();

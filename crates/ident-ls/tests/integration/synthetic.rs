@@ -119,6 +119,7 @@ proptest! {
             airspeed_ref_mps: Some(v0),
             aircraft: None,
             differentiation: Default::default(),
+            ..Default::default()
         };
         let est = estimate(&[rec.manoeuvre], &spec).unwrap();
         let truth = [
@@ -173,6 +174,7 @@ fn research_airliner_linear_model_round_trip() {
         airspeed_ref_mps: Some(68.0),
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     };
     let est = estimate(std::slice::from_ref(&rec.manoeuvre), &spec).unwrap();
     let (model, notes) = est.to_linear_model_with_notes(&reference(&t)).unwrap();
@@ -221,6 +223,7 @@ fn az_over_v0_recovers_the_az_output_row() {
         airspeed_ref_mps: None, // the mean airspeed
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     };
     let est = estimate(std::slice::from_ref(&rec.manoeuvre), &spec).unwrap();
     let mean_v = rec
@@ -276,6 +279,7 @@ fn missing_equation_gives_zero_row_and_note() {
         airspeed_ref_mps: None,
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     };
     let est = estimate(&[rec.manoeuvre], &spec).unwrap();
     let (m, notes) = est.to_linear_model_with_notes(&reference(&t)).unwrap();
@@ -367,6 +371,7 @@ fn near_collinear_gives_a_warning_with_numbers() {
         airspeed_ref_mps: None,
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     };
     let est = estimate(&[rec.manoeuvre], &spec).unwrap();
     let fit = est.equation("M").unwrap();
@@ -393,6 +398,7 @@ fn stacked_manoeuvres_and_missing_signal_errors() {
         airspeed_ref_mps: Some(68.0),
         aircraft: None,
         differentiation: Default::default(),
+        ..Default::default()
     };
     let est = estimate(&[a.clone(), b.clone()], &spec).unwrap();
     assert_eq!(est.equation("M").unwrap().samples, 1700);

@@ -12,8 +12,8 @@ pub fn attas_dir() -> PathBuf {
 
 /// The columns of the ATTAS records as canonical signals.
 pub fn attas_columns() -> Vec<ColumnSpec> {
-    let c = |signal, column: &str, unit: &str| ColumnSpec {
-        signal,
+    let c = |signal: Signal, column: &str, unit: &str| ColumnSpec {
+        name: signal.name().to_string(),
         column: column.to_string(),
         unit: Unit::parse(unit).unwrap(),
     };

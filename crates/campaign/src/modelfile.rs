@@ -1,0 +1,596 @@
+//! The model part of identification and campaign files, read into the parts of one
+//! [`EstimationSpec`]: `[[equation]]` (outputs and regressors as names or expressions, with
+//! `fixed`, `start`, `bounds`), `[data.derived]`, `[[state]]`, `[[observation]]`,
+//! `[output_error]`, `[iv]`, `[ftr]` (docs/model-files.md).
+//!
+//! Every name an expression uses is checked here against the signals the data will hold, so
+//! that an unknown one is an input error naming the file, the key (and its line) and the name.
+
+use crate::error::Result;
+use crate::tomlutil::{key_error, key_error_nth};
+use ident_ls::expr::Expr;
+use ident_ls::{
+    EquationSpec, EstimationSpec, MethodSettings, NamedExpr, OutputKind, Regressor, Signal,
+};
+use serde::Deserialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// One `[[equation]]` table.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct EquationFile {
+    /// Equation name (`Z`, `M`, `X`, ...).
+    pub name: String,
+    /// Output: `az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, `CZ`, `CX`, `Cm`, `CL`, `CD`, or a
+    /// signal or expression.
+    pub output: String,
+    /// Regressors: names or expressions, or `{ expr, name }`.
+    pub regressors: Vec<RegressorFile>,
+    /// Regressor -> value held fixed.
+    #[serde(default)]
+    pub fixed: BTreeMap<String, f64>,
+    /// Regressor -> output-error start value.
+    #[serde(default)]
+    pub start: BTreeMap<String, f64>,
+    /// Regressor -> output-error bounds `[low, high]`.
+    #[serde(default)]
+    pub bounds: BTreeMap<String, [f64; 2]>,
+}
+
+/// A regressor as written: `"alpha^2"` or `{ expr = "alpha^2", name = "alpha2" }`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum RegressorFile {
+    /// A name or an expression, labelled by its canonical text.
+    Text(String),
+    /// An expression with the label of its parameter.
+    Named {
+        /// The expression.
+        expr: String,
+        /// The parameter label (`Z_<name>`).
+        name: String,
+    },
+}
+
+impl RegressorFile {
+    fn text(&self) -> &str {
+        match self {
+            RegressorFile::Text(t) => t,
+            RegressorFile::Named { expr, .. } => expr,
+        }
+    }
+}
+
+/// One `[[state]]` table.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct StateFile {
+    /// State name (a measured signal of the same name starts and matches it).
+    pub name: String,
+    /// Its time derivative.
+    pub derivative: String,
+}
+
+/// One `[[observation]]` table.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationFile {
+    /// Output name (the measured signal it is matched to).
+    pub name: String,
+    /// Its value.
+    pub value: String,
+}
+
+/// `[output_error]`.
+#[derive(Debug, Deserialize, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputErrorFile {
+    /// Matched outputs.
+    #[serde(default)]
+    pub outputs: Vec<String>,
+    /// `measured` (default) or `estimated`.
+    pub initial_states: Option<String>,
+}
+
+/// `[iv]`.
+#[derive(Debug, Deserialize, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct IvFile {
+    /// Instrument signals.
+    #[serde(default)]
+    pub instruments: Vec<String>,
+}
+
+/// `[ftr]`.
+#[derive(Debug, Deserialize, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FtrFile {
+    /// Band, rad/s.
+    pub band_rad_s: Option<[f64; 2]>,
+}
+
+/// Everything of the model a file gives, as read.
+#[derive(Debug, Default)]
+pub struct ModelParts<'a> {
+    /// `[[equation]]`s.
+    pub equations: &'a [EquationFile],
+    /// The table holding the equations (`equation`, `identification.equation`).
+    pub equation_section: &'a str,
+    /// `[data.derived]` (name -> expression).
+    pub derived: Option<&'a BTreeMap<String, String>>,
+    /// `[[state]]`s.
+    pub states: &'a [StateFile],
+    /// `[[observation]]`s.
+    pub observations: &'a [ObservationFile],
+    /// `[output_error]`.
+    pub output_error: Option<&'a OutputErrorFile>,
+    /// `[iv]`.
+    pub iv: Option<&'a IvFile>,
+    /// `[ftr]`.
+    pub ftr: Option<&'a FtrFile>,
+}
+
+/// The canonical signals the estimators derive when a record lacks them, from their sources.
+fn derivable(available: &BTreeSet<String>) -> Vec<String> {
+    let has = |s: Signal| available.contains(s.name());
+    let mut v = Vec::new();
+    for (d, src) in [
+        (Signal::Qdot, Signal::Q),
+        (Signal::Alphadot, Signal::Alpha),
+        (Signal::Vdot, Signal::Airspeed),
+    ] {
+        if has(src) {
+            v.push(d.name().to_string());
+        }
+    }
+    if has(Signal::Density) && has(Signal::Airspeed) {
+        v.push(Signal::Qbar.name().to_string());
+    }
+    v
+}
+
+fn parse_expr(
+    path: &Path,
+    text: &str,
+    section: &str,
+    nth: usize,
+    key: &str,
+    s: &str,
+) -> Result<Expr> {
+    Expr::parse(s).map_err(|e| key_error_nth(path, text, section, nth, key, format!("`{s}`: {e}")))
+}
+
+/// The first name of `expr` not in `known`.
+fn unknown<'e>(expr: &'e Expr, known: &BTreeSet<String>) -> Option<&'e str> {
+    expr.names().into_iter().find(|n| !known.contains(*n))
+}
+
+fn list(known: &BTreeSet<String>) -> String {
+    known.iter().cloned().collect::<Vec<_>>().join(", ")
+}
+
+/// Reads the model parts of a file into `spec` (equations, parameter settings, derived
+/// signals, states, observations, method settings). `signals` are the names the records
+/// hold (`None`: not known, as in a campaign whose records are simulated with every canonical
+/// signal). Errors name the file, the key and its line, and the unknown name.
+pub fn read_model(
+    path: &Path,
+    text: &str,
+    parts: &ModelParts<'_>,
+    signals: Option<&BTreeSet<String>>,
+    spec: &mut EstimationSpec,
+) -> Result<()> {
+    let mut known: BTreeSet<String> = match signals {
+        Some(s) => s.clone(),
+        None => Signal::ALL.iter().map(|s| s.name().to_string()).collect(),
+    };
+    // Derived signals, in dependency order.
+    if let Some(derived) = parts.derived {
+        let mut pending: Vec<(&String, Expr)> = Vec::new();
+        for (name, s) in derived {
+            let expr = Expr::parse(s)
+                .map_err(|e| key_error(path, text, "data.derived", name, format!("`{s}`: {e}")))?;
+            ident_ls::data::check_signal_name(name)
+                .map_err(|e| key_error(path, text, "data.derived", name, e))?;
+            if known.contains(name) {
+                return Err(key_error(
+                    path,
+                    text,
+                    "data.derived",
+                    name,
+                    format!("`{name}` is already a signal of the records; a derived signal needs a new name"),
+                ));
+            }
+            if expr.names().contains(&name.as_str()) {
+                return Err(key_error(
+                    path,
+                    text,
+                    "data.derived",
+                    name,
+                    format!("`{name}` is defined by itself"),
+                ));
+            }
+            pending.push((name, expr));
+        }
+        let all_derived: BTreeSet<String> = pending.iter().map(|(n, _)| (*n).clone()).collect();
+        while !pending.is_empty() {
+            let mut base = known.clone();
+            base.extend(derivable(&known));
+            let ready = pending
+                .iter()
+                .position(|(_, e)| unknown(e, &base).is_none());
+            match ready {
+                Some(i) => {
+                    let (name, expr) = pending.remove(i);
+                    known.insert(name.clone());
+                    spec.derived.push(NamedExpr {
+                        name: name.clone(),
+                        expr,
+                    });
+                }
+                None => {
+                    let (name, expr) = &pending[0];
+                    let bad = unknown(expr, &base).unwrap_or("?");
+                    let why = if all_derived.contains(bad) {
+                        format!("`{bad}` and `{name}` depend on each other")
+                    } else {
+                        format!("unknown signal `{bad}` (signals: {})", list(&base))
+                    };
+                    return Err(key_error(path, text, "data.derived", name, why));
+                }
+            }
+        }
+    }
+    let mut signal_names = known.clone();
+    signal_names.extend(derivable(&known));
+
+    // Equations.
+    let section = parts.equation_section;
+    let mut seen = BTreeSet::new();
+    for (i, e) in parts.equations.iter().enumerate() {
+        let err = |key: &str, msg: String| key_error_nth(path, text, section, i, key, msg);
+        if e.name.trim().is_empty() {
+            return Err(err("name", "an equation needs a name".into()));
+        }
+        if !seen.insert(e.name.clone()) {
+            return Err(err("name", format!("equation `{}` is given twice", e.name)));
+        }
+        let output = OutputKind::parse(&e.output)
+            .map_err(|x| err("output", format!("equation `{}`: {x}", e.name)))?;
+        if let OutputKind::Expr(x) = &output {
+            if let Some(bad) = unknown(x, &signal_names) {
+                return Err(err(
+                    "output",
+                    format!(
+                        "equation `{}`: unknown signal `{bad}` in `{}` (signals: {})",
+                        e.name,
+                        e.output,
+                        list(&signal_names)
+                    ),
+                ));
+            }
+        }
+        if e.regressors.is_empty() {
+            return Err(err(
+                "regressors",
+                format!("equation `{}` has no regressors", e.name),
+            ));
+        }
+        let mut regs: Vec<Regressor> = Vec::with_capacity(e.regressors.len());
+        for r in &e.regressors {
+            let reg = match r {
+                RegressorFile::Text(t) => Regressor::parse(t),
+                RegressorFile::Named { expr, name } => {
+                    ident_ls::data::check_signal_name(name).map_err(|x| {
+                        err("regressors", format!("equation `{}`: label: {x}", e.name))
+                    })?;
+                    Expr::parse(expr)
+                        .map(|x| Regressor::expression(x, Some(name.clone())))
+                        .map_err(|x| ident_ls::IdentError::Spec(format!("`{expr}`: {x}")))
+                }
+            }
+            .map_err(|x| err("regressors", format!("equation `{}`: {x}", e.name)))?;
+            if let Regressor::Expr(x) = &reg {
+                if let Some(bad) = unknown(&x.expr, &signal_names) {
+                    return Err(err(
+                        "regressors",
+                        format!(
+                            "equation `{}`: unknown signal `{bad}` in `{}` (signals: {})",
+                            e.name,
+                            r.text(),
+                            list(&signal_names)
+                        ),
+                    ));
+                }
+            }
+            if regs
+                .iter()
+                .any(|o| *o == reg || o.short_name() == reg.short_name())
+            {
+                return Err(err(
+                    "regressors",
+                    format!(
+                        "equation `{}`: regressor `{}` is given twice",
+                        e.name,
+                        r.text()
+                    ),
+                ));
+            }
+            regs.push(reg);
+        }
+        // fixed / start / bounds: keyed by the regressor as written, its label, or the
+        // parameter name.
+        let eq = EquationSpec {
+            name: e.name.clone(),
+            output,
+            regressors: regs,
+        };
+        let names = eq.parameter_names();
+        let param_of = |key: &str| -> Option<String> {
+            e.regressors
+                .iter()
+                .zip(&eq.regressors)
+                .zip(&names)
+                .find(|((written, reg), pname)| {
+                    written.text().trim() == key
+                        || reg.short_name() == key
+                        || pname.as_str() == key
+                        || Regressor::parse(key).ok().as_ref() == Some(*reg)
+                })
+                .map(|(_, p)| p.clone())
+        };
+        let labels = eq
+            .regressors
+            .iter()
+            .map(|r| r.short_name().to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let resolve = |what: &str, key: &str| -> Result<String> {
+            param_of(key).ok_or_else(|| {
+                err(
+                    what,
+                    format!(
+                        "equation `{}`: `{key}` is not one of its regressors ({labels})",
+                        e.name
+                    ),
+                )
+            })
+        };
+        for (k, v) in &e.fixed {
+            if !v.is_finite() {
+                return Err(err(
+                    "fixed",
+                    format!("equation `{}`: `{k}` = {v} is not finite", e.name),
+                ));
+            }
+            spec.parameters.fixed.insert(resolve("fixed", k)?, *v);
+        }
+        if names.iter().all(|n| spec.parameters.fixed.contains_key(n)) {
+            return Err(err(
+                "fixed",
+                format!(
+                    "equation `{}`: every parameter is fixed; nothing to estimate",
+                    e.name
+                ),
+            ));
+        }
+        for (k, v) in &e.start {
+            if !v.is_finite() {
+                return Err(err(
+                    "start",
+                    format!("equation `{}`: `{k}` = {v} is not finite", e.name),
+                ));
+            }
+            spec.parameters.start.insert(resolve("start", k)?, *v);
+        }
+        for (k, [lo, hi]) in &e.bounds {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(err(
+                    "bounds",
+                    format!("equation `{}`: `{k}` = [{lo}, {hi}] must be two finite numbers, low < high", e.name),
+                ));
+            }
+            let p = resolve("bounds", k)?;
+            if let Some(s) = spec.parameters.start.get(&p) {
+                if s < lo || s > hi {
+                    return Err(err(
+                        "bounds",
+                        format!(
+                            "equation `{}`: the start value {s} of `{k}` is outside [{lo}, {hi}]",
+                            e.name
+                        ),
+                    ));
+                }
+            }
+            spec.parameters.bounds.insert(p, [*lo, *hi]);
+        }
+        spec.equations.push(eq);
+    }
+
+    // States and observations: over signals, derived signals, states, equations,
+    // observations.
+    let mut model_names = signal_names.clone();
+    model_names.extend(spec.equations.iter().map(|e| e.name.clone()));
+    let mut defined: BTreeSet<String> = spec.equations.iter().map(|e| e.name.clone()).collect();
+    for (i, s) in parts.states.iter().enumerate() {
+        ident_ls::data::check_signal_name(&s.name)
+            .map_err(|e| key_error_nth(path, text, "state", i, "name", e))?;
+        if !defined.insert(s.name.clone()) {
+            return Err(key_error_nth(
+                path,
+                text,
+                "state",
+                i,
+                "name",
+                format!(
+                    "`{}` is defined twice (as a state, an equation or an observation)",
+                    s.name
+                ),
+            ));
+        }
+        model_names.insert(s.name.clone());
+    }
+    for (i, o) in parts.observations.iter().enumerate() {
+        ident_ls::data::check_signal_name(&o.name)
+            .map_err(|e| key_error_nth(path, text, "observation", i, "name", e))?;
+        if !defined.insert(o.name.clone()) {
+            return Err(key_error_nth(
+                path,
+                text,
+                "observation",
+                i,
+                "name",
+                format!(
+                    "`{}` is defined twice (as a state, an equation or an observation)",
+                    o.name
+                ),
+            ));
+        }
+    }
+    for (i, s) in parts.states.iter().enumerate() {
+        let expr = parse_expr(path, text, "state", i, "derivative", &s.derivative)?;
+        if let Some(bad) = unknown(&expr, &model_names) {
+            return Err(key_error_nth(
+                path,
+                text,
+                "state",
+                i,
+                "derivative",
+                format!(
+                    "state `{}`: unknown name `{bad}` (signals, states and equations: {})",
+                    s.name,
+                    list(&model_names)
+                ),
+            ));
+        }
+        if expr.uses_deriv() {
+            return Err(key_error_nth(
+                path,
+                text,
+                "state",
+                i,
+                "derivative",
+                format!(
+                    "state `{}`: deriv() has no meaning in a simulated state equation",
+                    s.name
+                ),
+            ));
+        }
+        spec.states.push(NamedExpr {
+            name: s.name.clone(),
+            expr,
+        });
+    }
+    for (i, o) in parts.observations.iter().enumerate() {
+        let expr = parse_expr(path, text, "observation", i, "value", &o.value)?;
+        if let Some(bad) = unknown(&expr, &model_names) {
+            return Err(key_error_nth(
+                path,
+                text,
+                "observation",
+                i,
+                "value",
+                format!(
+                    "observation `{}`: unknown name `{bad}` (signals, states and equations: {})",
+                    o.name,
+                    list(&model_names)
+                ),
+            ));
+        }
+        if expr.uses_deriv() {
+            return Err(key_error_nth(
+                path,
+                text,
+                "observation",
+                i,
+                "value",
+                format!(
+                    "observation `{}`: deriv() has no meaning in a simulated output",
+                    o.name
+                ),
+            ));
+        }
+        spec.observations.push(NamedExpr {
+            name: o.name.clone(),
+            expr,
+        });
+    }
+    if !spec.observations.is_empty() && spec.states.is_empty() {
+        return Err(key_error_nth(
+            path,
+            text,
+            "observation",
+            0,
+            "name",
+            "observations are matched by the output error of [[state]] equations; give the states",
+        ));
+    }
+
+    // Method settings.
+    let mut settings = MethodSettings::default();
+    if let Some(oe) = parts.output_error {
+        let mut outputs_known: BTreeSet<String> =
+            parts.states.iter().map(|s| s.name.clone()).collect();
+        outputs_known.extend(parts.observations.iter().map(|o| o.name.clone()));
+        outputs_known.extend(spec.equations.iter().map(|e| e.name.clone()));
+        outputs_known.extend(spec.equations.iter().filter_map(|e| match &e.output {
+            OutputKind::Expr(x) if x.names().len() == 1 && x.to_string() == x.names()[0] => {
+                Some(x.to_string())
+            }
+            _ => None,
+        }));
+        for o in &oe.outputs {
+            if parts.states.is_empty() {
+                return Err(key_error(path, text, "output_error", "outputs", "matched outputs are chosen for a model of [[state]] equations; without them the outputs are the canonical states"));
+            }
+            if !outputs_known.contains(o) {
+                return Err(key_error(path, text, "output_error", "outputs", format!("`{o}` is neither a state, an equation (or its output signal) nor an observation (known: {})", list(&outputs_known))));
+            }
+        }
+        settings.outputs = oe.outputs.clone();
+        settings.estimate_initial_states = match oe.initial_states.as_deref() {
+            None | Some("measured") => false,
+            Some("estimated") => true,
+            Some(other) => {
+                return Err(key_error(
+                    path,
+                    text,
+                    "output_error",
+                    "initial_states",
+                    format!("`{other}`: expected \"measured\" or \"estimated\""),
+                ))
+            }
+        };
+    }
+    if let Some(iv) = parts.iv {
+        for s in &iv.instruments {
+            if !signal_names.contains(s) {
+                return Err(key_error(
+                    path,
+                    text,
+                    "iv",
+                    "instruments",
+                    format!("unknown signal `{s}` (signals: {})", list(&signal_names)),
+                ));
+            }
+        }
+        settings.instruments = iv.instruments.clone();
+    }
+    if let Some(ftr) = parts.ftr {
+        if let Some([lo, hi]) = ftr.band_rad_s {
+            if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+                return Err(key_error(
+                    path,
+                    text,
+                    "ftr",
+                    "band_rad_s",
+                    format!("[{lo}, {hi}] must be two positive frequencies, low < high"),
+                ));
+            }
+            settings.ftr_band_rad_s = Some([lo, hi]);
+        }
+    }
+    spec.settings = settings;
+    Ok(())
+}
