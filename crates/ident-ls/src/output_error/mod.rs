@@ -54,6 +54,7 @@
 mod gauss_newton;
 mod integrate;
 mod noise;
+pub mod nonlinear;
 mod problem;
 mod sensitivities;
 mod state_form;

@@ -11,5 +11,6 @@ mod methods_attas;
 mod methods_ftr;
 mod methods_iv;
 mod methods_output_error;
+mod nonlinear;
 mod support;
 mod synthetic;
