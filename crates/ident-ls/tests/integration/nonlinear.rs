@@ -343,15 +343,16 @@ fn nonlinear_agrees_with_the_linear_output_error_on_attas() {
             p.name, p.estimate, p.std_error, p.std_error_colored, l.estimate, l.std_error, l.std_error_colored
         );
         worst = worst.max(rel);
+        // They differ only by central-difference vs analytic sensitivities (about 1e-9 here).
         assert!(
-            rel < 1e-3,
+            rel < 1e-6,
             "{}: {} vs linear {}",
             p.name,
             p.estimate,
             l.estimate
         );
-        assert!(rel_se < 1e-2, "{}", p.name);
-        assert!(rel_sc < 1e-2, "{}", p.name);
+        assert!(rel_se < 1e-4, "{}", p.name);
+        assert!(rel_sc < 1e-4, "{}", p.name);
     }
     eprintln!("largest relative difference of the estimates: {worst:.2e}");
     assert!((fit.det_r / lin.det_r - 1.0).abs() < 1e-6);

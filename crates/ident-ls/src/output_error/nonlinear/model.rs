@@ -97,15 +97,12 @@ fn spec(msg: String) -> IdentError {
 /// Checks the model (see [`super::output_error_nonlinear`]) and compiles it.
 pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, IdentError> {
     let mut kinds: BTreeMap<&str, Kind> = BTreeMap::new();
-    let groups: [(&[_], fn(usize) -> Kind); 2] = [
-        (&model.states[..], Kind::State),
-        (&model.auxiliaries[..], Kind::Auxiliary),
-    ];
     let mut named: Vec<(&str, Kind)> = Vec::new();
-    for (list, kind) in groups {
-        for (i, (name, _)) in list.iter().enumerate() {
-            named.push((name.as_str(), kind(i)));
-        }
+    for (i, (name, _)) in model.states.iter().enumerate() {
+        named.push((name.as_str(), Kind::State(i)));
+    }
+    for (i, (name, _)) in model.auxiliaries.iter().enumerate() {
+        named.push((name.as_str(), Kind::Auxiliary(i)));
     }
     for (i, eq) in model.equations.iter().enumerate() {
         named.push((eq.name.as_str(), Kind::Equation(i)));
@@ -190,7 +187,7 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
                 }
             }
         }
-        e.compile(&slot_of)
+        e.compile(slot_of)
             .map_err(|err| spec(format!("{what} `{e}`: {err}")))
     };
     let mut derivatives = Vec::with_capacity(nx);
@@ -244,8 +241,9 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
                     )));
                 }
                 if let Some((lo, hi)) = t.bounds {
-                    // `!(lo <= hi)` also rejects NaN.
-                    if !(lo <= hi) || !(t.start >= lo && t.start <= hi) {
+                    // False for NaN bounds too.
+                    let inside = lo <= hi && t.start >= lo && t.start <= hi;
+                    if !inside {
                         return Err(spec(format!(
                             "parameter `{}` starts at {} outside its bounds [{lo}, {hi}]",
                             t.parameter, t.start
