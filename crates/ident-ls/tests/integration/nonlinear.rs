@@ -387,7 +387,11 @@ fn nonlinear_bounds_are_respected_and_an_active_bound_is_warned() {
     // Z_w (truth -1.2) in [-3, 0]: inactive.
     set_term(&mut model, "Z_w", |t| t.bounds = Some((-3.0, 0.0)));
     let fit = output_error_nonlinear(&[noisy_record()], &model, &NlOptions::default()).unwrap();
-    eprintln!("{:?}", fit.warnings);
+    eprintln!(
+        "{} iterations, converged {}, det R {:e}, {:?}",
+        fit.iterations, fit.converged, fit.det_r, fit.warnings
+    );
+    assert!(fit.converged);
     let mq = fit.get("M_q").unwrap().estimate;
     assert!((-1.5..=-1.0).contains(&mq), "{mq}");
     assert_eq!(mq, -1.5);
@@ -485,6 +489,14 @@ fn nonlinear_refuses_bad_models_naming_the_offending_name() {
     set_term(&mut m, "M_q", |t| t.bounds = Some((-1.0, 0.0)));
     let msg = run(&m, &def);
     assert!(msg.contains("`M_q`") && msg.contains("bounds"), "{msg}");
+    // A parameter the outputs do not depend on.
+    let mut m = wform_model();
+    m.equations[1].terms.push(term("M_none", "0*q", 0.0));
+    let msg = run(&m, &def);
+    assert!(
+        msg.contains("M_none") && msg.contains("nonlinear output error"),
+        "{msg}"
+    );
     // No free parameter.
     let mut m = wform_model();
     for eq in &mut m.equations {

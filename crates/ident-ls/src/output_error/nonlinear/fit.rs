@@ -39,6 +39,32 @@ pub(super) struct Problem<'a> {
     theta: Vec<f64>,
 }
 
+/// The errors of the shared QR helpers, labelled as this engine's.
+fn relabel(e: IdentError) -> IdentError {
+    let label = || "nonlinear output error".to_string();
+    match e {
+        IdentError::Collinear {
+            regressors,
+            condition_number,
+            ..
+        } => IdentError::Collinear {
+            equation: label(),
+            regressors,
+            condition_number,
+        },
+        IdentError::TooFewSamples {
+            samples,
+            regressors,
+            ..
+        } => IdentError::TooFewSamples {
+            equation: label(),
+            samples,
+            regressors,
+        },
+        other => other,
+    }
+}
+
 /// A simulation that is not finite: record index and time.
 struct Diverged(usize, f64);
 
@@ -229,7 +255,7 @@ fn relax(p: &mut Problem<'_>, opts: &NlOptions) -> Result<Relaxed, IdentError> {
         let w: Vec<f64> = r.iter().map(|v| 1.0 / v.sqrt()).collect();
         let s = p.sensitivities(&phi)?;
         let (jm, rw) = p.whitened(&s, &e, &w);
-        let (step, _) = gn_step(&jm, &rw, &p.names)?;
+        let step = bounded_step(p, &phi, &jm, &rw)?;
         // Step halving on the weighted cost with R fixed, each trial projected on the box.
         let c0 = p.weighted_cost(&e, &w);
         let mut accepted = None;
@@ -275,6 +301,36 @@ fn relax(p: &mut Problem<'_>, opts: &NlOptions) -> Result<Relaxed, IdentError> {
     })
 }
 
+/// The Gauss-Newton step with the parameters held that sit at a bound and whose
+/// unconstrained step points out of the box (their columns are dropped and the step solved
+/// again for the others); the result is then projected by the line search.
+fn bounded_step(
+    p: &Problem<'_>,
+    phi: &[f64],
+    jm: &Mat<f64>,
+    rw: &[f64],
+) -> Result<Vec<f64>, IdentError> {
+    let (step, _) = gn_step(jm, rw, &p.names).map_err(relabel)?;
+    let np = phi.len();
+    let outward =
+        |j: usize| (phi[j] <= p.lo[j] && step[j] < 0.0) || (phi[j] >= p.hi[j] && step[j] > 0.0);
+    let keep: Vec<usize> = (0..np).filter(|&j| !outward(j)).collect();
+    if keep.len() == np {
+        return Ok(step);
+    }
+    let mut full = vec![0.0; np];
+    if keep.is_empty() {
+        return Ok(full);
+    }
+    let jr = Mat::<f64>::from_fn(jm.nrows(), keep.len(), |i, c| jm[(i, keep[c])]);
+    let names: Vec<String> = keep.iter().map(|&j| p.names[j].clone()).collect();
+    let (reduced, _) = gn_step(&jr, rw, &names).map_err(relabel)?;
+    for (c, &j) in keep.iter().enumerate() {
+        full[j] = reduced[c];
+    }
+    Ok(full)
+}
+
 /// Runs the estimation and assembles the [`NlFit`].
 pub(super) fn fit(p: &mut Problem<'_>, opts: &NlOptions) -> Result<NlFit, IdentError> {
     let (ny, nt, nx) = (p.ny, p.nt, p.c.nx);
@@ -290,8 +346,8 @@ pub(super) fn fit(p: &mut Problem<'_>, opts: &NlOptions) -> Result<NlFit, IdentE
     let w: Vec<f64> = rx.r.iter().map(|v| 1.0 / v.sqrt()).collect();
     let s = p.sensitivities(&rx.phi)?;
     let (jm, rw) = p.whitened(&s, &rx.e, &w);
-    let (_, condition_number) = gn_step(&jm, &rw, &p.names)?;
-    let cov = inverse_information(&jm, &p.names)?;
+    let (_, condition_number) = gn_step(&jm, &rw, &p.names).map_err(relabel)?;
+    let cov = inverse_information(&jm, &p.names).map_err(relabel)?;
     let segs: Vec<usize> = p.recs.iter().map(|r| r.n).collect();
     let (mid, _) = colored_middle(&jm, &rw, &segs, ny, p.names.len());
     let cov_c = stats::sandwich(&cov, &mid);

@@ -24,8 +24,8 @@
 //!   Every expression is compiled once into a [`crate::expr::Program`] over one slot vector
 //!   `[states | inputs | auxiliaries | equations]` and evaluated with
 //!   [`crate::expr::Program::eval_scalar`]. A state or output that is not finite is an
-//!   [`IdentError::Numerical`] naming the record and the time (at the start values; during the
-//!   step halving such a trial is just rejected).
+//!   [`IdentError::Numerical`] naming the record and the time (at the start values, or at a
+//!   central-difference perturbation; during the step halving such a trial is just rejected).
 //! * Initial states: the first measured sample of the column named like the state
 //!   ([`NlInitialStates::Measured`]) or estimated per record, started there
 //!   ([`NlInitialStates::Estimated`]).
@@ -39,8 +39,10 @@
 //!   from the new residuals; until the relative change of `det(R)` is below
 //!   [`NlOptions::tolerance`] or [`NlOptions::max_iterations`] is reached (a warning), or no
 //!   step along the Gauss-Newton direction lowers the cost (converged).
-//! * Bounds: each trial point is projected on the box (clipped); a parameter that ends at a
-//!   bound gets a warning and its standard errors computed as for the others.
+//! * Bounds: a parameter at a bound whose Gauss-Newton step points out of the box is held
+//!   for that iteration (the step is solved again without it), and each trial point of the
+//!   step halving is projected on the box (clipped); a parameter that ends at a bound gets a
+//!   warning and its standard errors computed as for the others.
 //!
 //! # Uncertainty
 //! `std_error` is the Cramer-Rao bound `sqrt(diag(M^-1))`, `M = sum_k S_k' R^-1 S_k` over the

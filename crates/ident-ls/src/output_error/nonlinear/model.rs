@@ -20,10 +20,10 @@ enum Kind {
 impl Kind {
     fn what(self) -> &'static str {
         match self {
-            Kind::State(_) => "state",
-            Kind::Auxiliary(_) => "auxiliary",
-            Kind::Equation(_) => "equation",
-            Kind::Observation(_) => "observation",
+            Kind::State(_) => "a state",
+            Kind::Auxiliary(_) => "an auxiliary",
+            Kind::Equation(_) => "an equation",
+            Kind::Observation(_) => "an observation",
         }
     }
 }
@@ -113,13 +113,13 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
     for (name, kind) in named {
         if !is_identifier(name) {
             return Err(spec(format!(
-                "{} name `{name}` is not an identifier ([A-Za-z_][A-Za-z0-9_]*)",
+                "name `{name}` ({}) is not an identifier ([A-Za-z_][A-Za-z0-9_]*)",
                 kind.what()
             )));
         }
         if let Some(prev) = kinds.insert(name, kind) {
             return Err(spec(format!(
-                "duplicate name `{name}` (a {} and a {})",
+                "duplicate name `{name}` (used for {} and for {})",
                 prev.what(),
                 kind.what()
             )));
@@ -174,21 +174,21 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
      -> Result<Program, IdentError> {
         if e.uses_deriv() {
             return Err(spec(format!(
-                "{what} `{e}` uses deriv(...), which a simulated model cannot evaluate (write the derivative as a state)"
+                "{what} (`{e}`) uses deriv(...), which a simulated model cannot evaluate (write the derivative as a state)"
             )));
         }
         for n in e.names() {
             if let Some(k) = kinds.get(n) {
                 if !allowed(*k) {
                     return Err(spec(format!(
-                        "{what} `{e}` uses {} `{n}`; {rule}",
+                        "{what} (`{e}`) uses {} `{n}`; {rule}",
                         k.what()
                     )));
                 }
             }
         }
         e.compile(slot_of)
-            .map_err(|err| spec(format!("{what} `{e}`: {err}")))
+            .map_err(|err| spec(format!("{what} (`{e}`): {err}")))
     };
     let mut derivatives = Vec::with_capacity(nx);
     for (name, e) in &model.states {
