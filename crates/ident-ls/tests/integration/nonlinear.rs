@@ -415,7 +415,10 @@ fn nonlinear_observation_output_is_matched() {
         ..Default::default()
     };
     let rec = noisy_record();
-    let fit = output_error_nonlinear(std::slice::from_ref(&rec), &wform_model(), &opts).unwrap();
+    // An observation that is not an output needs no columns (`rho` is not in the record).
+    let mut model = wform_model();
+    model.observations.push(("lift".into(), e("-Z * rho * 10")));
+    let fit = output_error_nonlinear(std::slice::from_ref(&rec), &model, &opts).unwrap();
     assert!(fit.converged);
     assert_eq!(fit.outputs, ["w", "q", "nz"]);
     assert_covers(&fit, 3.0);

@@ -12,7 +12,8 @@
 //! * observations `y = h(x, u, a, z)` (`az = 45.6 * Z`).
 //!
 //! Every other name in an expression is an **input**: a measured column of each
-//! [`NlRecord`], linearly interpolated between samples. The outputs compared with the
+//! [`NlRecord`], linearly interpolated between samples (an observation that is not an output
+//! is checked but not evaluated, and its inputs need no column). The outputs compared with the
 //! measurements ([`NlOptions::outputs`]; all states when empty) may be states, auxiliaries,
 //! equations or observations; each needs a column of its own name. `deriv(...)` is not allowed
 //! (the model is simulated, it has no time axis).

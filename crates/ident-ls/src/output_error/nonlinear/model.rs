@@ -128,7 +128,13 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
     if model.states.is_empty() {
         return Err(spec("the model has no state".into()));
     }
-    // Inputs: every other name, in order of first appearance.
+    let output_names: Vec<String> = if opts.outputs.is_empty() {
+        model.states.iter().map(|(n, _)| n.clone()).collect()
+    } else {
+        opts.outputs.clone()
+    };
+    // Inputs: every other name, in order of first appearance (of the observations only
+    // those that are outputs: the others are checked but not evaluated).
     let mut inputs: Vec<String> = Vec::new();
     let mut note_inputs = |e: &Expr| {
         for n in e.names() {
@@ -148,8 +154,10 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
             note_inputs(&t.regressor);
         }
     }
-    for (_, e) in &model.observations {
-        note_inputs(e);
+    for (name, e) in &model.observations {
+        if output_names.contains(name) {
+            note_inputs(e);
+        }
     }
     let (nx, nu, na, ne) = (
         model.states.len(),
@@ -167,11 +175,11 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
         }
     };
     // `allowed(kind)` says whether the expression may use a name of that kind.
-    let check = |what: &str,
-                 e: &Expr,
-                 allowed: &dyn Fn(Kind) -> bool,
-                 rule: &str|
-     -> Result<Program, IdentError> {
+    let validate = |what: &str,
+                    e: &Expr,
+                    allowed: &dyn Fn(Kind) -> bool,
+                    rule: &str|
+     -> Result<(), IdentError> {
         if e.uses_deriv() {
             return Err(spec(format!(
                 "{what} (`{e}`) uses deriv(...), which a simulated model cannot evaluate (write the derivative as a state)"
@@ -187,6 +195,14 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
                 }
             }
         }
+        Ok(())
+    };
+    let check = |what: &str,
+                 e: &Expr,
+                 allowed: &dyn Fn(Kind) -> bool,
+                 rule: &str|
+     -> Result<Program, IdentError> {
+        validate(what, e, allowed, rule)?;
         e.compile(slot_of)
             .map_err(|err| spec(format!("{what} (`{e}`): {err}")))
     };
@@ -271,18 +287,16 @@ pub(super) fn compile(model: &NlModel, opts: &NlOptions) -> Result<Compiled, Ide
     }
     let mut observations = Vec::with_capacity(model.observations.len());
     for (name, e) in &model.observations {
-        observations.push(Some(check(
-            &format!("observation `{name}`"),
-            e,
-            &|k| !matches!(k, Kind::Observation(_)),
-            "an observation may use states, inputs, auxiliaries and equations",
-        )?));
+        let what = format!("observation `{name}`");
+        let allowed = |k: Kind| !matches!(k, Kind::Observation(_));
+        let rule = "an observation may use states, inputs, auxiliaries and equations";
+        observations.push(if output_names.contains(name) {
+            Some(check(&what, e, &allowed, rule)?)
+        } else {
+            validate(&what, e, &allowed, rule)?;
+            None
+        });
     }
-    let output_names: Vec<String> = if opts.outputs.is_empty() {
-        model.states.iter().map(|(n, _)| n.clone()).collect()
-    } else {
-        opts.outputs.clone()
-    };
     let mut outputs = Vec::with_capacity(output_names.len());
     for (i, name) in output_names.iter().enumerate() {
         if output_names[..i].contains(name) {
