@@ -8,7 +8,9 @@ use ident_ls::output_error::nonlinear::{
     output_error_nonlinear, NlEquation, NlFit, NlInitialStates, NlModel, NlOptions, NlRecord,
     NlTerm,
 };
-use ident_ls::{output_error, EstimationSpec, IdentError, OutputErrorOptions, OutputKind, Signal};
+use ident_ls::{
+    output_error, EstimationSpec, IdentError, InitialState, OutputErrorOptions, OutputKind, Signal,
+};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -257,47 +259,14 @@ fn nonlinear_estimated_initial_states_recover_the_start() {
     assert!(x0[1].abs() < 3.0 * se[1], "{x0:?} +- {se:?}");
 }
 
-#[test]
-fn nonlinear_agrees_with_the_linear_output_error_on_attas() {
-    let ms = attas_manoeuvres();
-    let spec = EstimationSpec::short_period(OutputKind::Alphadot);
-    let lin = output_error(
-        &ms,
-        &spec,
-        &OutputErrorOptions {
-            join_manoeuvres: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    assert!(lin.converged);
-    // The same start as the linear engine: equation error.
-    let ls = ident_ls::estimate(&ms, &spec).unwrap();
-    let start = |name: &str| ls.get(name).unwrap().estimate;
-    // The two manoeuvres joined end to end, one record started once.
-    let mut columns: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    for m in &ms {
-        for (name, s) in [
-            ("alpha", Signal::Alpha),
-            ("q", Signal::Q),
-            ("de", Signal::Elevator),
-        ] {
-            columns
-                .entry(name.into())
-                .or_default()
-                .extend_from_slice(m.signal(s).unwrap());
-        }
-    }
-    let rec = NlRecord {
-        name: "attas joined".into(),
-        dt_s: ms[0].dt_s(),
-        columns,
-    };
+/// The ATTAS short period in alpha-form as an expression model: `alphadot = q + Z`,
+/// `qdot = M`, Z and M linear in alpha, q, de and a bias, started at `start`.
+fn attas_model(start: impl Fn(&str) -> f64) -> NlModel {
     let eq = |name: &str, regs: [(&str, &str); 4]| NlEquation {
         name: name.into(),
         terms: regs.iter().map(|(p, r)| term(p, r, start(p))).collect(),
     };
-    let model = NlModel {
+    NlModel {
         states: vec![("alpha".into(), e("q + Z")), ("q".into(), e("M"))],
         auxiliaries: vec![],
         equations: vec![
@@ -321,41 +290,129 @@ fn nonlinear_agrees_with_the_linear_output_error_on_attas() {
             ),
         ],
         observations: vec![],
-    };
-    let t = std::time::Instant::now();
-    let fit = output_error_nonlinear(&[rec], &model, &NlOptions::default()).unwrap();
-    eprintln!(
-        "nonlinear: {} iterations in {:.2?}, det R {:e} (linear {:e})",
-        fit.iterations,
-        t.elapsed(),
-        fit.det_r,
-        lin.det_r
-    );
-    assert!(fit.converged);
-    let mut worst = 0.0f64;
-    for p in &fit.parameters {
-        let l = lin.estimates.get(&p.name).unwrap();
-        let rel = (p.estimate / l.estimate - 1.0).abs();
-        let rel_se = (p.std_error / l.std_error - 1.0).abs();
-        let rel_sc = (p.std_error_colored / l.std_error_colored - 1.0).abs();
-        eprintln!(
-            "{:8} nonlinear {:>10.6} +- {:.6} ({:.6})  linear {:>10.6} +- {:.6} ({:.6})  rel {rel:.2e}, se {rel_se:.2e}, coloured {rel_sc:.2e}",
-            p.name, p.estimate, p.std_error, p.std_error_colored, l.estimate, l.std_error, l.std_error_colored
-        );
-        worst = worst.max(rel);
-        // They differ only by central-difference vs analytic sensitivities (about 1e-9 here).
-        assert!(
-            rel < 1e-6,
-            "{}: {} vs linear {}",
-            p.name,
-            p.estimate,
-            l.estimate
-        );
-        assert!(rel_se < 1e-4, "{}", p.name);
-        assert!(rel_sc < 1e-4, "{}", p.name);
     }
-    eprintln!("largest relative difference of the estimates: {worst:.2e}");
-    assert!((fit.det_r / lin.det_r - 1.0).abs() < 1e-6);
+}
+
+/// The ATTAS manoeuvres as records: joined end to end into one, or one each.
+fn attas_records(ms: &[ident_ls::Manoeuvre], join: bool) -> Vec<NlRecord> {
+    let columns = |ms: &[ident_ls::Manoeuvre]| {
+        let mut columns: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+        for m in ms {
+            for (name, s) in [
+                ("alpha", Signal::Alpha),
+                ("q", Signal::Q),
+                ("de", Signal::Elevator),
+            ] {
+                columns
+                    .entry(name.into())
+                    .or_default()
+                    .extend_from_slice(m.signal(s).unwrap());
+            }
+        }
+        columns
+    };
+    if join {
+        vec![NlRecord {
+            name: "attas joined".into(),
+            dt_s: ms[0].dt_s(),
+            columns: columns(ms),
+        }]
+    } else {
+        ms.iter()
+            .map(|m| NlRecord {
+                name: m.name.clone(),
+                dt_s: m.dt_s(),
+                columns: columns(std::slice::from_ref(m)),
+            })
+            .collect()
+    }
+}
+
+/// Joined and started from the first sample (the published setting), and separate records
+/// with estimated initial states: the same estimates, standard errors and det(R) as the
+/// linear engine (analytic sensitivities) from the same start (equation error).
+#[test]
+fn nonlinear_agrees_with_the_linear_output_error_on_attas() {
+    let ms = attas_manoeuvres();
+    let spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let ls = ident_ls::estimate(&ms, &spec).unwrap();
+    let model = attas_model(|name| ls.get(name).unwrap().estimate);
+    for (join, x0) in [
+        (true, InitialState::FirstSample),
+        (false, InitialState::Estimated),
+    ] {
+        let lin = output_error(
+            &ms,
+            &spec,
+            &OutputErrorOptions {
+                join_manoeuvres: join,
+                initial_state: x0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(lin.converged);
+        let opts = NlOptions {
+            initial_states: match x0 {
+                InitialState::FirstSample => NlInitialStates::Measured,
+                InitialState::Estimated => NlInitialStates::Estimated,
+            },
+            ..Default::default()
+        };
+        let t = std::time::Instant::now();
+        let fit = output_error_nonlinear(&attas_records(&ms, join), &model, &opts).unwrap();
+        eprintln!(
+            "join {join}, {x0:?}: nonlinear {} iterations in {:.2?}, det R {:e} (linear {:e})",
+            fit.iterations,
+            t.elapsed(),
+            fit.det_r,
+            lin.det_r
+        );
+        assert!(fit.converged);
+        let mut worst = 0.0f64;
+        for p in &fit.parameters {
+            let l = lin.estimates.get(&p.name).unwrap();
+            let rel = (p.estimate / l.estimate - 1.0).abs();
+            let rel_se = (p.std_error / l.std_error - 1.0).abs();
+            let rel_sc = (p.std_error_colored / l.std_error_colored - 1.0).abs();
+            eprintln!(
+                "{:8} nonlinear {:>10.6} +- {:.6} ({:.6})  linear {:>10.6} +- {:.6} ({:.6})  rel {rel:.2e}, se {rel_se:.2e}, coloured {rel_sc:.2e}",
+                p.name, p.estimate, p.std_error, p.std_error_colored, l.estimate, l.std_error, l.std_error_colored
+            );
+            worst = worst.max(rel);
+            // They differ only by central-difference vs analytic sensitivities (about 1e-9).
+            assert!(
+                rel < 1e-6,
+                "{}: {} vs linear {}",
+                p.name,
+                p.estimate,
+                l.estimate
+            );
+            assert!(rel_se < 1e-4, "{}", p.name);
+            assert!(rel_sc < 1e-4, "{}", p.name);
+        }
+        eprintln!("largest relative difference of the estimates: {worst:.2e}");
+        assert!((fit.det_r / lin.det_r - 1.0).abs() < 1e-6);
+        assert_eq!(fit.initial_states.len(), lin.initial_states.len());
+        for (a, b) in fit.initial_states.iter().zip(&lin.initial_states) {
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() < 1e-6 * y.abs().max(1e-3), "{a:?} vs {b:?}");
+            }
+        }
+        for (a, b) in fit
+            .initial_state_std_errors
+            .iter()
+            .zip(&lin.initial_state_std_errors)
+        {
+            for (x, y) in a.iter().zip(b) {
+                assert!((x / y - 1.0).abs() < 1e-4, "{a:?} vs {b:?}");
+            }
+        }
+        assert_eq!(
+            fit.initial_state_std_errors.len(),
+            lin.initial_state_std_errors.len()
+        );
+    }
 }
 
 #[test]
