@@ -229,6 +229,7 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
         &ModelParts {
             equations: &doc.equation,
             equation_section: "equation",
+            prefix: "",
             derived: data.derived.as_ref(),
             states: &doc.state,
             observations: &doc.observation,

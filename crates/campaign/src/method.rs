@@ -7,10 +7,14 @@
 //!   Manoeuvres that are contiguous in time (each starting one sample after the previous
 //!   one ends, as a record split into files) are joined into one record started once;
 //!   otherwise each is its own record.
-//! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`], default band).
-//! * `iv`: instrumental variables with the loaded excitation ([`ident_ls::iv::estimate_iv`]);
-//!   needs the loaded signal, so one manoeuvre with its `loaded` series (signal
-//!   [`ident_ls::Signal::Loaded`]).
+//!   A model beyond the linear one (`[[state]]` equations, observations, expressions, fixed
+//!   parameters, bounds: [`needs_nonlinear`]) runs the nonlinear output error
+//!   ([`ident_ls::output_error::nonlinear::estimate_nonlinear`]).
+//! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`]; the excited band,
+//!   or `[ftr] band_rad_s`).
+//! * `iv`: instrumental variables ([`ident_ls::iv::estimate_iv`]) on the signals of
+//!   `[iv] instruments`, else the loaded excitation (signal [`ident_ls::Signal::Loaded`],
+//!   which one campaign manoeuvre carries).
 
 use ident_ls::{Estimates, EstimationSpec, Manoeuvre};
 use std::fmt;
@@ -97,6 +101,15 @@ pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOp
     }
 }
 
+/// True when output error needs the nonlinear engine: `[[state]]` equations, observations,
+/// matched outputs, expression regressors or outputs, derived signals, fixed parameters,
+/// bounds or estimated initial states (the linear engine takes today's closed model only).
+pub fn needs_nonlinear(spec: &EstimationSpec) -> bool {
+    !spec.is_canonical()
+        || !spec.settings.outputs.is_empty()
+        || spec.settings.estimate_initial_states
+}
+
 /// Runs the identification method on `manoeuvres`. `iv` needs the known loaded excitation
 /// of the (single) manoeuvre as its signal [`ident_ls::Signal::Loaded`] (rad); the others
 /// ignore it.
@@ -108,6 +121,11 @@ pub fn estimate(
     let e = crate::CampaignError::Ident;
     match method {
         Method::Ls => ident_ls::estimate(manoeuvres, spec).map_err(e),
+        Method::OutputError if needs_nonlinear(spec) => {
+            ident_ls::output_error::nonlinear::estimate_nonlinear(manoeuvres, spec)
+                .map(|(est, _)| est)
+                .map_err(e)
+        }
         Method::OutputError => {
             let (state_spec, notes) = ident_ls::output_error::state_form(spec);
             let mut est = ident_ls::estimate_output_error(
@@ -120,7 +138,19 @@ pub fn estimate(
             Ok(est)
         }
         Method::Ftr => {
-            ident_ls::ftr::estimate_ftr(manoeuvres, spec, &Default::default()).map_err(e)
+            let mut opts = ident_ls::ftr::FtrOptions::default();
+            if let Some([lo, hi]) = spec.settings.ftr_band_rad_s {
+                opts.f_min_hz = Some(lo / std::f64::consts::TAU);
+                opts.f_max_hz = Some(hi / std::f64::consts::TAU);
+            }
+            ident_ls::ftr::estimate_ftr(manoeuvres, spec, &opts).map_err(e)
+        }
+        Method::Iv if !spec.settings.instruments.is_empty() => {
+            let opts = ident_ls::iv::IvOptions {
+                instruments: spec.settings.instruments.clone(),
+                ..Default::default()
+            };
+            ident_ls::iv::estimate_iv(manoeuvres, spec, &opts).map_err(e)
         }
         Method::Iv => {
             if !manoeuvres
@@ -128,7 +158,7 @@ pub fn estimate(
                 .all(|m| m.signal(ident_ls::Signal::Loaded).is_some())
             {
                 return Err(crate::error::input(
-                    "method `iv` needs the loaded excitation (the injected signal), which this input does not give; run it from a campaign",
+                    "method `iv` needs the loaded excitation (the injected signal), which this input does not give: name an instrument signal in [iv] instruments (e.g. the pilot input), or run it from a campaign",
                 ));
             }
             if manoeuvres.len() != 1 {

@@ -117,6 +117,8 @@ pub struct ModelParts<'a> {
     pub equations: &'a [EquationFile],
     /// The table holding the equations (`equation`, `identification.equation`).
     pub equation_section: &'a str,
+    /// The prefix of the other tables' names in messages (`""`, `"identification."`).
+    pub prefix: &'a str,
     /// `[data.derived]` (name -> expression).
     pub derived: Option<&'a BTreeMap<String, String>>,
     /// `[[state]]`s.
@@ -161,6 +163,43 @@ fn parse_expr(
     Expr::parse(s).map_err(|e| key_error_nth(path, text, section, nth, key, format!("`{s}`: {e}")))
 }
 
+/// The canonical signals a canonical regressor reads (alternatives: any one of a group).
+fn regressor_needs(r: &Regressor) -> &'static [&'static [&'static str]] {
+    match r {
+        Regressor::Alpha => &[&["alpha"]],
+        Regressor::Q => &[&["q"]],
+        Regressor::Theta => &[&["theta"]],
+        Regressor::Elevator => &[&["elevator"]],
+        Regressor::Airspeed => &[&["airspeed"]],
+        Regressor::QHat => &[&["q"], &["airspeed"]],
+        Regressor::Bias | Regressor::Expr(_) => &[],
+    }
+}
+
+/// The canonical signals an output reads.
+fn output_needs(o: &OutputKind) -> &'static [&'static [&'static str]] {
+    match o {
+        OutputKind::AzOverV0 => &[&["az"]],
+        OutputKind::Alphadot => &[&["alphadot", "alpha"], &["q"]],
+        OutputKind::Qdot => &[&["qdot", "q"]],
+        OutputKind::Axk => &[&["axk"]],
+        OutputKind::Vdot => &[&["vdot", "airspeed"]],
+        OutputKind::CZ => &[&["az"], &["qbar", "density"]],
+        OutputKind::CX => &[&["ax"], &["qbar", "density"]],
+        OutputKind::Cm => &[&["qdot", "q"], &["qbar", "density"]],
+        OutputKind::CL | OutputKind::CD => &[&["ax"], &["az"], &["alpha"], &["qbar", "density"]],
+        OutputKind::Expr(_) => &[],
+    }
+}
+
+/// The first group of `needs` none of whose signals is in `known`.
+fn missing(needs: &[&[&'static str]], known: &BTreeSet<String>) -> Option<String> {
+    needs
+        .iter()
+        .find(|g| !g.iter().any(|s| known.contains(*s)))
+        .map(|g| g.join("` or `"))
+}
+
 /// The first name of `expr` not in `known`.
 fn unknown<'e>(expr: &'e Expr, known: &BTreeSet<String>) -> Option<&'e str> {
     expr.names().into_iter().find(|n| !known.contains(*n))
@@ -181,6 +220,12 @@ pub fn read_model(
     signals: Option<&BTreeSet<String>>,
     spec: &mut EstimationSpec,
 ) -> Result<()> {
+    let sec = |s: &str| format!("{}{s}", parts.prefix);
+    let derived_sec = if parts.prefix.is_empty() {
+        "data.derived".to_string()
+    } else {
+        sec("derived")
+    };
     let mut known: BTreeSet<String> = match signals {
         Some(s) => s.clone(),
         None => Signal::ALL.iter().map(|s| s.name().to_string()).collect(),
@@ -190,14 +235,14 @@ pub fn read_model(
         let mut pending: Vec<(&String, Expr)> = Vec::new();
         for (name, s) in derived {
             let expr = Expr::parse(s)
-                .map_err(|e| key_error(path, text, "data.derived", name, format!("`{s}`: {e}")))?;
+                .map_err(|e| key_error(path, text, &derived_sec, name, format!("`{s}`: {e}")))?;
             ident_ls::data::check_signal_name(name)
-                .map_err(|e| key_error(path, text, "data.derived", name, e))?;
+                .map_err(|e| key_error(path, text, &derived_sec, name, e))?;
             if known.contains(name) {
                 return Err(key_error(
                     path,
                     text,
-                    "data.derived",
+                    &derived_sec,
                     name,
                     format!("`{name}` is already a signal of the records; a derived signal needs a new name"),
                 ));
@@ -206,7 +251,7 @@ pub fn read_model(
                 return Err(key_error(
                     path,
                     text,
-                    "data.derived",
+                    &derived_sec,
                     name,
                     format!("`{name}` is defined by itself"),
                 ));
@@ -237,7 +282,7 @@ pub fn read_model(
                     } else {
                         format!("unknown signal `{bad}` (signals: {})", list(&base))
                     };
-                    return Err(key_error(path, text, "data.derived", name, why));
+                    return Err(key_error(path, text, &derived_sec, name, why));
                 }
             }
         }
@@ -258,6 +303,17 @@ pub fn read_model(
         }
         let output = OutputKind::parse(&e.output)
             .map_err(|x| err("output", format!("equation `{}`: {x}", e.name)))?;
+        if let (Some(_), Some(m)) = (signals, missing(output_needs(&output), &signal_names)) {
+            return Err(err(
+                "output",
+                format!(
+                    "equation `{}`: output `{}` needs signal `{m}`, which the records do not give (signals: {})",
+                    e.name,
+                    e.output,
+                    list(&signal_names)
+                ),
+            ));
+        }
         if let OutputKind::Expr(x) = &output {
             if let Some(bad) = unknown(x, &signal_names) {
                 return Err(err(
@@ -291,6 +347,17 @@ pub fn read_model(
                 }
             }
             .map_err(|x| err("regressors", format!("equation `{}`: {x}", e.name)))?;
+            if let (Some(_), Some(m)) = (signals, missing(regressor_needs(&reg), &signal_names)) {
+                return Err(err(
+                    "regressors",
+                    format!(
+                        "equation `{}`: regressor `{}` needs signal `{m}`, which the records do not give (signals: {})",
+                        e.name,
+                        r.text(),
+                        list(&signal_names)
+                    ),
+                ));
+            }
             if let Regressor::Expr(x) = &reg {
                 if let Some(bad) = unknown(&x.expr, &signal_names) {
                     return Err(err(
@@ -415,12 +482,12 @@ pub fn read_model(
     let mut defined: BTreeSet<String> = spec.equations.iter().map(|e| e.name.clone()).collect();
     for (i, s) in parts.states.iter().enumerate() {
         ident_ls::data::check_signal_name(&s.name)
-            .map_err(|e| key_error_nth(path, text, "state", i, "name", e))?;
+            .map_err(|e| key_error_nth(path, text, &sec("state"), i, "name", e))?;
         if !defined.insert(s.name.clone()) {
             return Err(key_error_nth(
                 path,
                 text,
-                "state",
+                &sec("state"),
                 i,
                 "name",
                 format!(
@@ -433,12 +500,12 @@ pub fn read_model(
     }
     for (i, o) in parts.observations.iter().enumerate() {
         ident_ls::data::check_signal_name(&o.name)
-            .map_err(|e| key_error_nth(path, text, "observation", i, "name", e))?;
+            .map_err(|e| key_error_nth(path, text, &sec("observation"), i, "name", e))?;
         if !defined.insert(o.name.clone()) {
             return Err(key_error_nth(
                 path,
                 text,
-                "observation",
+                &sec("observation"),
                 i,
                 "name",
                 format!(
@@ -454,7 +521,7 @@ pub fn read_model(
             return Err(key_error_nth(
                 path,
                 text,
-                "state",
+                &sec("state"),
                 i,
                 "derivative",
                 format!(
@@ -468,7 +535,7 @@ pub fn read_model(
             return Err(key_error_nth(
                 path,
                 text,
-                "state",
+                &sec("state"),
                 i,
                 "derivative",
                 format!(
@@ -488,7 +555,7 @@ pub fn read_model(
             return Err(key_error_nth(
                 path,
                 text,
-                "observation",
+                &sec("observation"),
                 i,
                 "value",
                 format!(
@@ -502,7 +569,7 @@ pub fn read_model(
             return Err(key_error_nth(
                 path,
                 text,
-                "observation",
+                &sec("observation"),
                 i,
                 "value",
                 format!(
@@ -520,7 +587,7 @@ pub fn read_model(
         return Err(key_error_nth(
             path,
             text,
-            "observation",
+            &sec("observation"),
             0,
             "name",
             "observations are matched by the output error of [[state]] equations; give the states",
@@ -542,10 +609,10 @@ pub fn read_model(
         }));
         for o in &oe.outputs {
             if parts.states.is_empty() {
-                return Err(key_error(path, text, "output_error", "outputs", "matched outputs are chosen for a model of [[state]] equations; without them the outputs are the canonical states"));
+                return Err(key_error(path, text, &sec("output_error"), "outputs", "matched outputs are chosen for a model of [[state]] equations; without them the outputs are the canonical states"));
             }
             if !outputs_known.contains(o) {
-                return Err(key_error(path, text, "output_error", "outputs", format!("`{o}` is neither a state, an equation (or its output signal) nor an observation (known: {})", list(&outputs_known))));
+                return Err(key_error(path, text, &sec("output_error"), "outputs", format!("`{o}` is neither a state, an equation (or its output signal) nor an observation (known: {})", list(&outputs_known))));
             }
         }
         settings.outputs = oe.outputs.clone();
@@ -556,7 +623,7 @@ pub fn read_model(
                 return Err(key_error(
                     path,
                     text,
-                    "output_error",
+                    &sec("output_error"),
                     "initial_states",
                     format!("`{other}`: expected \"measured\" or \"estimated\""),
                 ))
@@ -569,7 +636,7 @@ pub fn read_model(
                 return Err(key_error(
                     path,
                     text,
-                    "iv",
+                    &sec("iv"),
                     "instruments",
                     format!("unknown signal `{s}` (signals: {})", list(&signal_names)),
                 ));
@@ -583,7 +650,7 @@ pub fn read_model(
                 return Err(key_error(
                     path,
                     text,
-                    "ftr",
+                    &sec("ftr"),
                     "band_rad_s",
                     format!("[{lo}, {hi}] must be two positive frequencies, low < high"),
                 ));

@@ -74,19 +74,15 @@ struct IdentificationFile {
     method: Option<String>,
     airspeed_ref_mps: Option<f64>,
     #[serde(default)]
-    equation: Vec<EquationFile>,
-}
-
-/// One `[[equation]]` table (shared with the identification file's format).
-#[derive(Debug, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct EquationFile {
-    /// Equation name (`Z`, `M`, `X`, ...).
-    pub name: String,
-    /// Output (`az/V0`, `alphadot`, `qdot`, `axk`, `vdot`, `CZ`, `CX`, `Cm`).
-    pub output: String,
-    /// Regressor names.
-    pub regressors: Vec<String>,
+    equation: Vec<crate::modelfile::EquationFile>,
+    derived: Option<BTreeMap<String, String>>,
+    #[serde(default)]
+    state: Vec<crate::modelfile::StateFile>,
+    #[serde(default)]
+    observation: Vec<crate::modelfile::ObservationFile>,
+    output_error: Option<crate::modelfile::OutputErrorFile>,
+    iv: Option<crate::modelfile::IvFile>,
+    ftr: Option<crate::modelfile::FtrFile>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -232,83 +228,6 @@ pub fn default_equations() -> Vec<EquationSpec> {
             regressors: vec![Airspeed, Alpha, Q, Elevator, Bias],
         },
     ]
-}
-
-/// Converts `[[equation]]` tables; errors name the file and the equation.
-pub fn equations_from_files(
-    path: &Path,
-    text: &str,
-    eqs: &[EquationFile],
-    section: &str,
-) -> Result<Vec<EquationSpec>> {
-    let mut out = Vec::with_capacity(eqs.len());
-    let mut seen = std::collections::BTreeSet::new();
-    for e in eqs {
-        if e.name.trim().is_empty() {
-            return Err(key_error(
-                path,
-                text,
-                section,
-                "name",
-                "an equation needs a name",
-            ));
-        }
-        if !seen.insert(e.name.clone()) {
-            return Err(key_error(
-                path,
-                text,
-                section,
-                "name",
-                format!("equation `{}` is given twice", e.name),
-            ));
-        }
-        let output = OutputKind::parse(&e.output).map_err(|err| {
-            key_error(
-                path,
-                text,
-                section,
-                "output",
-                format!("equation `{}`: {err}", e.name),
-            )
-        })?;
-        if e.regressors.is_empty() {
-            return Err(key_error(
-                path,
-                text,
-                section,
-                "regressors",
-                format!("equation `{}` has no regressors", e.name),
-            ));
-        }
-        let mut regs = Vec::with_capacity(e.regressors.len());
-        for r in &e.regressors {
-            let reg = Regressor::parse(r).map_err(|err| {
-                key_error(
-                    path,
-                    text,
-                    section,
-                    "regressors",
-                    format!("equation `{}`: {err}", e.name),
-                )
-            })?;
-            if regs.contains(&reg) {
-                return Err(key_error(
-                    path,
-                    text,
-                    section,
-                    "regressors",
-                    format!("equation `{}`: regressor `{r}` is given twice", e.name),
-                ));
-            }
-            regs.push(reg);
-        }
-        out.push(EquationSpec {
-            name: e.name.clone(),
-            output,
-            regressors: regs,
-        });
-    }
-    Ok(out)
 }
 
 fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<Excitation> {
@@ -584,35 +503,7 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
         }
     }
 
-    let (method, airspeed_ref, equations) = match &f.identification {
-        Some(i) => {
-            let eqs = if i.equation.is_empty() {
-                default_equations()
-            } else {
-                equations_from_files(path, &text, &i.equation, "identification.equation")?
-            };
-            if let Some(v) = i.airspeed_ref_mps {
-                num(
-                    "identification",
-                    "airspeed_ref_mps",
-                    v,
-                    v > 1.0,
-                    "must be a positive airspeed",
-                )?;
-            }
-            (
-                i.method.clone().unwrap_or_else(|| "ls".into()),
-                i.airspeed_ref_mps,
-                eqs,
-            )
-        }
-        None => ("ls".to_string(), None, default_equations()),
-    };
-    let method = crate::method::Method::parse(&method)
-        .map_err(|e| key_error(path, &text, "identification", "method", e))?;
-    let identification = EstimationSpec {
-        equations,
-        airspeed_ref_mps: airspeed_ref,
+    let mut identification = EstimationSpec {
         aircraft: Some(MassGeometry {
             mass_kg: aircraft.mass.mass_kg,
             iyy_kg_m2: aircraft.mass.iyy_kg_m2,
@@ -622,6 +513,47 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
         differentiation: Differentiation::default(),
         ..Default::default()
     };
+    let method = match &f.identification {
+        Some(i) => {
+            if let Some(v) = i.airspeed_ref_mps {
+                num(
+                    "identification",
+                    "airspeed_ref_mps",
+                    v,
+                    v > 1.0,
+                    "must be a positive airspeed",
+                )?;
+            }
+            identification.airspeed_ref_mps = i.airspeed_ref_mps;
+            crate::modelfile::read_model(
+                path,
+                &text,
+                &crate::modelfile::ModelParts {
+                    equations: &i.equation,
+                    equation_section: "identification.equation",
+                    prefix: "identification.",
+                    derived: i.derived.as_ref(),
+                    states: &i.state,
+                    observations: &i.observation,
+                    output_error: i.output_error.as_ref(),
+                    iv: i.iv.as_ref(),
+                    ftr: i.ftr.as_ref(),
+                },
+                None,
+                &mut identification,
+            )?;
+            if i.equation.is_empty() {
+                identification.equations = default_equations();
+            }
+            i.method.clone().unwrap_or_else(|| "ls".into())
+        }
+        None => {
+            identification.equations = default_equations();
+            "ls".to_string()
+        }
+    };
+    let method = crate::method::Method::parse(&method)
+        .map_err(|e| key_error(path, &text, "identification", "method", e))?;
 
     let validation = match &f.validation {
         Some(v) if v.enabled == Some(false) => None,

@@ -12,8 +12,13 @@ use std::collections::BTreeMap;
 #[derive(Serialize)]
 struct JsonParameter {
     estimate: f64,
-    std_error: f64,
-    std_error_colored: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    std_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    std_error_colored: Option<f64>,
+    /// Present (and true) only for a parameter held fixed.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    fixed: bool,
 }
 
 #[derive(Serialize)]
@@ -30,12 +35,16 @@ struct JsonReport<'a> {
     method: Method,
     parameters: BTreeMap<&'a str, JsonParameter>,
     equations: BTreeMap<&'a str, JsonEquation>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    band_rad_s: Option<[f64; 2]>,
     warnings: &'a [String],
 }
 
 /// The JSON report of any method, in the shape of `aeroid identify --json`:
 /// `{"method", "parameters": {name: {estimate, std_error, std_error_colored}}, "equations":
-/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`.
+/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`; a
+/// parameter held fixed is `{estimate, "fixed": true}` (no standard errors), and a
+/// frequency-domain method adds its `band_rad_s`.
 pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportError> {
     let report = JsonReport {
         method,
@@ -47,8 +56,9 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                     p.name.as_str(),
                     JsonParameter {
                         estimate: p.estimate,
-                        std_error: p.std_error,
-                        std_error_colored: p.std_error_colored,
+                        std_error: (!p.fixed).then_some(p.std_error),
+                        std_error_colored: (!p.fixed).then_some(p.std_error_colored),
+                        fixed: p.fixed,
                     },
                 )
             })
@@ -69,6 +79,7 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                 )
             })
             .collect(),
+        band_rad_s: est.band_rad_s,
         warnings: &est.warnings,
     };
     crate::json_text(&report)
@@ -133,7 +144,11 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
         loaded.path.display(),
         method.describe()
     );
-    if method == Method::OutputError {
+    if method == Method::OutputError && campaign::method::needs_nonlinear(&loaded.spec) {
+        s.push_str(
+            "Output error: the model's state equations simulated (nonlinear output error, finite-difference sensitivities; std error: Cramer-Rao bound)\n",
+        );
+    } else if method == Method::OutputError {
         s.push_str(&format!(
             "Output error: {} (std error: Cramer-Rao bound)\n",
             if ident_ls::output_error::contiguous(&loaded.manoeuvres) {
@@ -167,11 +182,23 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
             "alpha referred from a vane {x} m ahead to the reference point (alpha + x q / V)\n"
         ));
     }
+    if let Some([lo, hi]) = est.band_rad_s {
+        s.push_str(&format!("Frequency band: {lo:.4} to {hi:.4} rad/s\n"));
+    }
     s.push_str("Units: SI, angles in rad (per rad, per rad/s, per m/s).\n\n");
     let rows: Vec<Vec<String>> = est
         .parameters
         .iter()
         .map(|p| {
+            if p.fixed {
+                return vec![
+                    p.name.clone(),
+                    num(p.estimate),
+                    "fixed".into(),
+                    "fixed".into(),
+                    "-".into(),
+                ];
+            }
             let rel = if p.estimate != 0.0 {
                 format!("{:.2}", 100.0 * p.std_error_colored / p.estimate.abs())
             } else {

@@ -128,11 +128,20 @@ fn bad_input_is_an_input_error_naming_the_place() {
         ),
     );
     assert!(e.contains("airspeed") && e.contains("velocity"), "{e}");
+    // A free signal name is the user's own signal; the equation that reads `elevator` then
+    // finds no such signal: an error naming the key and the signals there are.
     let e = err(d, &GOOD.replace("elevator = {", "stick = {"));
-    assert!(e.contains("data.signals.stick"), "{e}");
+    assert!(
+        e.contains("regressors") && e.contains("`elevator`") && e.contains("stick"),
+        "{e}"
+    );
+    let e = err(d, &GOOD.replace("elevator = {", "2stick = {"));
+    assert!(e.contains("data.signals.2stick"), "{e}");
     let e = err(d, &GOOD.replace("output = \"qdot\"", "output = \"pdot\""));
     assert!(
-        e.contains("[[equation]] 1 (`M`)") && e.contains("pdot"),
+        e.contains("IDENT.toml:12: `equation.output`")
+            && e.contains("equation `M`")
+            && e.contains("unknown signal `pdot`"),
         "{e}"
     );
     let e = err(d, &GOOD.replace("\"bias\"]", "\"beta\"]"));

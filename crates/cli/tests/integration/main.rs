@@ -9,6 +9,7 @@ mod fuzz_readers;
 mod identification_files;
 mod interrupt;
 mod methods;
+mod model_files;
 mod pipeline;
 mod scale;
 mod support;

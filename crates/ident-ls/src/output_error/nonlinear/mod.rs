@@ -63,6 +63,9 @@
 mod fit;
 mod model;
 mod simulate;
+mod spec;
+
+pub use spec::{estimate_nonlinear, model_of_spec};
 
 use crate::error::IdentError;
 use crate::expr::Expr;
