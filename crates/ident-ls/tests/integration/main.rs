@@ -12,5 +12,6 @@ mod methods_ftr;
 mod methods_iv;
 mod methods_output_error;
 mod nonlinear;
+mod open_model;
 mod support;
 mod synthetic;
