@@ -118,6 +118,26 @@ pub fn estimate(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
 ) -> crate::Result<Estimates> {
+    let mut est = dispatch(method, manoeuvres, spec)?;
+    if let Some(p) = est.parameters.iter().find(|p| !p.estimate.is_finite()) {
+        return Err(crate::CampaignError::Ident(ident_ls::IdentError::Numerical(format!(
+            "method `{method}`: the estimate of {} is not a finite number ({}); the data or the model is unusable (check units and scales)",
+            p.name, p.estimate
+        ))));
+    }
+    est.warnings
+        .extend(ident_ls::quality::record_warnings(manoeuvres));
+    est.warnings
+        .extend(ident_ls::quality::estimate_warnings(&est));
+    Ok(est)
+}
+
+/// One method, without the common checks of [`estimate`].
+fn dispatch(
+    method: Method,
+    manoeuvres: &[Manoeuvre],
+    spec: &EstimationSpec,
+) -> crate::Result<Estimates> {
     let e = crate::CampaignError::Ident;
     match method {
         Method::Ls => ident_ls::estimate(manoeuvres, spec).map_err(e),

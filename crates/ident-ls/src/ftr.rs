@@ -214,6 +214,7 @@ pub fn estimate_ftr(
     spec: &EstimationSpec,
     opts: &FtrOptions,
 ) -> Result<Estimates, IdentError> {
+    crate::model::check_spec(spec)?;
     let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
     let freqs = ftr_frequencies(manoeuvres, opts)?;
     let omegas: Vec<f64> = freqs.iter().map(|f| 2.0 * PI * f).collect();
@@ -295,6 +296,9 @@ fn ftr_equation(
     let mut total_t = 0.0;
     let mut n_total = 0usize;
     let mut dt_sq_n = 0.0;
+    // Whether each regressor varies in some manoeuvre (a constant one has no frequency
+    // content: FTR cannot estimate it).
+    let mut moving = vec![false; p];
     for (mi, m) in manoeuvres.iter().enumerate() {
         let dt = m.dt_s();
         let n = m.len();
@@ -396,6 +400,10 @@ fn ftr_equation(
             let cm = trap_mean(&col, dt);
             mean_h[c] += cm * t_len;
             let cc: Vec<f64> = col.iter().map(|v| v - cm).collect();
+            let spread = cc.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if spread > 1e-12 * cm.abs() {
+                moving[c] = true;
+            }
             for (k, &w) in omegas.iter().enumerate() {
                 let (re, im) = finite_fourier(&cc, dt, w);
                 h[(base + 2 * k, c)] = re;
@@ -405,6 +413,16 @@ fn ftr_equation(
         total_t += t_len;
         n_total += n;
         dt_sq_n += dt * dt * n as f64;
+    }
+    if let Some(c) = moving.iter().position(|m| !m) {
+        return Err(IdentError::Collinear {
+            equation: eq.name.clone(),
+            regressors: vec![format!(
+                "{} (constant over every manoeuvre: no frequency content for Fourier-transform regression)",
+                names[c]
+            )],
+            condition_number: f64::INFINITY,
+        });
     }
     mean_z /= total_t;
     for v in mean_h.iter_mut() {

@@ -138,6 +138,7 @@ pub fn estimate_iv(
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
+    crate::model::check_spec(spec)?;
     let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
     let names: Vec<String> = if opts.instruments.is_empty() {
         vec![Signal::Loaded.name().to_string()]

@@ -27,6 +27,8 @@
 //!   Gauss-Newton, noise, state form).
 //! * [`ftr`]: Fourier-transform regression; [`iv`]: instrumental variables on a signal of the
 //!   manoeuvre (the loaded excitation, [`Signal::Loaded`], by default).
+//! * [`quality`]: data and result checks every method runs (spikes and dropouts, time units,
+//!   undetermined parameters, poor fits), as warnings.
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
 //!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
@@ -79,6 +81,7 @@ pub mod lagsum;
 pub mod linear;
 pub mod model;
 pub mod output_error;
+pub mod quality;
 mod record;
 pub mod solve;
 pub mod units;

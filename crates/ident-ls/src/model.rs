@@ -651,7 +651,7 @@ pub fn reference_airspeed(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Op
     (n > 0).then(|| s / n as f64)
 }
 
-fn check_spec(spec: &EstimationSpec) -> Result<(), IdentError> {
+pub(crate) fn check_spec(spec: &EstimationSpec) -> Result<(), IdentError> {
     if spec.equations.is_empty() {
         return Err(IdentError::Spec("no equations to estimate".into()));
     }

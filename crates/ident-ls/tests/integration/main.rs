@@ -13,5 +13,6 @@ mod methods_iv;
 mod methods_output_error;
 mod nonlinear;
 mod open_model;
+mod quality;
 mod support;
 mod synthetic;

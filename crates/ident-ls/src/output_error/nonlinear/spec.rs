@@ -238,6 +238,7 @@ pub fn estimate_nonlinear(
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
+    crate::model::check_spec(spec)?;
     let (model, records, opts, notes) = model_of_spec(manoeuvres, spec)?;
     let fit = output_error_nonlinear(&records, &model, &opts)?;
     let parameters = fit
@@ -282,13 +283,6 @@ pub fn estimate_nonlinear(
         .collect();
     let mut warnings = notes;
     warnings.extend(fit.warnings.iter().cloned());
-    for (o, r2) in fit.outputs.iter().zip(&fit.r_squared) {
-        if !(*r2 >= 0.5) {
-            warnings.push(format!(
-                "output error: output `{o}` is poorly fitted (R^2 = {r2:.3}); the model or its start may be wrong"
-            ));
-        }
-    }
     let est = Estimates {
         parameters,
         equations,

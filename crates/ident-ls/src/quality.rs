@@ -1,0 +1,153 @@
+//! Data and result quality checks that every method runs, so that a result that may be wrong
+//! is never silent: spikes and dropouts in the records, a time column in the wrong unit, and
+//! estimates that are not determined by the data or fit poorly.
+//!
+//! * **Spikes and dropouts** (a Hampel-type test, Pearson 2002): per channel, the residual
+//!   `r_i = x_i - median(x_{i-2..=i+2})` against the record's robust scale
+//!   `s = 1.4826 median|r|`; a sample is an outlier when `|r_i| > max(`[`SPIKE_SIGMAS`]` s,
+//!   `[`SPIKE_RANGE_FRACTION`]` (p99 - p1))`, the second term keeping smooth noise-free signals
+//!   (whose `s` is near zero) from false alarms at their peaks; and only when such samples are
+//!   few ([`MAX_OUTLIER_FRACTION`] of the record, at least [`MAX_OUTLIER_FRACTION_COUNT`]),
+//!   since many are the channel's own character (a coarsely quantised density). A dropout
+//!   (`-99999`) or a spike of a tenth of the channel's range is found; sensor noise is not.
+//! * **Time units**: a sample interval above [`MAX_PLAUSIBLE_DT_S`] (a time column in ms?) or
+//!   below [`MIN_PLAUSIBLE_DT_S`] is warned of.
+//! * **Estimates**: a free parameter whose coloured-residual standard error is more than
+//!   [`MAX_RELATIVE_STD_ERROR`] of its magnitude (a t-ratio below 2: not significantly
+//!   different from zero, SIDPAC's rule) and an equation with R^2 below [`MIN_R_SQUARED`] get
+//!   a warning; bias parameters (`*_0`, trim offsets) are not judged by their relative error.
+
+use crate::data::Manoeuvre;
+use crate::model::Estimates;
+
+/// Robust standard deviations of the local-median residual beyond which a sample is an
+/// outlier.
+pub const SPIKE_SIGMAS: f64 = 10.0;
+/// Fraction of the channel's 1-99 % range a local-median residual must also exceed.
+pub const SPIKE_RANGE_FRACTION: f64 = 0.1;
+/// Most samples (as a fraction of the record) that count as isolated spikes or dropouts; more
+/// are the channel's own character (coarse quantisation, noise near its range) and are not
+/// reported.
+pub const MAX_OUTLIER_FRACTION: f64 = 0.005;
+/// The count allowed for any record length (with [`MAX_OUTLIER_FRACTION`]).
+pub const MAX_OUTLIER_FRACTION_COUNT: usize = 3;
+/// Largest plausible sample interval of a flight-test record, s (above: time in ms?).
+pub const MAX_PLAUSIBLE_DT_S: f64 = 1.0;
+/// Smallest plausible sample interval, s (below: a time column in another unit?).
+pub const MIN_PLAUSIBLE_DT_S: f64 = 1e-4;
+/// Largest relative coloured-residual standard error before a parameter is warned of.
+pub const MAX_RELATIVE_STD_ERROR: f64 = 0.5;
+/// Smallest R^2 of an equation before its fit is warned of.
+pub const MIN_R_SQUARED: f64 = 0.5;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The outlier samples of one channel (0-based), see the module documentation.
+pub fn outliers(x: &[f64]) -> Vec<usize> {
+    let n = x.len();
+    if n < 5 {
+        return Vec::new();
+    }
+    let mut r = vec![0.0; n];
+    let mut w = [0.0; 5];
+    for i in 0..n {
+        let lo = i.saturating_sub(2).min(n - 5);
+        w.copy_from_slice(&x[lo..lo + 5]);
+        r[i] = x[i] - median(&mut w);
+    }
+    let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
+    let s = 1.4826 * median(&mut abs);
+    let mut sorted = x.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let p = |q: f64| sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)];
+    let range = p(0.99) - p(0.01);
+    let limit = (SPIKE_SIGMAS * s).max(SPIKE_RANGE_FRACTION * range);
+    if !(limit > 0.0) {
+        return Vec::new();
+    }
+    let bad: Vec<usize> = (0..n).filter(|&i| r[i].abs() > limit).collect();
+    // Many "outliers" are the signal's own character (a coarsely quantised channel, noise
+    // comparable to its range), not isolated faults.
+    if bad.len() > MAX_OUTLIER_FRACTION_COUNT.max((MAX_OUTLIER_FRACTION * n as f64) as usize) {
+        return Vec::new();
+    }
+    bad
+}
+
+/// Warnings on the records: spikes or dropouts per channel, implausible sample intervals.
+pub fn record_warnings(manoeuvres: &[Manoeuvre]) -> Vec<String> {
+    let mut out = Vec::new();
+    for m in manoeuvres {
+        let dt = m.dt_s();
+        if dt > MAX_PLAUSIBLE_DT_S {
+            out.push(format!(
+                "record `{}`: the sample interval is {dt} s; is the time column in milliseconds (or another unit than seconds)?",
+                m.name
+            ));
+        } else if dt < MIN_PLAUSIBLE_DT_S {
+            out.push(format!(
+                "record `{}`: the sample interval is {dt:e} s ({:.0} Hz); is the time column in seconds?",
+                m.name,
+                1.0 / dt
+            ));
+        }
+        let channels = m
+            .signals
+            .iter()
+            .map(|(s, v)| (s.name().to_string(), v))
+            .chain(m.named.iter().map(|(k, v)| (k.clone(), v)));
+        for (name, v) in channels {
+            let bad = outliers(v);
+            if let Some(&i) = bad.first() {
+                out.push(format!(
+                    "record `{}`: signal `{name}` has {} sample(s) that look like spikes or dropouts (first: sample {}, t = {} s, value {:e} in SI); check the data or cut them out with a window",
+                    m.name,
+                    bad.len(),
+                    i + 1,
+                    m.t_s[i],
+                    v[i]
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Warnings on estimates: parameters not determined by the data, poorly fitted equations.
+pub fn estimate_warnings(est: &Estimates) -> Vec<String> {
+    let mut out = Vec::new();
+    for p in &est.parameters {
+        if p.fixed || p.name.ends_with("_0") {
+            continue;
+        }
+        let rel = p.std_error_colored / p.estimate.abs();
+        if rel > MAX_RELATIVE_STD_ERROR {
+            out.push(format!(
+                "{}: relative standard error {:.0} % (above {:.0} %): not determined by the data (the excitation does not move it, or the term does not belong in the model)",
+                p.name,
+                100.0 * rel,
+                100.0 * MAX_RELATIVE_STD_ERROR
+            ));
+        }
+    }
+    for e in &est.equations {
+        if e.r_squared < MIN_R_SQUARED {
+            out.push(format!(
+                "equation `{}`: poor fit, R^2 = {:.3} (below {MIN_R_SQUARED}): the model or the data may be wrong",
+                e.name, e.r_squared
+            ));
+        }
+    }
+    out
+}

@@ -1,0 +1,102 @@
+//! Data and result quality checks on planted faults: a dropout, a spike, a time column in
+//! milliseconds are warned of; clean noisy and smooth records are not.
+
+use ident_ls::quality::{outliers, record_warnings};
+use ident_ls::{Manoeuvre, Signal};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use std::collections::BTreeMap;
+
+fn record(dt: f64, q: Vec<f64>) -> Manoeuvre {
+    let t = (0..q.len()).map(|i| i as f64 * dt).collect();
+    Manoeuvre::new("rec", t, BTreeMap::from([(Signal::Q, q)])).unwrap()
+}
+
+fn noisy_q(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..n)
+        .map(|i| 0.05 * (i as f64 * 0.02 * 1.7).sin() + 0.002 * (rng.random::<f64>() - 0.5))
+        .collect()
+}
+
+#[test]
+fn a_clean_noisy_or_smooth_record_has_no_warnings() {
+    for seed in 0..5 {
+        assert!(record_warnings(&[record(0.02, noisy_q(1000, seed))]).is_empty());
+    }
+    let smooth: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.05).sin()).collect();
+    assert!(outliers(&smooth).is_empty());
+}
+
+#[test]
+fn a_dropout_sample_is_warned_of_naming_signal_sample_and_time() {
+    let mut q = noisy_q(1000, 1);
+    q[400] = -99999.0;
+    let w = record_warnings(&[record(0.02, q)]);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("`q`") && w[0].contains("sample 401") && w[0].contains("t = 8 s"),
+        "{}",
+        w[0]
+    );
+}
+
+#[test]
+fn a_spike_of_a_fifth_of_the_range_is_found() {
+    let mut q = noisy_q(1000, 2);
+    q[123] += 0.02;
+    assert_eq!(outliers(&q), [123]);
+}
+
+#[test]
+fn a_time_column_in_milliseconds_is_warned_of() {
+    let w = record_warnings(&[record(20.0, noisy_q(100, 3))]);
+    assert!(w.iter().any(|w| w.contains("milliseconds")), "{w:?}");
+}
+
+#[test]
+fn ftr_refuses_a_constant_elevator_and_every_method_two_equations_of_one_name() {
+    use ident_ls::{EquationSpec, EstimationSpec, OutputKind, Regressor};
+    let n = 500;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.02).collect();
+    let alpha: Vec<f64> = t.iter().map(|t| 0.02 * (1.1 * t).sin()).collect();
+    let q: Vec<f64> = t.iter().map(|t| 0.02 * (2.3 * t).cos()).collect();
+    let qdot: Vec<f64> = (0..n).map(|i| -4.0 * alpha[i] - 1.5 * q[i] + 0.1).collect();
+    let m = Manoeuvre::new(
+        "flat-elevator",
+        t,
+        BTreeMap::from([
+            (Signal::Alpha, alpha),
+            (Signal::Q, q),
+            (Signal::Elevator, vec![0.03; n]),
+            (Signal::Qdot, qdot),
+        ]),
+    )
+    .unwrap();
+    let eq = EquationSpec {
+        name: "M".into(),
+        output: OutputKind::Qdot,
+        regressors: vec![
+            Regressor::Alpha,
+            Regressor::Q,
+            Regressor::Elevator,
+            Regressor::Bias,
+        ],
+    };
+    let spec = EstimationSpec {
+        equations: vec![eq.clone()],
+        ..Default::default()
+    };
+    let err = ident_ls::ftr::estimate_ftr(std::slice::from_ref(&m), &spec, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("M_de") && err.contains("constant"), "{err}");
+    let twice = EstimationSpec {
+        equations: vec![eq.clone(), eq],
+        ..Default::default()
+    };
+    let err = ident_ls::ftr::estimate_ftr(std::slice::from_ref(&m), &twice, &Default::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("used twice"), "{err}");
+}
