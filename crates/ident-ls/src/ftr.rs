@@ -241,6 +241,7 @@ pub fn estimate_ftr(
             omegas.iter().copied().fold(f64::INFINITY, f64::min),
             omegas.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ]),
+        eigenvalues: Vec::new(),
     })
 }
 

@@ -220,6 +220,7 @@ pub fn estimate_iv(
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
         band_rad_s: None,
+        eigenvalues: Vec::new(),
     })
 }
 

@@ -104,7 +104,7 @@ pub use model::{
 };
 pub use output_error::{
     estimate_output_error, output_error, InitialState, InputInterpolation, NoiseCovariance,
-    OutputErrorFit, OutputErrorOptions, Sensitivities,
+    OutputErrorFit, OutputErrorOptions, Sensitivities, Stabilise,
 };
 pub use solve::{
     least_squares, least_squares_segments, Diagnostics, LsSolution, COLLINEAR_CONDITION, MAX_LAG,

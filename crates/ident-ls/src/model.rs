@@ -471,6 +471,10 @@ pub struct Estimates {
     /// The frequency band a frequency-domain method used, rad/s (`None` in the time domain).
     #[cfg_attr(feature = "serde", serde(default))]
     pub band_rad_s: Option<[f64; 2]>,
+    /// Eigenvalues `[re, im]` of the identified state matrix, where the method integrates a
+    /// model (output error); empty otherwise.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub eigenvalues: Vec<[f64; 2]>,
 }
 
 impl Estimates {
@@ -1036,6 +1040,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         airspeed_ref_mps: v0.unwrap_or(f64::NAN),
         solutions,
         band_rad_s: None,
+        eigenvalues: Vec::new(),
     })
 }
 

@@ -37,6 +37,9 @@ struct JsonReport<'a> {
     equations: BTreeMap<&'a str, JsonEquation>,
     #[serde(skip_serializing_if = "Option::is_none")]
     band_rad_s: Option<[f64; 2]>,
+    /// Eigenvalues `[re, im]` of the identified model (output error).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    eigenvalues: &'a [[f64; 2]],
     warnings: &'a [String],
 }
 
@@ -80,6 +83,7 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
             })
             .collect(),
         band_rad_s: est.band_rad_s,
+        eigenvalues: &est.eigenvalues,
         warnings: &est.warnings,
     };
     crate::json_text(&report)

@@ -118,6 +118,21 @@ pub enum Sensitivities {
     CentralDifference,
 }
 
+/// How output error simulates a model that may be unstable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Stabilise {
+    /// Equation decoupling when the start model is unstable or its simulation diverges;
+    /// otherwise the coupled model.
+    #[default]
+    Auto,
+    /// Always the coupled model (an unstable one may diverge: an error).
+    Off,
+    /// Always equation decoupling (Jategaonkar 2015, sec. 9.3): each state's equation uses
+    /// the measured values of the other states.
+    Decoupling,
+}
+
 /// Options of [`output_error`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -139,6 +154,8 @@ pub struct OutputErrorOptions {
     pub tolerance: f64,
     /// Start values by parameter name (those not given come from equation error).
     pub start: Vec<(String, f64)>,
+    /// Simulation of an unstable model.
+    pub stabilise: Stabilise,
 }
 
 impl Default for OutputErrorOptions {
@@ -152,6 +169,7 @@ impl Default for OutputErrorOptions {
             max_iterations: 50,
             tolerance: 1e-10,
             start: Vec::new(),
+            stabilise: Stabilise::Auto,
         }
     }
 }
@@ -256,16 +274,58 @@ pub fn output_error(
         merged = o;
         &merged
     };
-    let prob = build_problem(manoeuvres, spec, opts)?;
-    let start = start_values(manoeuvres, spec, opts, &prob)?;
+    let coupled = build_problem(manoeuvres, spec, opts, false)?;
+    let start = start_values(manoeuvres, spec, opts, &coupled)?;
+    let start_eig = model_eigenvalues(&coupled.model, &start.theta);
+    let unstable = |ev: &[(f64, f64)]| ev.iter().any(|(re, _)| *re > 0.0);
+    let mut notes = Vec::new();
+    let decouple = match opts.stabilise {
+        Stabilise::Off => false,
+        Stabilise::Decoupling => true,
+        Stabilise::Auto => unstable(&start_eig),
+    };
+    if decouple && opts.stabilise == Stabilise::Auto {
+        notes.push(format!(
+            "output error: the start model is unstable (eigenvalues {}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)",
+            format_eigenvalues(&start_eig)
+        ));
+    }
+    let mut prob = if decouple {
+        build_problem(manoeuvres, spec, opts, true)?
+    } else {
+        coupled.clone()
+    };
     let mut solver = Solver::new(&prob, opts, start.theta.len())?;
-    let relaxed = relax(&mut solver, start.theta, &start.names)?;
+    let relaxed = match relax(&mut solver, start.theta.clone(), &start.names) {
+        Err(IdentError::Numerical(m)) if !decouple && opts.stabilise == Stabilise::Auto => {
+            notes.push(format!(
+                "output error: the coupled simulation failed ({m}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)"
+            ));
+            prob = build_problem(manoeuvres, spec, opts, true)?;
+            solver = Solver::new(&prob, opts, start.theta.len())?;
+            relax(&mut solver, start.theta.clone(), &start.names)?
+        }
+        other => other?,
+    };
     let unc = uncertainty(&mut solver, &relaxed, &start.names)?;
     let mut warnings = start
         .ls
         .as_ref()
         .map(|l| l.warnings.clone())
         .unwrap_or_default();
+    warnings.extend(notes);
+    let eigenvalues = model_eigenvalues(&coupled.model, &relaxed.theta);
+    if unstable(&eigenvalues) {
+        warnings.push(format!(
+            "output error: the identified model is unstable (eigenvalues {}): an unstable airframe, or a wrong model; the fit was made {}",
+            format_eigenvalues(&eigenvalues),
+            if decouple_used(&prob, &coupled) {
+                "with the equations decoupled"
+            } else {
+                "with the coupled model"
+            }
+        ));
+    }
     warnings.extend(fit_warnings(manoeuvres, opts, relaxed.converged));
     let se = stats::standard_errors(unc.cov.as_ref(), unc.cov_c.as_ref(), &prob.names);
     let parameters = (0..prob.names.len())
@@ -285,9 +345,52 @@ pub fn output_error(
         ));
     }
     let equations = equation_fits(&solver, spec, &relaxed.ev, start.ls.as_ref(), &unc);
-    Ok(assemble(
+    let mut fit = assemble(
         &solver, manoeuvres, spec, relaxed, unc, parameters, equations, warnings,
-    ))
+    );
+    fit.estimates.eigenvalues = eigenvalues.iter().map(|&(re, im)| [re, im]).collect();
+    Ok(fit)
+}
+
+/// True when `prob` integrates fewer state couplings than `coupled` (it was decoupled).
+fn decouple_used(prob: &problem::Problem, coupled: &problem::Problem) -> bool {
+    let states = |p: &problem::Problem| {
+        p.model
+            .terms
+            .iter()
+            .filter(|t| matches!(t.source, problem::Source::State(_)))
+            .count()
+    };
+    states(prob) != states(coupled)
+}
+
+/// Eigenvalues `(re, im)` of the coupled model's `A` at `theta` (sorted by real part,
+/// largest first); empty when the solver fails.
+fn model_eigenvalues(model: &problem::Model, theta: &[f64]) -> Vec<(f64, f64)> {
+    let (nx, nu) = (model.nx, model.nu);
+    let mut a = vec![0.0; nx * nx];
+    let mut b = vec![0.0; nx * nu];
+    model.matrices(theta, &mut a, &mut b);
+    let m = Mat::<f64>::from_fn(nx, nx, |i, j| a[i * nx + j]);
+    let mut ev: Vec<(f64, f64)> = match m.eigenvalues() {
+        Ok(v) => v.iter().map(|z| (z.re, z.im)).collect(),
+        Err(_) => return Vec::new(),
+    };
+    ev.sort_by(|x, y| y.0.total_cmp(&x.0).then(y.1.total_cmp(&x.1)));
+    ev
+}
+
+fn format_eigenvalues(ev: &[(f64, f64)]) -> String {
+    ev.iter()
+        .map(|(re, im)| {
+            if *im == 0.0 {
+                format!("{re:.4}")
+            } else {
+                format!("{re:.4}{:+.4}i", im)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The iteration limit and tolerance must be usable.
@@ -521,6 +624,7 @@ fn assemble(
             airspeed_ref_mps: reference_airspeed(manoeuvres, spec).unwrap_or(f64::NAN),
             solutions: Vec::new(),
             band_rad_s: None,
+            eigenvalues: Vec::new(),
         },
         states: prob
             .states

@@ -170,6 +170,7 @@ pub(super) fn regressor_series(
 }
 
 /// Assembled problem: model, records, parameter names.
+#[derive(Debug, Clone)]
 pub(super) struct Problem {
     pub(super) model: Model,
     pub(super) states: Vec<Signal>,
@@ -178,10 +179,14 @@ pub(super) struct Problem {
     pub(super) equations: Vec<String>,
 }
 
+/// `decouple`: equation decoupling (Jategaonkar 2015, sec. 9.3): in each state's equation the
+/// *other* states are the measured signals (inputs), only the state's own term is integrated,
+/// so an unstable coupled model can still be simulated.
 pub(super) fn build_problem(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
     opts: &OutputErrorOptions,
+    decouple: bool,
 ) -> Result<Problem, IdentError> {
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
@@ -251,8 +256,8 @@ pub(super) fn build_problem(
         for (r, n) in eq.regressors.iter().zip(eq.parameter_names()) {
             let source = match regressor_state(r).and_then(|s| states.iter().position(|x| *x == s))
             {
-                Some(c) => Source::State(c),
-                None => Source::Input(input_index(r.clone(), row, &mut inputs)),
+                Some(c) if !decouple || c == row => Source::State(c),
+                _ => Source::Input(input_index(r.clone(), row, &mut inputs)),
             };
             terms.push(Term { row, source });
             names.push(n);
@@ -261,8 +266,8 @@ pub(super) fn build_problem(
         if eq.output == OutputKind::Alphadot {
             // alphadot = q + (regression): the kinematic 1 on q.
             match states.iter().position(|s| *s == Signal::Q) {
-                Some(c) => fixed_a.push((row, c, 1.0)),
-                None => {
+                Some(c) if !decouple || c == row => fixed_a.push((row, c, 1.0)),
+                _ => {
                     let i = input_index(Regressor::Q, row, &mut inputs);
                     fixed_b.push((row, i, 1.0));
                 }

@@ -16,3 +16,4 @@ mod open_model;
 mod quality;
 mod support;
 mod synthetic;
+mod unstable;

@@ -290,6 +290,7 @@ pub fn estimate_nonlinear(
         airspeed_ref_mps: reference_airspeed(manoeuvres, spec).unwrap_or(f64::NAN),
         solutions: Vec::new(),
         band_rad_s: None,
+        eigenvalues: Vec::new(),
     };
     Ok((est, fit))
 }
