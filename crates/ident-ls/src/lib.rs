@@ -27,6 +27,8 @@
 //!   Gauss-Newton, noise, state form).
 //! * [`ftr`]: Fourier-transform regression; [`iv`]: instrumental variables on a signal of the
 //!   manoeuvre (the loaded excitation, [`Signal::Loaded`], by default).
+//! * [`structure`]: model-structure determination, stepwise regression and multivariate
+//!   orthogonal functions ([`structure::select`], [`structure::expand_candidates`]).
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
 //!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
@@ -81,6 +83,7 @@ pub mod model;
 pub mod output_error;
 mod record;
 pub mod solve;
+pub mod structure;
 pub mod units;
 
 /// faer, whose matrix types appear in this crate's signatures ([`least_squares`],
