@@ -12,5 +12,6 @@ mod methods_ftr;
 mod methods_iv;
 mod methods_output_error;
 mod nonlinear;
+mod structure;
 mod support;
 mod synthetic;
