@@ -163,7 +163,8 @@ pub struct StructureResult {
 ///
 /// # Errors
 /// [`IdentError::Spec`]: sizes that do not match, no candidates, an index out of range,
-/// repeated or in both lists, fewer rows than always-in columns + 2; [`IdentError::Numerical`]
+/// repeated or in both lists; [`IdentError::TooFewSamples`] for fewer rows than always-in
+/// columns + 1 (a candidate can enter only while rows exceed the terms + 1); [`IdentError::Numerical`]
 /// for non-finite data; [`IdentError::Collinear`] when the always-in columns are collinear.
 ///
 /// ```
@@ -276,7 +277,7 @@ fn check(
         }
         seen[j] = true;
     }
-    if n < always.len() + 2 {
+    if n <= always.len() {
         return Err(IdentError::TooFewSamples {
             equation: "model structure".into(),
             samples: n,

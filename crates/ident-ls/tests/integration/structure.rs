@@ -157,6 +157,7 @@ fn orthogonal_functions_select_the_known_structure_with_at_most_one_small_f_spur
             r.steps.iter().map(|s| s.label.as_str()).collect::<Vec<_>>(),
             r.steps.iter().map(|s| s.pse).collect::<Vec<_>>()
         );
+        eprintln!("seed {seed}: warnings {:#?}", r.warnings);
         if check_known_structure(seed, &r).is_empty() {
             exact += 1;
         }
