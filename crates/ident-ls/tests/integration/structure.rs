@@ -427,3 +427,43 @@ fn argument_errors_are_spec_errors() {
     let err = select(tiny.as_ref(), &[0.0, 1.0], &labels, &[0, 1], &[2], &how).unwrap_err();
     assert!(matches!(err, IdentError::TooFewSamples { .. }), "{err:?}");
 }
+
+#[test]
+fn stepwise_terminates_without_cycling_when_removal_is_stricter_than_entry() {
+    // F to remove far above F to enter: every term added is removed again; a visited model
+    // is never re-entered, so the procedure ends (each candidate in and out once at most).
+    let p = known_structure(1);
+    let how = Selection::Stepwise {
+        f_to_enter: 4.0,
+        f_to_remove: 1e12,
+    };
+    let r = run(&p, &how);
+    assert_eq!(r.selected, [0]);
+    assert!(r.steps.len() <= 2 * 7, "{}", r.steps.len());
+    assert!(r.steps.chunks(2).all(|c| c.len() == 2
+        && c[0].action == StepAction::Added
+        && c[1].action == StepAction::Removed
+        && c[0].label == c[1].label));
+    assert!(r.steps.last().unwrap().terms == ["bias"]);
+}
+
+#[test]
+fn collinear_always_in_columns_are_an_error_naming_them() {
+    let n = 20;
+    let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.4).sin()).collect();
+    let h = Mat::<f64>::from_fn(n, 3, |i, j| match j {
+        0 => x[i],
+        1 => 2.0 * x[i],
+        _ => (i as f64 * 0.7).cos(),
+    });
+    let labels: Vec<String> = ["x", "two_x", "c"].map(String::from).into();
+    let z: Vec<f64> = (0..n).map(|i| h[(i, 2)] + x[i]).collect();
+    for how in [Selection::stepwise(), Selection::Orthogonal] {
+        match select(h.as_ref(), &z, &labels, &[0, 1], &[2], &how) {
+            Err(IdentError::Collinear { regressors, .. }) => {
+                assert_eq!(regressors, ["x", "two_x"])
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
