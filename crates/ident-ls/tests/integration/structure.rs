@@ -467,3 +467,21 @@ fn collinear_always_in_columns_are_an_error_naming_them() {
         }
     }
 }
+
+#[cfg(feature = "serde")]
+#[test]
+fn step_actions_serialize_as_added_and_removed() {
+    let p = known_structure(1);
+    let r = run(&p, &Selection::stepwise());
+    let text = toml::to_string(&r.steps[0]).unwrap();
+    assert!(text.contains("action = \"added\""), "{text}");
+    let removed = r
+        .steps
+        .iter()
+        .find(|s| s.action == StepAction::Removed)
+        .unwrap();
+    let text = toml::to_string(removed).unwrap();
+    assert!(text.contains("action = \"removed\""), "{text}");
+    let back: Step = toml::from_str(&text).unwrap();
+    assert_eq!(&back, removed);
+}
