@@ -29,6 +29,8 @@
 //!   manoeuvre (the loaded excitation, [`Signal::Loaded`], by default).
 //! * [`quality`]: data and result checks every method runs (spikes and dropouts, time units,
 //!   undetermined parameters, poor fits), as warnings.
+//! * [`structure`]: model-structure determination, stepwise regression and multivariate
+//!   orthogonal functions ([`structure::select`], [`structure::expand_candidates`]).
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
 //!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
@@ -84,6 +86,7 @@ pub mod output_error;
 pub mod quality;
 mod record;
 pub mod solve;
+pub mod structure;
 pub mod units;
 
 /// faer, whose matrix types appear in this crate's signatures ([`least_squares`],

@@ -14,6 +14,7 @@ mod methods_output_error;
 mod nonlinear;
 mod open_model;
 mod quality;
+mod structure;
 mod support;
 mod synthetic;
 mod unstable;
