@@ -118,7 +118,17 @@ pub fn estimate(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
 ) -> crate::Result<Estimates> {
+    let (chosen, structure, notes) = if spec.structure.is_empty() {
+        (None, Vec::new(), Vec::new())
+    } else {
+        let (s, st, w) = ident_ls::structure::determine(manoeuvres, spec)
+            .map_err(crate::CampaignError::Ident)?;
+        (Some(s), st, w)
+    };
+    let spec = chosen.as_ref().unwrap_or(spec);
     let mut est = dispatch(method, manoeuvres, spec)?;
+    est.structure = structure;
+    est.warnings.extend(notes);
     if let Some(p) = est.parameters.iter().find(|p| !p.estimate.is_finite()) {
         return Err(crate::CampaignError::Ident(ident_ls::IdentError::Numerical(format!(
             "method `{method}`: the estimate of {} is not a finite number ({}); the data or the model is unusable (check units and scales)",

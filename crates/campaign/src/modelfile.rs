@@ -36,6 +36,16 @@ pub struct EquationFile {
     /// Regressor -> output-error bounds `[low, high]`.
     #[serde(default)]
     pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Candidate regressors (`poly(alpha, 3)`, `spline(alpha, [0.1, 0.2])` expand), chosen by
+    /// `select`.
+    #[serde(default)]
+    pub candidates: Vec<String>,
+    /// `stepwise` or `orthogonal`; absent: all regressors, no selection.
+    pub select: Option<String>,
+    /// Stepwise: partial F to enter (default 4).
+    pub f_to_enter: Option<f64>,
+    /// Stepwise: partial F to remove (default 4).
+    pub f_to_remove: Option<f64>,
 }
 
 /// A regressor as written: `"alpha^2"` or `{ expr = "alpha^2", name = "alpha2" }`.
@@ -385,6 +395,85 @@ pub fn read_model(
                 ));
             }
             regs.push(reg);
+        }
+        // Structure determination: candidates and how to choose among them.
+        match (&e.select, e.candidates.is_empty()) {
+            (None, true) => {
+                if e.f_to_enter.is_some() || e.f_to_remove.is_some() {
+                    return Err(err(
+                        "f_to_enter",
+                        format!(
+                            "equation `{}`: f_to_enter/f_to_remove need select = \"stepwise\"",
+                            e.name
+                        ),
+                    ));
+                }
+            }
+            (None, false) => {
+                return Err(err("candidates", format!("equation `{}`: candidates need `select = \"stepwise\"` or `\"orthogonal\"`", e.name)));
+            }
+            (Some(_), true) => {
+                return Err(err(
+                    "select",
+                    format!("equation `{}`: select needs `candidates`", e.name),
+                ));
+            }
+            (Some(how), false) => {
+                let selection = match how.as_str() {
+                    "stepwise" => {
+                        let fe = e.f_to_enter.unwrap_or(4.0);
+                        let fr = e.f_to_remove.unwrap_or(4.0);
+                        if !(fe.is_finite() && fr.is_finite() && fe > 0.0 && fr > 0.0) {
+                            return Err(err("f_to_enter", format!("equation `{}`: f_to_enter {fe} and f_to_remove {fr} must be positive", e.name)));
+                        }
+                        ident_ls::structure::Selection::Stepwise {
+                            f_to_enter: fe,
+                            f_to_remove: fr,
+                        }
+                    }
+                    "orthogonal" => {
+                        if e.f_to_enter.is_some() || e.f_to_remove.is_some() {
+                            return Err(err("f_to_enter", format!("equation `{}`: f_to_enter/f_to_remove are stepwise settings; orthogonal functions choose the order by PSE", e.name)));
+                        }
+                        ident_ls::structure::Selection::Orthogonal
+                    }
+                    other => {
+                        return Err(err(
+                            "select",
+                            format!(
+                                "equation `{}`: `{other}`: expected \"stepwise\" or \"orthogonal\"",
+                                e.name
+                            ),
+                        ));
+                    }
+                };
+                let exprs = ident_ls::structure::expand_candidates(&e.candidates)
+                    .map_err(|x| err("candidates", format!("equation `{}`: {x}", e.name)))?;
+                let mut cands = Vec::new();
+                for x in exprs {
+                    let text = x.to_string();
+                    let reg = match Regressor::parse(&text) {
+                        Ok(r) if !matches!(r, Regressor::Expr(_)) => r,
+                        _ => Regressor::expression(x, None),
+                    };
+                    if let (Some(_), Some(m)) =
+                        (signals, missing(regressor_needs(&reg), &signal_names))
+                    {
+                        return Err(err("candidates", format!("equation `{}`: candidate `{text}` needs signal `{m}`, which the records do not give (signals: {})", e.name, list(&signal_names))));
+                    }
+                    if let Regressor::Expr(xr) = &reg {
+                        if let Some(bad) = unknown(&xr.expr, &signal_names) {
+                            return Err(err("candidates", format!("equation `{}`: unknown signal `{bad}` in candidate `{text}` (signals: {})", e.name, list(&signal_names))));
+                        }
+                    }
+                    cands.push(reg);
+                }
+                spec.structure.push(ident_ls::structure::StructureSpec {
+                    equation: e.name.clone(),
+                    candidates: cands,
+                    selection,
+                });
+            }
         }
         // fixed / start / bounds: keyed by the regressor as written, its label, or the
         // parameter name.

@@ -242,6 +242,7 @@ pub fn estimate_ftr(
             omegas.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ]),
         eigenvalues: Vec::new(),
+        structure: Vec::new(),
     })
 }
 

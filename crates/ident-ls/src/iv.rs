@@ -221,6 +221,7 @@ pub fn estimate_iv(
         solutions,
         band_rad_s: None,
         eigenvalues: Vec::new(),
+        structure: Vec::new(),
     })
 }
 

@@ -318,6 +318,9 @@ pub struct EstimationSpec {
     pub parameters: ParameterSettings,
     /// Method settings (output error, IV, FTR).
     pub settings: MethodSettings,
+    /// Equations whose regressors are chosen from candidates first
+    /// ([`crate::structure::determine`]: stepwise regression or orthogonal functions).
+    pub structure: Vec<crate::structure::StructureSpec>,
 }
 
 impl EstimationSpec {
@@ -475,6 +478,10 @@ pub struct Estimates {
     /// model (output error); empty otherwise.
     #[cfg_attr(feature = "serde", serde(default))]
     pub eigenvalues: Vec<[f64; 2]>,
+    /// The structure determination of the equations that had candidates (set by the caller
+    /// that ran [`crate::structure::determine`]); empty otherwise.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub structure: Vec<crate::structure::EquationStructure>,
 }
 
 impl Estimates {
@@ -1041,6 +1048,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         solutions,
         band_rad_s: None,
         eigenvalues: Vec::new(),
+        structure: Vec::new(),
     })
 }
 

@@ -73,7 +73,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
     let p = |q: f64| sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)];
     let range = p(0.99) - p(0.01);
     let limit = (SPIKE_SIGMAS * s).max(SPIKE_RANGE_FRACTION * range);
-    if !(limit > 0.0) {
+    if limit.is_nan() || limit <= 0.0 {
         return Vec::new();
     }
     let bad: Vec<usize> = (0..n).filter(|&i| r[i].abs() > limit).collect();

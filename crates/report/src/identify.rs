@@ -22,19 +22,25 @@ struct JsonParameter {
 }
 
 #[derive(Serialize)]
-struct JsonEquation {
+struct JsonEquation<'a> {
     samples: usize,
     r_squared: f64,
     residual_rms: f64,
     condition_number: f64,
     max_vif: f64,
+    /// Structure determination: the chosen regressors, in order of entry.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    selected: Option<&'a [String]>,
+    /// Structure determination: every step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    structure: Option<&'a [ident_ls::structure::Step]>,
 }
 
 #[derive(Serialize)]
 struct JsonReport<'a> {
     method: Method,
     parameters: BTreeMap<&'a str, JsonParameter>,
-    equations: BTreeMap<&'a str, JsonEquation>,
+    equations: BTreeMap<&'a str, JsonEquation<'a>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     band_rad_s: Option<[f64; 2]>,
     /// Eigenvalues `[re, im]` of the identified model (output error).
@@ -70,6 +76,7 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
             .equations
             .iter()
             .map(|e| {
+                let st = est.structure.iter().find(|s| s.equation == e.name);
                 (
                     e.name.as_str(),
                     JsonEquation {
@@ -78,6 +85,8 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                         residual_rms: e.residual_rms,
                         condition_number: e.condition_number,
                         max_vif: e.max_vif,
+                        selected: st.map(|s| s.selected.as_slice()),
+                        structure: st.map(|s| s.steps.as_slice()),
                     },
                 )
             })
@@ -260,6 +269,48 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
         2,
     ));
     s.push('\n');
+    for st in &est.structure {
+        s.push_str(&format!(
+            "Structure of equation `{}` (selected: {}):\n",
+            st.equation,
+            st.selected.join(", ")
+        ));
+        let rows: Vec<Vec<String>> = st
+            .steps
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                vec![
+                    (k + 1).to_string(),
+                    match p.action {
+                        ident_ls::structure::StepAction::Added => "+".to_string(),
+                        ident_ls::structure::StepAction::Removed => "-".to_string(),
+                    },
+                    p.label.clone(),
+                    format!("{:.2}", p.partial_f),
+                    format!("{:.5}", p.r_squared),
+                    num(p.s2),
+                    num(p.pse),
+                    num(p.press),
+                ]
+            })
+            .collect();
+        s.push_str(&table(
+            &[
+                "step",
+                "",
+                "term",
+                "partial F",
+                "R^2",
+                "s^2",
+                "PSE",
+                "PRESS",
+            ],
+            &rows,
+            2,
+        ));
+        s.push('\n');
+    }
     if est.warnings.is_empty() {
         s.push_str("Warnings: none\n");
     } else {

@@ -345,3 +345,43 @@ pub fn write_examples(dir: &Path) {
     std::fs::write(dir.join("w-form.csv"), w_form_csv()).unwrap();
     std::fs::write(dir.join("thrust.csv"), thrust_csv()).unwrap();
 }
+
+#[test]
+fn stepwise_regression_in_a_file_chooses_the_pitch_terms_and_reports_its_steps() {
+    // The pilot's input is no candidate: under the feedback `de = pilot - 0.3 q`, `pilot` is
+    // nearly `de + 0.3 q`, and stepwise then takes `pilot` in place of `de` (tried: selected
+    // 0, w, pilot, q, w^2, w^3, w*q), the closed-loop collinearity that docs/methods.md
+    // describes. With SIDPAC's F-to-enter of 4 on a differentiated, noisy qdot, small
+    // spurious terms may enter besides the true ones; the test asserts the true ones.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("w-form.csv"), w_form_csv()).unwrap();
+    let ident = dir.path().join("IDENT.toml");
+    let text = W_FORM_FILE.replace(
+        "regressors = [\"w\", \"w^2\", \"q\", \"elevator\", \"bias\"]\nfixed = { elevator = -2.0 }",
+        "regressors = [\"bias\"]\ncandidates = [\"poly(w, 3)\", \"q\", \"elevator\", \"w*q\"]\nselect = \"stepwise\"",
+    );
+    assert_ne!(text, W_FORM_FILE);
+    std::fs::write(&ident, &text).unwrap();
+    let json = support::identify(&ident, true, Some(Method::Ls)).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let m = &v["equations"]["M"];
+    let selected: Vec<&str> = m["selected"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    eprintln!("selected: {selected:?}\n{:#}", m["structure"]);
+    for want in ["0", "w", "q", "de", "w^2"] {
+        assert!(selected.contains(&want), "{want} not in {selected:?}");
+    }
+    assert!(m["structure"].as_array().unwrap().len() >= 3);
+    assert_eq!(m["structure"][0]["action"], "added");
+    // The chosen model's parameters come out as usual; the text report has the step table.
+    assert!(v["parameters"]["M_q"]["estimate"].as_f64().unwrap() < 0.0);
+    let text = support::identify(&ident, false, Some(Method::Ls)).unwrap();
+    assert!(
+        text.contains("Structure of equation `M`") && text.contains("partial F"),
+        "{text}"
+    );
+}

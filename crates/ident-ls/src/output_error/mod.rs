@@ -625,6 +625,7 @@ fn assemble(
             solutions: Vec::new(),
             band_rad_s: None,
             eigenvalues: Vec::new(),
+            structure: Vec::new(),
         },
         states: prob
             .states

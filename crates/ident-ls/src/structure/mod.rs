@@ -57,7 +57,10 @@
 mod candidates;
 mod fit;
 mod orthogonal;
+mod spec;
 mod stepwise;
+
+pub use spec::{determine, EquationStructure, StructureSpec};
 
 pub use candidates::expand_candidates;
 

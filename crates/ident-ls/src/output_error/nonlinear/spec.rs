@@ -291,6 +291,7 @@ pub fn estimate_nonlinear(
         solutions: Vec::new(),
         band_rad_s: None,
         eigenvalues: Vec::new(),
+        structure: Vec::new(),
     };
     Ok((est, fit))
 }
