@@ -67,8 +67,13 @@ impl CampaignError {
         let mut s = self.to_string();
         let mut src = std::error::Error::source(self);
         while let Some(e) = src {
-            s.push_str(": ");
-            s.push_str(&e.to_string());
+            // A wrapper that prints its source (`airframe: {0}` with `#[from]`) already holds
+            // it: do not say it twice.
+            let t = e.to_string();
+            if !s.ends_with(&t) {
+                s.push_str(": ");
+                s.push_str(&t);
+            }
             src = e.source();
         }
         single_line(&s)

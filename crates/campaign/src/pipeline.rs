@@ -57,6 +57,27 @@ pub fn reference_without_tests(plan: &Plan) -> Result<Reference> {
     })
 }
 
+/// Why the airframe's validation tests cannot be flown, when the failure is the airframe's
+/// own divergence (an unstable bare airframe flown with the law cut off): a diagnosis every
+/// case reports, not the end of the campaign. `None` for any other error.
+pub fn airframe_divergence(plan: &Plan, e: &crate::CampaignError) -> Option<String> {
+    use crate::CampaignError as C;
+    let diverged = matches!(
+        e,
+        C::Model(aero_model::AeroError::Diverged { .. })
+            | C::Validation(ccar60_validate::ValidationError::Aero(
+                aero_model::AeroError::Diverged { .. }
+            ))
+    );
+    diverged.then(|| {
+        format!(
+            "validation not run: the bare airframe of {} diverges in the objective tests, which fly it with the law cut off ({}); an unstable airframe cannot be validated open loop",
+            plan.path.display(),
+            e.one_line()
+        )
+    })
+}
+
 /// The airframe's responses to the validation tests, with their phugoid fit (`None` when the
 /// campaign does not validate): what every case's validation compares with.
 pub fn airframe_tests(plan: &Plan, r: &Reference) -> Result<Option<TestResponses>> {

@@ -271,11 +271,21 @@ pub fn run_plan(
     // and is validated after the join, so at most a few records are held at a time. The
     // results do not depend on which cases waited.
     let ready: OnceLock<TestResponses> = OnceLock::new();
+    let no_tests: OnceLock<String> = OnceLock::new();
     let (tests_done, slots) = rayon::join(
         || -> Result<()> {
             if validating {
-                if let Some(t) = airframe_tests(plan, &r)? {
-                    let _ = ready.set(t);
+                match airframe_tests(plan, &r) {
+                    Ok(Some(t)) => {
+                        let _ = ready.set(t);
+                    }
+                    Ok(None) => {}
+                    Err(e) => match crate::pipeline::airframe_divergence(plan, &e) {
+                        Some(note) => {
+                            let _ = no_tests.set(note);
+                        }
+                        None => return Err(e),
+                    },
                 }
             }
             Ok(())
@@ -325,6 +335,8 @@ pub fn run_plan(
             Slot::Held(mut o, ci) => {
                 if let Some(tests) = &tests {
                     validate_case(plan, &r, tests, &mut o, traces);
+                } else if let Some(note) = no_tests.get() {
+                    o.warnings.push(note.clone());
                 }
                 finish(*o, ci)
             }

@@ -34,7 +34,10 @@ pub fn validate_campaign_case(plan: &Plan, case: &str) -> Result<CaseValidation>
         )));
     }
     let c = plan.case(case)?.clone();
-    let r = reference(plan)?;
+    let r = reference(plan).map_err(|e| match crate::pipeline::airframe_divergence(plan, &e) {
+        Some(note) => failed(note),
+        None => e,
+    })?;
     let o = run_case(plan, &r, &c, plan.noise.seed, plan.method, true)?;
     if let Some(e) = &o.error {
         return Err(failed(format!("case `{}`: {e}", c.name)));

@@ -25,6 +25,10 @@ struct ModeJson {
     damping: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     period_s: Option<f64>,
+    /// The pair of eigenvalues `[re, im]`.
+    eigenvalues: [[f64; 2]; 2],
+    /// True when an eigenvalue of the pair has a positive real part.
+    unstable: bool,
 }
 
 impl From<&Mode> for ModeJson {
@@ -33,8 +37,57 @@ impl From<&Mode> for ModeJson {
             omega_rad_s: m.omega_rad_s,
             damping: m.damping,
             period_s: m.period_s(),
+            eigenvalues: m.eigenvalues.map(|(re, im)| [re, im]),
+            unstable: m.eigenvalues.iter().any(|e| e.0 > 0.0),
         }
     }
+}
+
+/// The time to double amplitude of a divergence with real part `re > 0`, s.
+fn time_to_double_s(re: f64) -> f64 {
+    std::f64::consts::LN_2 / re
+}
+
+/// What a reader must know about the modes: an unstable pair, a divergence/convergence split
+/// that has no frequency or damping, an unstable closed loop.
+fn mode_warnings(
+    m: &aero_model::LongitudinalModes,
+    closed: &[(f64, f64)],
+    law: &str,
+) -> Vec<String> {
+    let mut w = Vec::new();
+    for (name, md) in [("short period", &m.short_period), ("phugoid", &m.phugoid)] {
+        let worst = md
+            .eigenvalues
+            .iter()
+            .map(|e| e.0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !md.regular {
+            w.push(format!(
+                "open loop: the {name} pair is real with opposite signs ({:+.4} and {:+.4} 1/s): a divergence, not an oscillation; the bare airframe is statically unstable (time to double {:.2} s), and its omega and damping are not a mode's",
+                md.eigenvalues[0].0,
+                md.eigenvalues[1].0,
+                time_to_double_s(worst)
+            ));
+        } else if worst > 0.0 {
+            w.push(format!(
+                "open loop: the {name} is unstable (real part {worst:+.4} 1/s, time to double {:.2} s)",
+                time_to_double_s(worst)
+            ));
+        }
+    }
+    if let Some(re) = closed
+        .iter()
+        .map(|e| e.0)
+        .filter(|re| *re > 0.0)
+        .reduce(f64::max)
+    {
+        w.push(format!(
+            "closed loop ({law}): unstable, eigenvalue real part {re:+.4} 1/s (time to double {:.1} s); a slow divergence the law does not hold, so long records drift",
+            time_to_double_s(re)
+        ));
+    }
+    w
 }
 
 #[derive(Serialize)]
@@ -51,6 +104,7 @@ struct TrimReport {
     derivatives: BTreeMap<String, f64>,
     modes: ModesJson,
     closed_loop: ClosedLoopJson,
+    warnings: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -95,6 +149,7 @@ pub fn render(plan: &Plan, summary: &TrimSummary, json: bool) -> Result<String, 
             short_period: cl.short_period().as_ref().map(ModeJson::from),
             eigenvalues: cl.eigenvalues().iter().map(|z| [z.0, z.1]).collect(),
         },
+        warnings: mode_warnings(m, &cl.eigenvalues(), plan.law.name()),
     };
     if json {
         return crate::json_text(&report);
@@ -144,6 +199,12 @@ pub fn render(plan: &Plan, summary: &TrimSummary, json: bool) -> Result<String, 
             sp.omega_rad_s,
             sp.damping
         );
+    }
+    if !report.warnings.is_empty() {
+        let _ = writeln!(s, "\nwarnings");
+        for w in &report.warnings {
+            let _ = writeln!(s, "  - {w}");
+        }
     }
     Ok(s)
 }

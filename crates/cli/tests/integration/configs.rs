@@ -72,3 +72,51 @@ fn the_tolerance_files_load() {
         campaign::load_tolerances(&repo().join("configs/tolerances").join(f)).unwrap();
     }
 }
+
+/// The research airliner with its c.g. aft (`configs/aircraft/research-airliner-rss.toml`,
+/// cm_alpha = 3): `trim` names the bare airframe's divergence instead of reporting a
+/// "short period" of the split real pair, and `run` identifies every case under the FBW law
+/// and says, per case, why the open-loop objective tests are not run.
+#[test]
+fn the_unstable_airframe_campaign_trims_with_its_divergence_named_and_runs() {
+    let campaign = repo().join("configs/campaigns/table1-rss.toml");
+    let out = Command::new(BIN)
+        .arg("trim")
+        .arg(&campaign)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("real with opposite signs") && text.contains("statically unstable"),
+        "{text}"
+    );
+    let json = Command::new(BIN)
+        .args(["trim", "--json"])
+        .arg(&campaign)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["modes"]["short_period"]["unstable"], true);
+    assert!(v["derivatives"]["M_alpha"].as_f64().unwrap() > 0.0);
+    let out = Command::new(BIN)
+        .args(["run", "--quiet", "--json"])
+        .arg(&campaign)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 12);
+    for c in cases {
+        let w = c["warnings"].to_string();
+        assert!(
+            w.contains("validation not run") && w.contains("diverges"),
+            "{w}"
+        );
+        assert!(c["error"].is_null(), "{}", c["error"]);
+    }
+    // The airframe's own message appears once, not twice.
+    let w = cases[0]["warnings"].to_string();
+    assert_eq!(w.matches("simulation diverged").count(), 1, "{w}");
+}
