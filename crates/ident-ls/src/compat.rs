@@ -71,12 +71,35 @@ pub struct CompatEquation {
     pub samples: usize,
 }
 
+/// The time shift of alpha against the other channels that makes the alpha equation most
+/// consistent (SIDPAC `estlag`'s question), and how it compares with a lever arm.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct TimeShift {
+    /// How late alpha is recorded against q and the accelerometers, s (positive: alpha lags;
+    /// a whole number of samples within [`MAX_TIME_SHIFT_S`]).
+    pub alpha_lag_s: f64,
+    /// RMS of the alpha equation's residual with that shift and a bias only, rad/s.
+    pub rms_shifted: f64,
+    /// RMS of the alpha equation's residual without a shift, with the lever arm and the bias
+    /// (the equation's `rms_after`), rad/s.
+    pub rms_lever_arm: f64,
+    /// True when the shift explains the record better than a lever arm (its RMS is lower by
+    /// more than 10 %).
+    pub preferred: bool,
+}
+
+/// The largest time shift of alpha the check tries, s.
+pub const MAX_TIME_SHIFT_S: f64 = 0.5;
+
 /// The result of [`check_kinematics`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KinematicCheck {
     /// The three equations (alpha, theta, airspeed).
     pub equations: Vec<CompatEquation>,
+    /// The best time shift of alpha, and whether it fits better than a lever arm.
+    pub time_shift: Option<TimeShift>,
     /// Findings that matter for identification, each with its numbers.
     pub warnings: Vec<String>,
 }
@@ -207,13 +230,31 @@ pub fn check_kinematics(
         &zv,
         &[("b_v_mps2", &ones, 1.0)],
     )?;
+    let rms_lever = alpha_eq.rms_after;
+    let time_shift = alpha_time_shift(manoeuvres, diff)?.map(|(lag, rms)| TimeShift {
+        alpha_lag_s: lag,
+        rms_shifted: rms,
+        rms_lever_arm: rms_lever,
+        preferred: lag != 0.0 && rms < 0.9 * rms_lever,
+    });
     let mut check = KinematicCheck {
         equations: vec![alpha_eq, theta_eq, v_eq],
+        time_shift,
         warnings: Vec::new(),
     };
+    if let Some(t) = check.time_shift.as_ref().filter(|t| t.preferred) {
+        check.warnings.push(format!(
+            "alpha is recorded {:.3} s {} q and the accelerometers: with that time shift the alpha equation's residual is {:.3e} rad/s, against {:.3e} with a lever arm; correct the time shift (a lever arm would be a wrong explanation: do not refer alpha by it)",
+            t.alpha_lag_s.abs(),
+            if t.alpha_lag_s > 0.0 { "later than" } else { "earlier than" },
+            t.rms_shifted,
+            t.rms_lever_arm
+        ));
+    }
+    let shift_preferred = check.time_shift.as_ref().is_some_and(|t| t.preferred);
     let significant = |p: &CompatParameter| p.estimate.abs() > SIGNIFICANCE * p.std_error_colored;
     if let Some(x) = check.get("x_alpha_m") {
-        if significant(x) && x.estimate.abs() >= MIN_LEVER_ARM_M {
+        if significant(x) && x.estimate.abs() >= MIN_LEVER_ARM_M && !shift_preferred {
             check.warnings.push(format!(
                 "alpha and the accelerometers do not refer to the same point: alpha is sensed {:.2} m {} of it (+- {:.2} m); Z derivatives from alphadot are then shifted by {:+.4} s times their M counterparts (refer alpha with `alpha_vane_ahead_m`)",
                 x.estimate.abs(),
@@ -257,6 +298,56 @@ pub fn check_kinematics(
         }
     }
     Ok(check)
+}
+
+/// The alpha equation's residual RMS (bias removed, per manoeuvre) with alpha shifted by `k`
+/// samples, over the samples away from the ends; the best `k` within [`MAX_TIME_SHIFT_S`] as
+/// `(lag_s, rms)` (`None` when the records are too short to try a shift).
+fn alpha_time_shift(
+    manoeuvres: &[Manoeuvre],
+    diff: &Differentiation,
+) -> Result<Option<(f64, f64)>, IdentError> {
+    let dt = manoeuvres[0].dt_s();
+    let kmax = ((MAX_TIME_SHIFT_S / dt).round() as i64).max(1);
+    if manoeuvres.iter().any(|m| m.len() as i64 <= 4 * kmax + 10) {
+        return Ok(None);
+    }
+    let mut best: Option<(i64, f64)> = None;
+    for k in -kmax..=kmax {
+        let (mut ss, mut count) = (0.0, 0usize);
+        for m in manoeuvres {
+            let n = m.len();
+            let alpha = signal(m, Signal::Alpha, CHECK)?;
+            let q = signal(m, Signal::Q, CHECK)?;
+            let theta = signal(m, Signal::Theta, CHECK)?;
+            let v = signal(m, Signal::Airspeed, CHECK)?;
+            let fx = signal(m, Signal::Ax, CHECK)?;
+            let fz = signal(m, Signal::Az, CHECK)?;
+            // alpha recorded k samples late: the true alpha at i is the recorded one at i + k.
+            let shifted: Vec<f64> = (0..n as i64)
+                .map(|i| alpha[(i + k).clamp(0, n as i64 - 1) as usize])
+                .collect();
+            let ad = diff.differentiate(&shifted, m.dt_s())?;
+            let lo = (kmax + 5) as usize;
+            let hi = n - lo;
+            let z: Vec<f64> = (lo..hi)
+                .map(|i| {
+                    let (sa, ca) = shifted[i].sin_cos();
+                    let f_zw = -fx[i] * sa + fz[i] * ca;
+                    let gamma = theta[i] - shifted[i];
+                    ad[i] - q[i] - f_zw / v[i] - G_MPS2 * gamma.cos() / v[i]
+                })
+                .collect();
+            let mean = z.iter().sum::<f64>() / z.len() as f64;
+            ss += z.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>();
+            count += z.len();
+        }
+        let rms = (ss / count as f64).sqrt();
+        if best.is_none_or(|(_, r)| rms < r) {
+            best = Some((k, rms));
+        }
+    }
+    Ok(best.map(|(k, rms)| (k as f64 * dt, rms)))
 }
 
 /// The manoeuvre with its angle of attack referred from a vane `vane_ahead_m` ahead of the

@@ -91,6 +91,20 @@ fn text(
             );
         }
     }
+    if let Some(t) = &c.time_shift {
+        let _ = writeln!(
+            s,
+            "\nalpha time shift: best {:+.3} s (residual {:.3e} rad/s with a bias only) against the lever arm ({:.3e} rad/s): {}",
+            t.alpha_lag_s,
+            t.rms_shifted,
+            t.rms_lever_arm,
+            if t.preferred {
+                "the time shift explains the record better"
+            } else {
+                "no time shift preferred"
+            }
+        );
+    }
     if c.warnings.is_empty() {
         s.push_str("\nNo inconsistency above the reporting floors.\n");
     } else {

@@ -186,3 +186,42 @@ fn referring_attas_alpha_to_the_accelerometers_reconciles_the_two_z_forms() {
         assert!(after < 0.15 * before, "{k}: {before} -> {after}");
     }
 }
+
+/// A 0.2 s recording lag on alpha (10 samples at 50 Hz), no lever arm: the check finds the
+/// lag, prefers it over a lever arm, and does not tell the user to refer alpha by a vane.
+#[test]
+fn an_alpha_time_lag_is_found_and_preferred_over_a_lever_arm() {
+    let (rec, dt) = consistent();
+    let lag = 10usize;
+    let alpha: Vec<f64> = (0..rec.alpha_rad.len())
+        .map(|i| rec.alpha_rad[i.saturating_sub(lag)])
+        .collect();
+    let m = manoeuvre(&rec, alpha, rec.q_rad_s.clone(), rec.ax_mps2.clone());
+    let c = check_kinematics(&[m], &Differentiation::default()).unwrap();
+    let t = c.time_shift.as_ref().unwrap();
+    assert!((t.alpha_lag_s - lag as f64 * dt).abs() < 1e-9, "{t:?}");
+    assert!(
+        t.preferred && t.rms_shifted < 0.5 * t.rms_lever_arm,
+        "{t:?}"
+    );
+    let w = c.warnings.join("\n");
+    assert!(w.contains("0.200 s later"), "{w}");
+    assert!(!w.contains("alpha_vane_ahead_m"), "{w}");
+}
+
+/// On a record without a lag the best shift is none (the vane test above shows a planted
+/// lever arm still reported as one).
+#[test]
+fn a_record_without_lag_has_no_time_shift_to_prefer() {
+    let (rec, _) = consistent();
+    let m = manoeuvre(
+        &rec,
+        rec.alpha_rad.clone(),
+        rec.q_rad_s.clone(),
+        rec.ax_mps2.clone(),
+    );
+    let c = check_kinematics(&[m], &Differentiation::default()).unwrap();
+    let t = c.time_shift.as_ref().unwrap();
+    assert_eq!(t.alpha_lag_s, 0.0, "{t:?}");
+    assert!(!t.preferred);
+}
