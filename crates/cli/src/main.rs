@@ -126,6 +126,10 @@ enum Command {
         /// Method (default: the file's `method`, `ls` unless it says otherwise).
         #[arg(long, value_enum)]
         method: Option<MethodArg>,
+        /// Write the fit plots (measured output, model, residuals per equation) as SVG into
+        /// this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
 }
 
@@ -214,7 +218,8 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             ident,
             json,
             method,
-        } => commands::identify::run(&ident, json, method.map(Method::from)),
+            plots,
+        } => commands::identify::run(&ident, json, method.map(Method::from), plots.as_deref()),
     }
 }
 

@@ -321,3 +321,83 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
     }
     s
 }
+
+/// A file-name-safe form of an equation name (letters, digits, `-`, `_`; anything else `_`).
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The fit plots of an identification (`aeroid identify --plots DIR`): one SVG per equation,
+/// `fit-EQUATION.svg`, with for each manoeuvre the output the equation was fitted to and the
+/// model (`z - residual`) over time, and the residuals below it. Methods whose solutions are
+/// not in the time domain (output error, FTR) give no fit plots.
+pub fn fit_figures(
+    loaded: &LoadedIdent,
+    est: &Estimates,
+) -> Result<Vec<crate::OutputFile>, ReportError> {
+    use crate::plot::{Figure, Panel, Series};
+    let total: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
+    let mut out = Vec::new();
+    for (eq, sol) in est.equations.iter().zip(&est.solutions) {
+        if sol.residuals.len() != total || sol.output.len() != total {
+            continue;
+        }
+        let model: Vec<f64> = sol
+            .output
+            .iter()
+            .zip(&sol.residuals)
+            .map(|(z, e)| z - e)
+            .collect();
+        let mut fig = Figure::new(format!(
+            "equation {} (output {}): fit, R^2 = {:.4}",
+            eq.name, eq.output, eq.r_squared
+        ));
+        let mut start = 0;
+        for m in &loaded.manoeuvres {
+            let n = m.len();
+            let range = start..start + n;
+            let label = m
+                .name
+                .rsplit(['/', '\\'])
+                .next()
+                .unwrap_or(&m.name)
+                .to_string();
+            fig = fig
+                .panel(
+                    Panel::new(
+                        format!("{label}: output and model"),
+                        "t / s",
+                        format!("{} (SI)", eq.output),
+                    )
+                    .series(Series::solid(
+                        "measured",
+                        &m.t_s,
+                        &sol.output[range.clone()],
+                    ))
+                    .series(Series::dashed(
+                        "model",
+                        &m.t_s,
+                        &model[range.clone()],
+                    )),
+                )
+                .panel(
+                    Panel::new(format!("{label}: residual"), "t / s", "residual (SI)")
+                        .series(Series::solid("residual", &m.t_s, &sol.residuals[range])),
+                );
+            start += n;
+        }
+        out.push(crate::OutputFile::svg(
+            format!("fit-{}.svg", file_stem(&eq.name)),
+            &fig,
+        )?);
+    }
+    Ok(out)
+}

@@ -1,18 +1,42 @@
-//! `aeroid identify IDENT.toml [--json] [--method M]`: derivatives from flight-test records.
+//! `aeroid identify IDENT.toml [--json] [--method M] [--plots DIR]`: derivatives from
+//! flight-test records.
 
+use super::{create_dir, write_files};
 use campaign::Method;
 use std::path::Path;
 
 /// Loads the identification file ([`campaign::ident::load`]), runs `method` (the file's own
 /// when `None`) and renders the JSON ([`report::identify::json_report`]) or the tables
-/// ([`report::identify::text_report`]). Nothing is written.
-pub fn run(path: &Path, json: bool, method: Option<Method>) -> anyhow::Result<String> {
+/// ([`report::identify::text_report`]); with `plots`, writes the fit plots
+/// ([`report::identify::fit_figures`]) into that directory.
+pub fn run(
+    path: &Path,
+    json: bool,
+    method: Option<Method>,
+    plots: Option<&Path>,
+) -> anyhow::Result<String> {
     let loaded = campaign::ident::load(path)?;
     let method = method.unwrap_or(loaded.method);
     let est = loaded.estimate(Some(method))?;
-    if json {
-        Ok(report::identify::json_report(method, &est)?)
+    let mut s = if json {
+        report::identify::json_report(method, &est)?
     } else {
-        Ok(report::identify::text_report(&loaded, method, &est))
+        report::identify::text_report(&loaded, method, &est)
+    };
+    if let Some(dir) = plots {
+        let figures = report::identify::fit_figures(&loaded, &est)?;
+        create_dir(dir)?;
+        let written = write_files(dir, &figures)?;
+        if !json {
+            if written.is_empty() {
+                s.push_str(&format!(
+                    "no fit plots: method {method} has no time-domain equation fits\n"
+                ));
+            }
+            for f in written {
+                s.push_str(&format!("wrote {}\n", f.display()));
+            }
+        }
     }
+    Ok(s)
 }

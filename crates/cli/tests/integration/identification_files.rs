@@ -192,3 +192,39 @@ fn bad_input_is_an_input_error_naming_the_place() {
         "{e}"
     );
 }
+
+#[test]
+fn identify_plots_writes_a_fit_plot_per_equation_and_says_when_a_method_has_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let plots = dir.path().join("plots");
+    let out = std::process::Command::new(support::BIN)
+        .arg("identify")
+        .arg(repo().join("configs/attas/attas-ls.toml"))
+        .arg("--plots")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    support::assert_success(&out);
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    for eq in ["Z", "M"] {
+        let f = plots.join(format!("fit-{eq}.svg"));
+        assert!(stdout.contains(&f.display().to_string()), "{stdout}");
+        let svg = std::fs::read_to_string(&f).unwrap();
+        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{f:?}");
+        assert!(
+            svg.contains("measured") && svg.contains("residual"),
+            "{f:?}"
+        );
+    }
+    let out = std::process::Command::new(support::BIN)
+        .arg("identify")
+        .arg(repo().join("configs/attas/attas-oe.toml"))
+        .arg("--plots")
+        .arg(dir.path().join("oe"))
+        .output()
+        .unwrap();
+    support::assert_success(&out);
+    assert!(String::from_utf8(out.stdout)
+        .unwrap()
+        .contains("no fit plots"));
+}

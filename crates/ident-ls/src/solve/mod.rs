@@ -57,6 +57,8 @@ pub struct LsSolution {
     pub hth_inv: Vec<Vec<f64>>,
     /// Residuals `z - H theta`.
     pub residuals: Vec<f64>,
+    /// The output `z` the equation was fitted to (the model is `z - residuals`).
+    pub output: Vec<f64>,
     /// Residual variance `s^2 = v'v / (N - p)`.
     pub residual_variance: f64,
     /// Root-mean-square residual `sqrt(v'v / N)`.
@@ -493,6 +495,7 @@ pub(crate) fn finish(
     let diagnostics = diagnostics_of_columns(&qr.cols, names);
     LsSolution {
         names: names.to_vec(),
+        output: z.to_vec(),
         theta: qr.theta,
         std_error: se.ordinary,
         std_error_colored: se.colored,
