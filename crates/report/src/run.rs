@@ -338,6 +338,17 @@ pub fn validation_figure(
     name: &str,
     v: &ccar60_validate::Validation,
 ) -> Result<Option<OutputFile>, ReportError> {
+    validation_figure_of(path, name, v, "reference (research airplane)")
+}
+
+/// [`validation_figure`] with the reference trace labelled `reference` (a flight record's
+/// measured response, say).
+pub fn validation_figure_of(
+    path: &Path,
+    name: &str,
+    v: &ccar60_validate::Validation,
+    reference: &str,
+) -> Result<Option<OutputFile>, ReportError> {
     let bands: Vec<(Vec<f64>, Vec<f64>)> = v
         .traces
         .iter()
@@ -349,8 +360,9 @@ pub fn validation_figure(
         })
         .collect();
     let mut fig = Figure::new(format!(
-        "{name}: validation ({}), reference vs identified model",
-        v.tolerances
+        "{name}: validation ({}), {} vs identified model",
+        v.tolerances,
+        reference.split(" (").next().unwrap_or(reference)
     ));
     for (tr, (lo, hi)) in v.traces.iter().zip(&bands) {
         let mut p = Panel::new(
@@ -358,15 +370,11 @@ pub fn validation_figure(
             "t / s",
             format!("{} / {}", tr.name, tr.unit),
         )
-        .series(Series::solid(
-            "reference (research airplane)",
-            &tr.t_s,
-            &tr.reference,
-        ))
+        .series(Series::solid(reference, &tr.t_s, &tr.reference))
         .series(Series::dashed("identified model", &tr.t_s, &tr.model));
         if tr.tolerance > 0.0 {
             p = p.band(Band::new(
-                format!("tolerance ±{} {}", tr.tolerance, tr.unit),
+                format!("tolerance ±{} {}", short_number(tr.tolerance), tr.unit),
                 &tr.t_s,
                 lo,
                 hi,
@@ -395,4 +403,33 @@ pub fn parameter_table(report: &Report) -> BTreeMap<String, BTreeMap<String, Vec
         }
     }
     out
+}
+
+/// A number for a legend: four significant digits, trailing zeros dropped (`1.543`, `0.25`,
+/// `1500`).
+fn short_number(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod legend_tests {
+    use super::short_number;
+
+    #[test]
+    fn legend_numbers_have_four_significant_digits_without_trailing_zeros() {
+        assert_eq!(short_number(1.5433333333333334), "1.543");
+        assert_eq!(short_number(0.25), "0.25");
+        assert_eq!(short_number(1500.0), "1500");
+        assert_eq!(short_number(0.0012345), "0.001234");
+        assert_eq!(short_number(2.0), "2");
+    }
 }

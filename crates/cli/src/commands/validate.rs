@@ -33,8 +33,16 @@ pub fn against(
     let v = campaign::validate::validate_against_record(&loaded, flight, tolerances)?;
     if let Some(dir) = plots {
         create_dir(dir)?;
-        let title = flight.display().to_string();
-        let fig = report::run::validation_figure(Path::new("validation.svg"), &title, &v)?;
+        let title = flight.file_name().map_or_else(
+            || flight.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        );
+        let fig = report::run::validation_figure_of(
+            Path::new("validation.svg"),
+            &title,
+            &v,
+            "measured (flight record)",
+        )?;
         write_files(dir, fig.as_slice())?;
     }
     Ok(report::validate::against_record(ident, flight, &v, json)?)
