@@ -33,6 +33,8 @@
 //!   estimated per record ([`InitialState::Estimated`]).
 //! * Several manoeuvres: each is its own record (own initial state), or they are joined end
 //!   to end into one record started once ([`OutputErrorOptions::join_manoeuvres`]).
+//! * [`filter_error`]: the filter-error method (process noise, turbulence; Jategaonkar 2015,
+//!   ch. 5) on the same model, a steady-state Kalman filter in place of the simulation.
 //!
 //! # Uncertainty
 //! `std_error` is the Cramer-Rao bound `sqrt(diag(M^-1))`, `M = sum_k S_k' R^-1 S_k`
@@ -51,6 +53,7 @@
 // `!(x > 0.0)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod filter_error;
 mod gauss_newton;
 mod integrate;
 mod noise;
