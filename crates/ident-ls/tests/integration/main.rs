@@ -5,6 +5,7 @@ mod attas;
 mod compat;
 mod coverage;
 mod expr;
+mod filter_error;
 mod io;
 mod lagsum;
 mod methods_attas;

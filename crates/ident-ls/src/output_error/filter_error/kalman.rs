@@ -9,7 +9,7 @@ use super::super::problem::Problem;
 use super::super::InputInterpolation;
 
 /// Largest number of Riccati recursions before giving up.
-const RICCATI_MAX_ITERATIONS: usize = 200_000;
+const RICCATI_MAX_ITERATIONS: usize = 50_000;
 /// Convergence of the Riccati recursion: largest change relative to the largest entry.
 const RICCATI_TOLERANCE: f64 = 1e-13;
 
@@ -129,83 +129,31 @@ fn transpose(a: &[f64], n: usize) -> Vec<f64> {
     t
 }
 
-/// Inverse of a symmetric positive definite `n x n` matrix by Gauss-Jordan elimination with
-/// partial pivoting; `None` when a pivot is not positive relative to the largest diagonal
-/// entry (singular or indefinite).
-pub(super) fn spd_inverse(s: &[f64], n: usize) -> Option<Vec<f64>> {
-    let scale = (0..n).map(|i| s[i * n + i].abs()).fold(0.0, f64::max);
-    if !(scale > 0.0) || !scale.is_finite() {
-        return None;
-    }
-    let mut m = s.to_vec();
-    let mut inv = vec![0.0; n * n];
-    for i in 0..n {
-        inv[i * n + i] = 1.0;
-    }
-    for c in 0..n {
-        let piv = (c..n)
-            .max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs()))
-            .unwrap_or(c);
-        if !(m[piv * n + c].abs() > 1e-14 * scale) {
-            return None;
-        }
-        if piv != c {
-            for j in 0..n {
-                m.swap(piv * n + j, c * n + j);
-                inv.swap(piv * n + j, c * n + j);
-            }
-        }
-        let d = m[c * n + c];
-        for j in 0..n {
-            m[c * n + j] /= d;
-            inv[c * n + j] /= d;
-        }
-        for i in 0..n {
-            if i != c {
-                let f = m[i * n + c];
-                if f != 0.0 {
-                    for j in 0..n {
-                        m[i * n + j] -= f * m[c * n + j];
-                        inv[i * n + j] -= f * inv[c * n + j];
-                    }
-                }
-            }
-        }
-    }
-    // Positive definite: every diagonal entry of the inverse positive.
-    if (0..n).all(|i| inv[i * n + i] > 0.0) {
-        Some(inv)
-    } else {
-        None
-    }
-}
-
-/// The steady-state predicted covariance `P` (a priori) and gain `K = P (P + R)^-1` of
-/// `x_(k+1) = Phi x_k + .. + F w_k`, `y_k = x_k + v_k` (`C = I`), `Q = diag(f^2)`, `R` the
-/// diagonal `r`: the recursion `P <- Phi (P - K P) Phi' + Q` from `P = Q` until the largest
-/// change is below `1e-13` of the largest entry.
-pub(super) fn riccati(phi: &[f64], f: &[f64], r: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
+/// The steady-state predicted covariance `P` (a priori) and gain `K = P C' B^-1` of
+/// `x_(k+1) = Phi x_k + .. + F w_k`, `y_k = x_k + v_k` (`C = I`), `Q = diag(f^2)`, with the
+/// innovation covariance `B = C P C' + R` held at the diagonal `b` (FVSysID's form, `R`
+/// follows as `B - C P C'`): the recursion `P <- Phi (P - P B^-1 P) Phi' + Q` from `P = Q`
+/// until the largest change is below `1e-13` of the largest entry. Errors: no convergence,
+/// or a covariance that grows beyond `1e6 B` (the process noise too large for `B`).
+pub(super) fn riccati(phi: &[f64], f: &[f64], b: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
     let n = f.len();
     let phit = transpose(phi, n);
     let mut q = vec![0.0; n * n];
     for i in 0..n {
         q[i * n + i] = f[i] * f[i];
     }
-    let gain = |p: &[f64]| -> Result<Vec<f64>, String> {
-        let mut s = p.to_vec();
+    let gain = |p: &[f64]| -> Vec<f64> {
+        let mut k = p.to_vec();
         for i in 0..n {
-            s[i * n + i] += r[i];
+            for j in 0..n {
+                k[i * n + j] /= b[j];
+            }
         }
-        let si = spd_inverse(&s, n).ok_or_else(|| {
-            format!(
-                "the predicted output covariance C P C' + R is singular or not positive definite (R diagonal {r:?})"
-            )
-        })?;
-        Ok(mul(p, &si, n))
+        k
     };
     let mut p = q.clone();
     for _ in 0..RICCATI_MAX_ITERATIONS {
-        let k = gain(&p)?;
+        let k = gain(&p);
         let kp = mul(&k, &p, n);
         let pc: Vec<f64> = p.iter().zip(&kp).map(|(a, b)| a - b).collect();
         let mut pn = mul(&mul(phi, &pc, n), &phit, n);
@@ -219,8 +167,11 @@ pub(super) fn riccati(phi: &[f64], f: &[f64], r: &[f64]) -> Result<(Vec<f64>, Ve
                 pn[j * n + i] = m;
             }
         }
-        if !pn.iter().all(|v| v.is_finite()) {
-            return Err("the Riccati recursion diverged (non-finite covariance)".into());
+        if !pn.iter().all(|v| v.is_finite()) || (0..n).any(|i| !(pn[i * n + i].abs() <= 1e6 * b[i]))
+        {
+            return Err(format!(
+                "the Riccati equation has no solution: the recursion diverged (process noise F {f:?} too large for the innovation covariance B {b:?})"
+            ));
         }
         let scale = pn.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let change = pn
@@ -229,12 +180,12 @@ pub(super) fn riccati(phi: &[f64], f: &[f64], r: &[f64]) -> Result<(Vec<f64>, Ve
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         p = pn;
         if change <= RICCATI_TOLERANCE * scale {
-            let k = gain(&p)?;
+            let k = gain(&p);
             return Ok((p, k));
         }
     }
     Err(format!(
-        "the Riccati recursion did not converge in {RICCATI_MAX_ITERATIONS} steps (process noise {f:?}, measurement noise {r:?})"
+        "the Riccati recursion did not converge in {RICCATI_MAX_ITERATIONS} steps (process noise F {f:?}, innovation covariance B {b:?})"
     ))
 }
 
@@ -249,19 +200,19 @@ pub(super) struct Run {
 }
 
 /// The steady-state Kalman filter over every record at model parameters `theta`, process
-/// noise `f` and measurement noise variances `r`; each record starts at its first measured
+/// noise `f` and innovation covariance `b` (diagonal); each record starts at its first measured
 /// sample. Errors: the Riccati equation, or innovations that are not finite.
 pub(super) fn run(
     prob: &Problem,
     theta: &[f64],
     f: &[f64],
-    r: &[f64],
+    b: &[f64],
     interp: InputInterpolation,
 ) -> Result<Run, String> {
     let (nx, nu) = (prob.model.nx, prob.model.nu);
     let dt = prob.records[0].dt;
     let d = discretise(prob, theta, dt, interp);
-    let (p, k) = riccati(&d.phi, f, r)?;
+    let (p, k) = riccati(&d.phi, f, b)?;
     let mut e = Vec::with_capacity(prob.records.iter().map(|r| (r.n - 1) * nx).sum());
     let mut xc = vec![0.0; nx];
     let mut xp = vec![0.0; nx];

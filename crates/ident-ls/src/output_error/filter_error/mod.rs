@@ -23,25 +23,30 @@
 //! output error with the initial state fixed to the first sample.
 //!
 //! # Algorithm
-//! * Steady-state Kalman filter: the predicted (a priori) covariance `P` from the discrete
-//!   algebraic Riccati equation `P = Phi (P - K P) Phi' + F F'` by its recursion started at
-//!   `F F'` until the largest change is below `1e-13` of the largest entry (an error when it
-//!   does not converge), the gain `K = P C' (C P C' + R)^-1`; the filter starts each record at
+//! * Steady-state Kalman filter in FVSysID's form, the innovation covariance
+//!   `B = C P C' + R` held: the predicted (a priori) covariance `P` from the discrete
+//!   algebraic Riccati equation `P = Phi (P - P C' B^-1 C P) Phi' + F F'` by its recursion
+//!   started at `F F'` until the largest change is below `1e-13` of the largest entry (an
+//!   error when it does not converge or grows beyond `1e6 B`: the process noise too large),
+//!   the gain `K = P C' B^-1`, and `R = B - C P C'` follows. The filter starts each record at
 //!   its first measured sample, `x_k|k-1 = Phi x_(k-1) + G0 u_(k-1) + G1 u_k`,
 //!   `e_k = y_k - x_k|k-1`, `x_k = x_k|k-1 + K e_k`. All records need one sample interval.
 //! * Cost `J = (1/2) sum e' B^-1 e + (N/2) ln det B`, minimised by relaxation (FVSysID):
-//!   1. `B = diag((1/N) sum e e')`, the innovation covariance from the innovations;
-//!   2. one Gauss-Newton step on the model parameters and the `F` entries with `B` (and `R`)
-//!      fixed: sensitivities of the innovations by central differences (so they include the
+//!   1. `B = diag((1/N) sum e e')` from the innovations, the filter recomputed with it, `J`;
+//!      stop when the relative change of `J` from the previous iteration is below
+//!      [`FilterErrorOptions::tolerance`] (and the previous iteration made no F compensation);
+//!   2. one Gauss-Newton step on the model parameters and the `F` entries with `B` fixed:
+//!      sensitivities of the innovations by central differences (so they include the
 //!      dependence of the gain on the parameters through the Riccati equation), QR of the
 //!      `B^-1/2`-whitened sensitivity matrix (column-scaled, never the normal equations), the
-//!      step halved (up to 11 times) until the weighted cost does not rise;
-//!   3. `R = diag(B - C P C')` from the new innovations' `B` and the new `P`. *F compensation*:
-//!      where `B_ii - P_ii` falls below `1e-3 B_ii` (the process noise claims more than the
-//!      whole innovation variance), `R_ii` is set to `1e-3 B_ii` and `F_i` is halved.
-//!
-//!   until the relative change of `J` between iterations is below
-//!   [`FilterErrorOptions::tolerance`] (and no F compensation took place in that iteration).
+//!      step halved (up to 11 times) until the weighted cost `sum e' B^-1 e` does not rise
+//!      (a trial whose Riccati equation fails counts as a rise); no descent left ends the
+//!      iteration as converged;
+//!   3. `R = diag(B - C P C')` must stay positive. *F compensation*: where
+//!      `B_ii - P_ii < 1e-3 B_ii`, `F_i` is halved; and when the Riccati equation has no
+//!      solution with a new `B` (at the start, or after step 1 shrank `B`), every `F` entry
+//!      is halved until it has one (at most 40 times). Both give a warning; the reported
+//!      `R_ii` is never below `1e-3 B_ii`.
 //! * Start: the output-error estimates ([`output_error()`](super::output_error()), default
 //!   options, [`FilterErrorOptions::input_interpolation`]), `R` its residual variances and
 //!   `F_i = 0.1 sqrt(R_ii)` unless [`FilterErrorOptions::process_noise_start`] is given.
@@ -214,9 +219,11 @@ pub fn filter_error(
     let r0: Vec<f64> = (0..nx).map(|i| oe.noise_covariance[i][i]).collect();
     let f0 = match &opts.process_noise_start {
         Some(f) if f.len() == nx && f.iter().all(|v| v.is_finite()) => f.clone(),
-        Some(f) => return Err(IdentError::Spec(format!(
+        Some(f) => {
+            return Err(IdentError::Spec(format!(
             "filter error: process_noise_start needs {nx} finite values (one per state), got {f:?}"
-        ))),
+        )))
+        }
         None => r0.iter().map(|r| 0.1 * r.sqrt()).collect(),
     };
     let mut names = prob.names.clone();
@@ -234,7 +241,7 @@ pub fn filter_error(
     let relaxed = relax(&prob, opts, theta0, f0, r0, &names)?;
     // Uncertainty at the solution.
     let w = whitening(&relaxed.b)?;
-    let s = sensitivities(&prob, opts, &relaxed.p, &relaxed.r, nx)?;
+    let s = sensitivities(&prob, opts, &relaxed.p, &relaxed.b, nx)?;
     let jm = whitened(&s, &w, nx);
     let rw: Vec<f64> = whiten_residuals(&relaxed.run.e, &w, nx);
     let (_, cond) = gn_step(&jm, &rw, &names)?;
@@ -255,7 +262,7 @@ pub fn filter_error(
 struct Relaxed {
     /// Model parameters, then the `F` entries.
     p: Vec<f64>,
-    /// Measurement-noise variances.
+    /// Measurement-noise variances `B - C P C'`.
     r: Vec<f64>,
     /// Innovation covariance (diagonal) at `p`.
     b: Vec<f64>,
@@ -275,11 +282,11 @@ fn evaluate(
     prob: &Problem,
     opts: &FilterErrorOptions,
     p: &[f64],
-    r: &[f64],
+    b: &[f64],
     nx: usize,
 ) -> Result<Run, String> {
     let pm = p.len() - nx;
-    kalman::run(prob, &p[..pm], &p[pm..], r, opts.input_interpolation)
+    kalman::run(prob, &p[..pm], &p[pm..], b, opts.input_interpolation)
 }
 
 /// Diagonal innovation covariance `(1/N) sum e e'`.
@@ -325,7 +332,7 @@ fn sensitivities(
     prob: &Problem,
     opts: &FilterErrorOptions,
     p: &[f64],
-    r: &[f64],
+    b: &[f64],
     nx: usize,
 ) -> Result<Vec<Vec<f64>>, IdentError> {
     let mut cols = Vec::with_capacity(p.len());
@@ -333,9 +340,9 @@ fn sensitivities(
     for j in 0..p.len() {
         let d = 1e-6 * p[j].abs().max(1e-3);
         q[j] = p[j] + d;
-        let ep = evaluate(prob, opts, &q, r, nx).map_err(numerical)?.e;
+        let ep = evaluate(prob, opts, &q, b, nx).map_err(numerical)?.e;
         q[j] = p[j] - d;
-        let em = evaluate(prob, opts, &q, r, nx).map_err(numerical)?.e;
+        let em = evaluate(prob, opts, &q, b, nx).map_err(numerical)?.e;
         q[j] = p[j];
         cols.push(
             ep.iter()
@@ -358,28 +365,55 @@ fn relax(
     opts: &FilterErrorOptions,
     theta: Vec<f64>,
     f: Vec<f64>,
-    mut r: Vec<f64>,
+    b0: Vec<f64>,
     names: &[String],
 ) -> Result<Relaxed, IdentError> {
     let nx = prob.model.nx;
     let pm = theta.len();
     let mut p = theta;
     p.extend(f);
-    let mut run = evaluate(prob, opts, &p, &r, nx).map_err(|m| {
+    let mut b = b0;
+    let mut run = evaluate(prob, opts, &p, &b, nx).map_err(|m| {
         numerical(format!(
             "at the start values (the output-error estimates): {m}"
         ))
     })?;
-    let mut b = innovation_covariance(&run.e, nx);
-    let mut j = cost(&run.e, &b);
+    let mut j = f64::NAN;
     let mut iterations = 0;
     let mut converged = false;
+    let mut compensated = false;
     let mut warnings = Vec::new();
-    while iterations < opts.max_iterations {
+    loop {
+        // (1) B from the innovations, the filter with it.
+        b = innovation_covariance(&run.e, nx);
+        whitening(&b)?;
+        let halved;
+        (run, halved) = compensate(prob, opts, &mut p, &b, nx)?;
+        if halved > 0 {
+            compensated = true;
+            warnings.push(format!(
+                "filter error: F compensation in iteration {iterations} (no Riccati solution with the new B: F halved {halved} times)"
+            ));
+        }
+        let j_new = cost(&run.e, &b);
+        if !j_new.is_finite() {
+            return Err(numerical(format!(
+                "the cost diverged in iteration {iterations}"
+            )));
+        }
+        let rel = (j - j_new).abs() / j.abs().max(1.0);
+        j = j_new;
+        if rel < opts.tolerance && !compensated {
+            converged = true;
+            break;
+        }
+        if iterations == opts.max_iterations {
+            break;
+        }
         iterations += 1;
-        // (2) Gauss-Newton with B (and R) fixed.
+        // (2) Gauss-Newton with B fixed.
         let w = whitening(&b)?;
-        let s = sensitivities(prob, opts, &p, &r, nx)?;
+        let s = sensitivities(prob, opts, &p, &b, nx)?;
         let jm = whitened(&s, &w, nx);
         let rw = whiten_residuals(&run.e, &w, nx);
         let (step, _) = gn_step(&jm, &rw, names)?;
@@ -388,7 +422,7 @@ fn relax(
         let mut accepted = None;
         for _ in 0..12 {
             let trial: Vec<f64> = p.iter().zip(&step).map(|(a, d)| a + lambda * d).collect();
-            if let Ok(t) = evaluate(prob, opts, &trial, &r, nx) {
+            if let Ok(t) = evaluate(prob, opts, &trial, &b, nx) {
                 if weighted(&t.e, &b) <= c0 {
                     accepted = Some((trial, t));
                     break;
@@ -402,42 +436,28 @@ fn relax(
             break;
         };
         p = p_new;
-        // (1) B from the innovations, (3) R from B and P, F compensation.
-        let b_new = innovation_covariance(&run_new.e, nx);
-        let mut compensated = false;
+        run = run_new;
+        // (3) R = B - C P C' must stay positive: F compensation.
+        compensated = false;
         for i in 0..nx {
-            let ri = b_new[i] - run_new.p[i * nx + i];
-            if ri < R_FLOOR * b_new[i] {
-                r[i] = R_FLOOR * b_new[i];
+            if b[i] - run.p[i * nx + i] < R_FLOOR * b[i] {
                 p[pm + i] *= 0.5;
                 compensated = true;
-            } else {
-                r[i] = ri;
             }
         }
         if compensated {
             warnings.push(format!(
-                "filter error: F compensation in iteration {iterations} (the process noise claimed more than the innovation variance of a state; F halved there)"
+                "filter error: F compensation in iteration {iterations} (C P C' exceeded the innovation variance B of a state, R would be negative: F halved there)"
             ));
-        }
-        run = evaluate(prob, opts, &p, &r, nx).map_err(numerical)?;
-        b = innovation_covariance(&run.e, nx);
-        let j_new = cost(&run.e, &b);
-        if !j_new.is_finite() {
-            return Err(numerical(format!(
-                "the cost diverged in iteration {iterations}"
-            )));
-        }
-        let rel = (j - j_new).abs() / j.abs().max(1.0);
-        j = j_new;
-        if rel < opts.tolerance && !compensated {
-            converged = true;
-            break;
+            run = evaluate(prob, opts, &p, &b, nx).map_err(numerical)?;
         }
     }
     for v in &mut p[pm..] {
         *v = v.abs();
     }
+    let r = (0..nx)
+        .map(|i| (b[i] - run.p[i * nx + i]).max(R_FLOOR * b[i]))
+        .collect();
     Ok(Relaxed {
         p,
         r,
@@ -448,6 +468,30 @@ fn relax(
         converged,
         warnings,
     })
+}
+
+/// The filter at `p` with `B` fixed; while its Riccati equation has no solution, every `F`
+/// entry is halved (F compensation, at most 40 times). Returns the filter and the halvings.
+fn compensate(
+    prob: &Problem,
+    opts: &FilterErrorOptions,
+    p: &mut [f64],
+    b: &[f64],
+    nx: usize,
+) -> Result<(Run, usize), IdentError> {
+    let pm = p.len() - nx;
+    let mut halved = 0;
+    loop {
+        match evaluate(prob, opts, p, b, nx) {
+            Ok(r) => return Ok((r, halved)),
+            Err(m) if halved < 40 => {
+                let _ = m;
+                p[pm..].iter_mut().for_each(|v| *v *= 0.5);
+                halved += 1;
+            }
+            Err(m) => return Err(numerical(m)),
+        }
+    }
 }
 
 /// `sum e' B^-1 e`.
