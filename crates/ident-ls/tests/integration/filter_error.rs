@@ -140,6 +140,7 @@ fn filter_error_beats_output_error_in_turbulence_and_covers_the_truth() {
                 truth(&p.name)
             );
         }
+        println!("  warnings {:?}", fe.estimates.warnings);
         assert!(fe.converged, "seed {seed}: not converged");
         fe_sum += e_fe;
         oe_sum += e_oe;

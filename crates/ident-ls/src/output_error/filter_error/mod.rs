@@ -43,9 +43,12 @@
 //!      (a trial whose Riccati equation fails counts as a rise); no descent left ends the
 //!      iteration as converged;
 //!   3. `R = diag(B - C P C')` must stay positive. *F compensation*: where
-//!      `B_ii - P_ii < 1e-3 B_ii`, `F_i` is halved; and when the Riccati equation has no
+//!      `B_ii - P_ii < 1e-3 B_ii`, `F_i` is scaled by `sqrt((1 - 2e-3) B_ii / P_ii)` (about
+//!      the reduction that puts `R_ii` back at `2e-3 B_ii`: the estimate then lies on that
+//!      boundary, and a converged fit may stop there); and when the Riccati equation has no
 //!      solution with a new `B` (at the start, or after step 1 shrank `B`), every `F` entry
-//!      is halved until it has one (at most 40 times). Both give a warning; the reported
+//!      is halved until it has one (at most 40 times; the iteration does not stop on the
+//!      tolerance right after such a halving). Both give a warning; the reported
 //!      `R_ii` is never below `1e-3 B_ii`.
 //! * Start: the output-error estimates ([`output_error()`](super::output_error()), default
 //!   options, [`FilterErrorOptions::input_interpolation`]), `R` its residual variances and
@@ -382,6 +385,7 @@ fn relax(
     let mut iterations = 0;
     let mut converged = false;
     let mut compensated = false;
+    let mut boundary = 0;
     let mut warnings = Vec::new();
     loop {
         // (1) B from the innovations, the filter with it.
@@ -439,18 +443,23 @@ fn relax(
         run = run_new;
         // (3) R = B - C P C' must stay positive: F compensation.
         compensated = false;
+        let mut scaled = false;
         for i in 0..nx {
-            if b[i] - run.p[i * nx + i] < R_FLOOR * b[i] {
-                p[pm + i] *= 0.5;
-                compensated = true;
+            let pii = run.p[i * nx + i];
+            if b[i] - pii < R_FLOOR * b[i] {
+                p[pm + i] *= ((1.0 - 2.0 * R_FLOOR) * b[i] / pii).sqrt();
+                scaled = true;
             }
         }
-        if compensated {
-            warnings.push(format!(
-                "filter error: F compensation in iteration {iterations} (C P C' exceeded the innovation variance B of a state, R would be negative: F halved there)"
-            ));
+        if scaled {
+            boundary += 1;
             run = evaluate(prob, opts, &p, &b, nx).map_err(numerical)?;
         }
+    }
+    if boundary > 0 {
+        warnings.push(format!(
+            "filter error: F compensation in {boundary} of {iterations} iterations (C P C' reached the innovation variance B of a state, R would be negative: F reduced there, the estimate lies on R_ii = {R_FLOOR:e} B_ii)"
+        ));
     }
     for v in &mut p[pm..] {
         *v = v.abs();
