@@ -152,3 +152,68 @@ fn filter_error_beats_output_error_in_turbulence_and_covers_the_truth() {
     );
     assert!(fe_sum < oe_sum);
 }
+
+#[test]
+fn filter_error_without_process_noise_agrees_with_output_error() {
+    let m = record(5, [0.0, 0.0], 5e-4, 1e-3);
+    let oe = output_error(&[m.clone()], &spec(), &Default::default()).unwrap();
+    let fe = filter_error(&[m], &spec(), &FilterErrorOptions::default()).unwrap();
+    println!(
+        "F {:?} +- {:?}, R {:?}, iterations {}, converged {}, warnings {:?}",
+        fe.process_noise,
+        fe.process_noise_std_errors,
+        fe.measurement_noise,
+        fe.iterations,
+        fe.converged,
+        fe.estimates.warnings
+    );
+    for p in &fe.estimates.parameters {
+        let o = oe.estimates.get(&p.name).unwrap();
+        let z = (p.estimate - o.estimate) / p.std_error;
+        println!(
+            "  {:8} fe {:+.5} +- {:.5}   oe {:+.5} +- {:.5} (z {z:+.2})",
+            p.name, p.estimate, p.std_error, o.estimate, o.std_error
+        );
+        assert!(
+            z.abs() < 2.0,
+            "{}: filter error {} and output error {} differ by {z:.2} standard errors",
+            p.name,
+            p.estimate,
+            o.estimate
+        );
+    }
+    // F near zero: the state disturbance per sample well below the sensor noise, and the
+    // measurement noise recovered.
+    for (i, (f, s)) in fe.process_noise.iter().zip([5e-4, 1e-3]).enumerate() {
+        assert!(*f < 0.1 * s, "state {i}: F = {f} with sensor noise {s}");
+        let r = fe.measurement_noise[i].sqrt();
+        assert!(
+            (r / s - 1.0).abs() < 0.1,
+            "state {i}: sqrt(R) = {r}, true {s}"
+        );
+    }
+}
+
+#[test]
+fn filter_error_refuses_what_output_error_refuses_and_fixed_parameters() {
+    let m = record(1, [0.02, 0.3], 5e-4, 1e-3);
+    let mut not_a_state = spec();
+    not_a_state.equations[0].output = OutputKind::AzOverV0;
+    let err = filter_error(&[m.clone()], &not_a_state, &FilterErrorOptions::default()).unwrap_err();
+    assert!(err.to_string().contains("state derivatives"), "{err}");
+    let mut fixed = spec();
+    fixed.parameters.fixed.insert("Z_q".into(), 0.0);
+    let err = filter_error(&[m.clone()], &fixed, &FilterErrorOptions::default()).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("filter error holds no parameter fixed")
+            && err.to_string().contains("Z_q"),
+        "{err}"
+    );
+    let bad = FilterErrorOptions {
+        process_noise_start: Some(vec![0.1]),
+        ..Default::default()
+    };
+    let err = filter_error(&[m], &spec(), &bad).unwrap_err();
+    assert!(err.to_string().contains("process_noise_start"), "{err}");
+}
