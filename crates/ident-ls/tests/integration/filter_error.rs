@@ -113,7 +113,7 @@ fn filter_error_beats_output_error_in_turbulence_and_covers_the_truth() {
     let mut oe_sum = 0.0;
     for seed in SEEDS {
         let m = record(seed, [0.02, 0.3], 5e-4, 1e-3);
-        let oe = output_error(&[m.clone()], &spec(), &Default::default()).unwrap();
+        let oe = output_error(std::slice::from_ref(&m), &spec(), &Default::default()).unwrap();
         let fe = filter_error(&[m], &spec(), &FilterErrorOptions::default()).unwrap();
         let (e_oe, e_fe) = (relative_error(&oe.estimates), relative_error(&fe.estimates));
         println!(
@@ -156,7 +156,7 @@ fn filter_error_beats_output_error_in_turbulence_and_covers_the_truth() {
 #[test]
 fn filter_error_without_process_noise_agrees_with_output_error() {
     let m = record(5, [0.0, 0.0], 5e-4, 1e-3);
-    let oe = output_error(&[m.clone()], &spec(), &Default::default()).unwrap();
+    let oe = output_error(std::slice::from_ref(&m), &spec(), &Default::default()).unwrap();
     let fe = filter_error(&[m], &spec(), &FilterErrorOptions::default()).unwrap();
     println!(
         "F {:?} +- {:?}, R {:?}, iterations {}, converged {}, warnings {:?}",
@@ -199,11 +199,21 @@ fn filter_error_refuses_what_output_error_refuses_and_fixed_parameters() {
     let m = record(1, [0.02, 0.3], 5e-4, 1e-3);
     let mut not_a_state = spec();
     not_a_state.equations[0].output = OutputKind::AzOverV0;
-    let err = filter_error(&[m.clone()], &not_a_state, &FilterErrorOptions::default()).unwrap_err();
+    let err = filter_error(
+        std::slice::from_ref(&m),
+        &not_a_state,
+        &FilterErrorOptions::default(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("state derivatives"), "{err}");
     let mut fixed = spec();
     fixed.parameters.fixed.insert("Z_q".into(), 0.0);
-    let err = filter_error(&[m.clone()], &fixed, &FilterErrorOptions::default()).unwrap_err();
+    let err = filter_error(
+        std::slice::from_ref(&m),
+        &fixed,
+        &FilterErrorOptions::default(),
+    )
+    .unwrap_err();
     assert!(
         err.to_string()
             .contains("filter error holds no parameter fixed")
