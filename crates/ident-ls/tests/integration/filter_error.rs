@@ -142,6 +142,14 @@ fn filter_error_beats_output_error_in_turbulence_and_covers_the_truth() {
         }
         println!("  warnings {:?}", fe.estimates.warnings);
         assert!(fe.converged, "seed {seed}: not converged");
+        // The process noise per sample: the derivative disturbance times dt.
+        for (i, f_true) in [0.02 * 0.02, 0.3 * 0.02].into_iter().enumerate() {
+            let f = fe.process_noise[i];
+            assert!(
+                (f / f_true - 1.0).abs() < 0.2,
+                "seed {seed}: F[{i}] = {f}, true {f_true}"
+            );
+        }
         fe_sum += e_fe;
         oe_sum += e_oe;
     }

@@ -61,7 +61,8 @@
 //! correct filter are white, so no coloured-residual correction is made:
 //! `std_error_colored` is the same number.
 //!
-//! Fixed parameters and bounds are not supported (an error). The returned [`Estimates`]
+//! Everything is deterministic (no threads, fixed orders). Fixed parameters are not
+//! supported (an error; bounds are refused by the start output error). The returned [`Estimates`]
 //! carry the equation fits of the innovations (R^2 and RMS of each state's innovations, the
 //! condition number of the column-scaled whitened sensitivities; the regressor diagnostics of
 //! output error) and the eigenvalues of the identified `A`.
