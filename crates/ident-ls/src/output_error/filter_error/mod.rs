@@ -34,7 +34,7 @@
 //! * Cost `J = (1/2) sum e' B^-1 e + (N/2) ln det B`, minimised by relaxation (FVSysID):
 //!   1. `B = diag((1/N) sum e e')` from the innovations, the filter recomputed with it, `J`;
 //!      stop when the relative change of `J` from the previous iteration is below
-//!      [`FilterErrorOptions::tolerance`] (and the previous iteration made no F compensation);
+//!      [`FilterErrorOptions::tolerance`] (not right after an F halving, below);
 //!   2. one Gauss-Newton step on the model parameters and the `F` entries with `B` fixed:
 //!      sensitivities of the innovations by central differences (so they include the
 //!      dependence of the gain on the parameters through the Riccati equation), QR of the
