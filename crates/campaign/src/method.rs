@@ -12,6 +12,10 @@
 //!   ([`ident_ls::output_error::nonlinear::estimate_nonlinear`]).
 //! * `ftr`: Fourier-transform regression ([`ident_ls::ftr::estimate_ftr`]; the excited band,
 //!   or `[ftr] band_rad_s`).
+//! * `filter-error`: filter error ([`ident_ls::output_error::filter_error::filter_error`]):
+//!   output error with process noise (turbulence), a steady-state Kalman filter inside the
+//!   maximum-likelihood cost, the process-noise distribution estimated (FVSysID `ml_fem`); the
+//!   linear model only, accelerometer equations in state form as for output error.
 //! * `iv`: instrumental variables ([`ident_ls::iv::estimate_iv`]) on the signals of
 //!   `[iv] instruments`, else the loaded excitation (signal [`ident_ls::Signal::Loaded`],
 //!   which one campaign manoeuvre carries).
@@ -33,11 +37,20 @@ pub enum Method {
     Ftr,
     /// `iv`: instrumental variables.
     Iv,
+    /// `filter-error`: filter error (process noise), a steady-state Kalman filter inside the
+    /// maximum-likelihood cost.
+    FilterError,
 }
 
 impl Method {
     /// Every method, in the order the reports list them.
-    pub const ALL: [Method; 4] = [Method::Ls, Method::OutputError, Method::Ftr, Method::Iv];
+    pub const ALL: [Method; 5] = [
+        Method::Ls,
+        Method::OutputError,
+        Method::Ftr,
+        Method::Iv,
+        Method::FilterError,
+    ];
 
     /// The name in files and on the command line (`ls`, `output-error`, `ftr`, `iv`).
     pub fn name(self) -> &'static str {
@@ -46,6 +59,7 @@ impl Method {
             Method::OutputError => "output-error",
             Method::Ftr => "ftr",
             Method::Iv => "iv",
+            Method::FilterError => "filter-error",
         }
     }
 
@@ -56,6 +70,7 @@ impl Method {
             Method::OutputError => "output-error maximum likelihood",
             Method::Ftr => "Fourier-transform regression",
             Method::Iv => "instrumental variables with the loaded excitation",
+            Method::FilterError => "filter error (process noise: steady-state Kalman filter)",
         }
     }
 
@@ -174,6 +189,24 @@ fn dispatch(
                 opts.f_max_hz = Some(hi / std::f64::consts::TAU);
             }
             ident_ls::ftr::estimate_ftr(manoeuvres, spec, &opts).map_err(e)
+        }
+        Method::FilterError => {
+            if needs_nonlinear(spec) {
+                return Err(crate::error::input(
+                    "method `filter-error` takes the linear model (canonical regressors, alphadot/qdot/vdot or az/V0/axk outputs, nothing fixed or bounded); this model needs the nonlinear output error",
+                ));
+            }
+            let (state_spec, mut notes) = ident_ls::output_error::state_form(spec);
+            let fit = ident_ls::output_error::filter_error::filter_error(
+                manoeuvres,
+                &state_spec,
+                &Default::default(),
+            )
+            .map_err(e)?;
+            let mut est = fit.estimates;
+            notes.append(&mut est.warnings);
+            est.warnings = notes;
+            Ok(est)
         }
         Method::Iv if !spec.settings.instruments.is_empty() => {
             let opts = ident_ls::iv::IvOptions {

@@ -142,8 +142,10 @@ enum MethodArg {
     OutputError,
     /// Fourier-transform regression.
     Ftr,
-    /// Instrumental variables with the loaded excitation (campaigns only).
+    /// Instrumental variables (the loaded excitation of a campaign, or `[iv] instruments`).
     Iv,
+    /// Filter error: output error with process noise (turbulence), linear model.
+    FilterError,
 }
 
 impl From<MethodArg> for Method {
@@ -153,6 +155,7 @@ impl From<MethodArg> for Method {
             MethodArg::OutputError => Method::OutputError,
             MethodArg::Ftr => Method::Ftr,
             MethodArg::Iv => Method::Iv,
+            MethodArg::FilterError => Method::FilterError,
         }
     }
 }

@@ -151,7 +151,8 @@ fn a_w_form_record_with_a_fixed_parameter_is_identified_by_every_method() {
     std::fs::write(&ident, W_FORM_FILE).unwrap();
     eprintln!("| parameter | truth | ls | output-error | ftr | iv |");
     let mut all = Vec::new();
-    for m in Method::ALL {
+    // Filter error takes the linear model only (it says so: the test at the end).
+    for m in [Method::Ls, Method::OutputError, Method::Ftr, Method::Iv] {
         let json = support::identify(&ident, true, Some(m)).unwrap_or_else(|e| panic!("{m}: {e}"));
         all.push((m, parameters(&json)));
     }
@@ -190,6 +191,8 @@ fn a_w_form_record_with_a_fixed_parameter_is_identified_by_every_method() {
         let s = oe[name]["std_error_colored"].as_f64().unwrap();
         assert!(s > 0.0 && s < 0.05 * truth(name).abs(), "{name}: {s}");
     }
+    let e = support::identify(&ident, true, Some(Method::FilterError)).unwrap_err();
+    assert!(e.is_input() && e.one_line().contains("filter-error"), "{e}");
 }
 
 #[test]
