@@ -14,6 +14,9 @@
 //! [`EDGE_TOL`] of a step so that steps whose length is a multiple of the sample interval land
 //! on exactly the expected samples.
 //!
+//! [`multisine`] designs orthogonal phase-optimised multisines (Morelli; SIDPAC `mkmsswp`):
+//! harmonics of `1/T` over a band, Schroeder phases improved for a low relative peak factor.
+//!
 //! No file formats, no other workspace crates: `validate` returns an [`ExcitationError`] that
 //! names the offending field.
 //!
@@ -75,6 +78,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod multisine;
 pub mod signal;
 
 pub use error::ExcitationError;
