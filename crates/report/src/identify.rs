@@ -16,6 +16,9 @@ struct JsonParameter {
     std_error: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     std_error_colored: Option<f64>,
+    /// `100 std_error_colored / |estimate|` (absent when fixed or the estimate is zero).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    relative_std_error_pct: Option<f64>,
     /// Present (and true) only for a parameter held fixed.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     fixed: bool,
@@ -38,6 +41,10 @@ struct JsonEquation<'a> {
 
 #[derive(Serialize)]
 struct JsonReport<'a> {
+    /// The schema of this document (`aeroid.identify`, version).
+    schema: &'static str,
+    /// The program and its version.
+    tool: &'static str,
     method: Method,
     parameters: BTreeMap<&'a str, JsonParameter>,
     equations: BTreeMap<&'a str, JsonEquation<'a>>,
@@ -51,11 +58,14 @@ struct JsonReport<'a> {
 
 /// The JSON report of any method, in the shape of `aeroid identify --json`:
 /// `{"method", "parameters": {name: {estimate, std_error, std_error_colored}}, "equations":
-/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`; a
+/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`
+/// (with `schema` and `tool`, and each parameter's `relative_std_error_pct`); a
 /// parameter held fixed is `{estimate, "fixed": true}` (no standard errors), and a
 /// frequency-domain method adds its `band_rad_s`.
 pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportError> {
     let report = JsonReport {
+        schema: "aeroid.identify/1",
+        tool: concat!("aeroid ", env!("CARGO_PKG_VERSION")),
         method,
         parameters: est
             .parameters
@@ -67,6 +77,8 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                         estimate: p.estimate,
                         std_error: (!p.fixed).then_some(p.std_error),
                         std_error_colored: (!p.fixed).then_some(p.std_error_colored),
+                        relative_std_error_pct: (!p.fixed && p.estimate != 0.0)
+                            .then(|| 100.0 * p.std_error_colored / p.estimate.abs()),
                         fixed: p.fixed,
                     },
                 )
