@@ -42,6 +42,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod accuracy;
 pub mod compare;
 mod complex;
 pub mod design;
