@@ -436,9 +436,29 @@ pub fn simulate_case(
 /// airplane, law and sample rate.
 pub fn design(plan: &Plan) -> Result<spectral::Design> {
     let r = reference_without_tests(plan)?;
+    let sensor = |c: aero_model::Channel| plan.noise.std[c as usize];
+    let defaults = spectral::DesignOptions::default();
+    let noise = [
+        sensor(aero_model::Channel::Alpha),
+        sensor(aero_model::Channel::Q),
+    ];
     let opts = spectral::DesignOptions {
         dt_s: plan.dt_s(),
-        ..spectral::DesignOptions::default()
+        // The campaign's sensor noise where it has one (a noise-free campaign keeps the
+        // default 0.1 deg, 0.1 deg/s, so the bounds exist).
+        noise_std_rad: [
+            if noise[0] > 0.0 {
+                noise[0]
+            } else {
+                defaults.noise_std_rad[0]
+            },
+            if noise[1] > 0.0 {
+                noise[1]
+            } else {
+                defaults.noise_std_rad[1]
+            },
+        ],
+        ..defaults
     };
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
 }

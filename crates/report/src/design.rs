@@ -184,6 +184,43 @@ pub fn render(design: &Design, json: bool) -> String {
     for e in &d.signal_ranking {
         let _ = writeln!(s, "  {}", rank_line(e));
     }
+    if !d.candidates.is_empty() {
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "Predicted accuracy before flight (Cramer-Rao bounds of the linear closed loop, at {:.1} deg alpha excursion), relative %, best first",
+            d.candidates[0].alpha_excursion_deg
+        );
+        let names: Vec<&String> = d.candidates[0]
+            .predicted_relative_std_error_pct
+            .keys()
+            .collect();
+        let header: Vec<String> = names.iter().map(|n| format!("{n:>8}")).collect();
+        let _ = writeln!(
+            s,
+            "  {:<10} {:>8}  {}  shape",
+            "input",
+            "amp deg",
+            header.join(" ")
+        );
+        for c in &d.candidates {
+            let cells: Vec<String> = names
+                .iter()
+                .map(|n| format!("{:>8.2}", c.predicted_relative_std_error_pct[*n]))
+                .collect();
+            let _ = writeln!(
+                s,
+                "  {:<10} {:>8.2}  {}  {}{}",
+                c.kind,
+                c.amplitude_deg,
+                cells.join(" "),
+                c.description,
+                c.peak_factor
+                    .map(|p| format!(", relative peak factor {p:.2}"))
+                    .unwrap_or_default()
+            );
+        }
+    }
     if !d.notes.is_empty() {
         let _ = writeln!(s);
         let _ = writeln!(s, "Notes");

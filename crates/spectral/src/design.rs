@@ -38,6 +38,7 @@ use crate::spectrum::log_grid;
 use aero_model::{linearise, modes, LinearModel, ModeSummary, NoiseModel, Trim};
 use excitation::{Excitation, Schedule};
 use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains, SimpleGains};
+use std::collections::BTreeMap;
 
 /// Options of [`design`].
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +72,9 @@ pub struct DesignOptions {
     pub ranking_lead_s: f64,
     /// Record at least this many phugoid periods.
     pub record_margin: f64,
+    /// Sensor noise standard deviations of alpha and q, rad and rad/s, for the predicted
+    /// accuracy of the candidates ([`crate::accuracy`]).
+    pub noise_std_rad: [f64; 2],
     /// Round the record length up to a multiple of this, s.
     pub record_round_s: f64,
     /// Round the recommended amplitude to this, deg.
@@ -95,8 +99,30 @@ impl Default for DesignOptions {
             record_margin: 1.2,
             record_round_s: 10.0,
             amplitude_round_deg: 0.1,
+            noise_std_rad: [0.1f64.to_radians(), 0.1f64.to_radians()],
         }
     }
+}
+
+/// A candidate input with its predicted accuracy before flight ([`crate::accuracy`]), scaled
+/// to the design's alpha excursion ([`DesignOptions::alpha_excursion_deg`]).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct Candidate {
+    /// `sweep`, `multisine`, `3211`, `doublet`.
+    pub kind: &'static str,
+    /// Its shape (band, step, duration).
+    pub description: String,
+    /// Predicted Cramér-Rao bound of each derivative, SI per rad.
+    pub predicted_std_error: BTreeMap<String, f64>,
+    /// The same relative to the derivative, %.
+    pub predicted_relative_std_error_pct: BTreeMap<String, f64>,
+    /// The alpha excursion the bounds are scaled to, deg.
+    pub alpha_excursion_deg: f64,
+    /// The loaded amplitude that gives it, deg.
+    pub amplitude_deg: f64,
+    /// Relative peak factor (multisines).
+    pub peak_factor: Option<f64>,
 }
 
 /// The open-loop modes of the linear model.
@@ -327,6 +353,9 @@ pub struct Design {
     pub amplitude_search: AmplitudeSearch,
     /// Candidates ranked per law (law by law, best first).
     pub signal_ranking: Vec<RankEntry>,
+    /// Candidate inputs with their predicted accuracy, best (lowest worst relative bound)
+    /// first.
+    pub candidates: Vec<Candidate>,
     /// Warnings and remarks (limits hit, empty ranges, ...).
     pub notes: Vec<String>,
     /// Curves for plots.
@@ -647,6 +676,9 @@ pub fn design(
     let (ranking, runs, band) = rank_signals(
         trim, law, options, &modes, &range, duration_s, &sized, &mut notes,
     )?;
+    let candidates = predicted_accuracy(
+        &lin, law, options, &modes, &range, duration_s, record_s, &mut notes,
+    )?;
 
     Ok(Design {
         law: law.name(),
@@ -664,12 +696,146 @@ pub fn design(
         recommended: sized.recommended,
         amplitude_search: sized.search,
         signal_ranking: ranking,
+        candidates,
         notes,
         curves: DesignCurves {
             responses: range.responses,
             runs,
         },
     })
+}
+
+/// Step 6: the predicted accuracy of the designed sweep, a multisine over the same band and
+/// duration, a 3211 and a doublet sized by the short period, each scaled to the requested
+/// alpha excursion (the bounds are inverse in the amplitude), best first.
+#[allow(clippy::too_many_arguments)]
+fn predicted_accuracy(
+    lin: &LinearModel,
+    law: &ControlLaw,
+    options: &DesignOptions,
+    modes: &DesignModes,
+    range: &FrequencyRange,
+    duration_s: f64,
+    record_s: f64,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Candidate>, SpectralError> {
+    let dt = options.dt_s;
+    let lead = options.ranking_lead_s;
+    let n = ((record_s + lead) / dt).round() as usize;
+    let w_sp = modes.short_period.omega_rad_s;
+    let round_step = |s: f64| ((s / dt).round() * dt).max(dt);
+    let (hi, lo) = (range.start_rad_s, range.end_rad_s);
+    let mut inputs: Vec<(&'static str, String, Vec<f64>, Option<f64>)> = Vec::new();
+    let sweep = Excitation::Sweep {
+        amplitude: 1.0,
+        start_s: lead,
+        start_rad_s: hi,
+        end_rad_s: lo,
+        duration_s,
+        schedule: Schedule::Linear,
+    };
+    inputs.push((
+        "sweep",
+        format!("{hi:.2} -> {lo:.2} rad/s over {duration_s:.0} s (the design)"),
+        sweep.sample(1.0 / dt, n),
+        None,
+    ));
+    match excitation::multisine::Multisine::design(
+        lo,
+        hi,
+        duration_s,
+        1.0,
+        1,
+        &excitation::multisine::Spectrum::Flat,
+    ) {
+        Ok(mut ms) => {
+            let m = ms.remove(0);
+            let lead_n = (lead / dt).round() as usize;
+            let body = (duration_s / dt).round() as usize;
+            let x: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i >= lead_n && i < lead_n + body {
+                        m.value_at((i - lead_n) as f64 * dt)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            inputs.push((
+                "multisine",
+                format!(
+                    "{} harmonics of 1/{duration_s:.0} s over {lo:.2}-{hi:.2} rad/s",
+                    m.harmonics.len()
+                ),
+                x,
+                Some(m.relative_peak_factor()),
+            ));
+        }
+        Err(e) => notes.push(format!(
+            "predicted accuracy: no multisine over the band ({e})"
+        )),
+    }
+    for (kind, levels) in [("3211", &LEVELS_3211[..]), ("doublet", &DOUBLET[..])] {
+        let step = round_step(multistep_peak(levels) / w_sp);
+        let e = if kind == "3211" {
+            Excitation::ThreeTwoOneOne {
+                amplitude: 1.0,
+                start_s: lead,
+                step_s: step,
+            }
+        } else {
+            Excitation::Doublet {
+                amplitude: 1.0,
+                start_s: lead,
+                step_s: step,
+            }
+        };
+        inputs.push((
+            kind,
+            format!("step {step:.2} s"),
+            e.sample(1.0 / dt, n),
+            None,
+        ));
+    }
+    let target = options.alpha_excursion_deg;
+    let tau = 0.05;
+    let mut out = Vec::new();
+    for (kind, description, u, peak_factor) in inputs {
+        match crate::accuracy::predict(lin, law, tau, &u, dt, options.noise_std_rad) {
+            Ok(p) if p.alpha_excursion_deg > 0.0 => {
+                let k = p.alpha_excursion_deg / target;
+                out.push(Candidate {
+                    kind,
+                    description,
+                    predicted_std_error: p
+                        .std_error
+                        .iter()
+                        .map(|(n, v)| (n.clone(), v * k))
+                        .collect(),
+                    predicted_relative_std_error_pct: p
+                        .relative_std_error_pct
+                        .iter()
+                        .map(|(n, v)| (n.clone(), v * k))
+                        .collect(),
+                    alpha_excursion_deg: target,
+                    amplitude_deg: (1.0 / k).to_degrees(),
+                    peak_factor,
+                });
+            }
+            Ok(_) => notes.push(format!(
+                "predicted accuracy: the {kind} does not move alpha"
+            )),
+            Err(e) => notes.push(format!("predicted accuracy: the {kind}: {e}")),
+        }
+    }
+    let worst = |c: &Candidate| {
+        c.predicted_relative_std_error_pct
+            .values()
+            .copied()
+            .fold(0.0f64, f64::max)
+    };
+    out.sort_by(|a, b| worst(a).total_cmp(&worst(b)));
+    Ok(out)
 }
 
 /// The open-loop short-period and phugoid modes of `lin`, with notes when a mode is not
