@@ -57,7 +57,8 @@ pub use method::Method;
 pub use pipeline::{CaseOutcome, ExcitationReport, ParameterReport, Reference, TrimSummary};
 pub use plan::{
     default_equations, load_campaign, load_tolerances, CasePlan, Plan, ValidationPlan,
+    BYTES_PER_SAMPLE, MAX_CASE_MEMORY_BYTES, MAX_SAMPLES_PER_CASE, MIN_SHORT_PERIOD_WINDOW_S,
     NOISE_COLUMNS,
 };
 pub use run::{run_plan, CaseSummary, EquationSummary, Report, RunObserver, RunOptions, Silent};
-pub use tomlutil::fmt_value;
+pub use tomlutil::{fmt_value, MAX_TOML_BYTES};

@@ -257,13 +257,33 @@ fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<E
         }
         Ok(())
     };
+    // Every key that does not apply to the kind is an error naming it (it was ignored).
+    let applies: &[&str] = match e.kind.as_str() {
+        "sweep" => &["start_rad_s", "end_rad_s", "duration_s", "schedule"],
+        "sine" => &["omega_rad_s", "duration_s"],
+        "3211" | "doublet" => &["step_s"],
+        "pulse" => &["width_s"],
+        _ => &[],
+    };
+    let given = [
+        ("start_rad_s", e.start_rad_s.is_some()),
+        ("end_rad_s", e.end_rad_s.is_some()),
+        ("omega_rad_s", e.omega_rad_s.is_some()),
+        ("duration_s", e.duration_s.is_some()),
+        ("step_s", e.step_s.is_some()),
+        ("width_s", e.width_s.is_some()),
+        ("schedule", e.schedule.is_some()),
+    ];
+    if !applies.is_empty() {
+        let not_applying: Vec<(&str, bool)> = given
+            .iter()
+            .filter(|(k, _)| !applies.contains(k))
+            .copied()
+            .collect();
+        unused(&not_applying)?;
+    }
     let ex = match e.kind.as_str() {
         "sweep" => {
-            unused(&[
-                ("omega_rad_s", e.omega_rad_s.is_some()),
-                ("step_s", e.step_s.is_some()),
-                ("width_s", e.width_s.is_some()),
-            ])?;
             let schedule = match e.schedule.as_deref() {
                 None => Schedule::Linear,
                 Some(s) => s
@@ -421,8 +441,42 @@ pub fn load_tolerances(path: &Path) -> Result<ccar60_validate::ToleranceSet> {
     let t: ccar60_validate::ToleranceSet = parse(path, &text)?;
     t.validate()
         .map_err(|e| input(format!("{}: {e}", path.display())))?;
+    let w = t.short_period.window_s;
+    if w < MIN_SHORT_PERIOD_WINDOW_S {
+        return Err(key_error(
+            path,
+            &text,
+            "short_period",
+            "window_s",
+            format!(
+                "the short-period window {} s is too short to hold the response: at least \
+                 {MIN_SHORT_PERIOD_WINDOW_S} s",
+                fmt_value(w)
+            ),
+        ));
+    }
     Ok(t)
 }
+
+/// The memory one case's record may take while it is flown, identified and validated
+/// (1 GB): a campaign whose record would need more is an input error naming `record_s`.
+pub const MAX_CASE_MEMORY_BYTES: u64 = 1_000_000_000;
+
+/// Bytes of memory per sample of a case's record, all copies included (the simulated
+/// states, the noisy and loaded signals, regressors, differentiated signals and the
+/// validation overlays): about 70 f64 per sample, measured (a 3600 s record at 10 kHz took
+/// about 20 GB).
+pub const BYTES_PER_SAMPLE: u64 = 600;
+
+/// The most samples a case's record may have: [`MAX_CASE_MEMORY_BYTES`] /
+/// [`BYTES_PER_SAMPLE`] (1,666,666: 3600 s at 460 Hz, 166 s at 10 kHz).
+pub const MAX_SAMPLES_PER_CASE: usize = (MAX_CASE_MEMORY_BYTES / BYTES_PER_SAMPLE) as usize;
+
+/// The shortest short-period comparison window a tolerance set may give
+/// (`short_period.window_s`, 1 s: a few short-period time constants' worth of samples at
+/// any rate the campaigns use; 0.001 s held one sample, and failing checks passed with
+/// error 0).
+pub const MIN_SHORT_PERIOD_WINDOW_S: f64 = 1.0;
 
 /// Reads a campaign file (and the aircraft and tolerance files it names) into a [`Plan`].
 pub fn load_campaign(path: &Path) -> Result<Plan> {
@@ -631,6 +685,21 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
                 err(key, format!("case `{}`: {x}", c.name))
             })?;
         let samples = (c.record_s * f.sample_rate_hz).round() as usize;
+        if samples > MAX_SAMPLES_PER_CASE {
+            return Err(err(
+                "record_s",
+                format!(
+                    "case `{}`: {} s at {} Hz is {samples} samples, about {} MB in memory; \
+                     at most {MAX_SAMPLES_PER_CASE} samples per case (a {} MB budget at \
+                     {BYTES_PER_SAMPLE} bytes per sample)",
+                    c.name,
+                    fmt_value(c.record_s),
+                    fmt_value(f.sample_rate_hz),
+                    samples as u64 * BYTES_PER_SAMPLE / 1_000_000,
+                    MAX_CASE_MEMORY_BYTES / 1_000_000
+                ),
+            ));
+        }
         if samples < 10 {
             return Err(err(
                 "record_s",

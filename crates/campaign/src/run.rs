@@ -224,6 +224,35 @@ pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
 /// The files a run writes at the top of its output directory, beside the case directories.
 pub const REPORT_FILES: [&str; 2] = ["report.json", "report.md"];
 
+/// The most noise seeds per case a run takes (`--seeds`).
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// The most jobs (cases x seeds) a run takes: each keeps its summary (a few kB) until the
+/// report is written, so 100,000 jobs stay within a few hundred MB.
+pub const MAX_JOBS: u64 = 100_000;
+
+/// Checks a seed count before any work: at least 1, at most [`MAX_SEEDS`], and at most
+/// [`MAX_JOBS`] cases x seeds. The error is an input error naming `--seeds` and the limit.
+pub fn check_seeds(plan: &Plan, seeds: u64) -> Result<()> {
+    if seeds == 0 {
+        return Err(input("--seeds must be at least 1"));
+    }
+    if seeds > MAX_SEEDS {
+        return Err(input(format!(
+            "--seeds {seeds}: at most {MAX_SEEDS} seeds per case"
+        )));
+    }
+    let cases = plan.cases.len().max(1) as u64;
+    if seeds.saturating_mul(cases) > MAX_JOBS {
+        return Err(input(format!(
+            "--seeds {seeds}: {cases} cases x {seeds} seeds exceed the limit of {MAX_JOBS} jobs; \
+             at most {} seeds for this campaign",
+            MAX_JOBS / cases
+        )));
+    }
+    Ok(())
+}
+
 /// Runs the campaign's cases (each for `opts.seeds` noise seeds) and returns the report and
 /// the shared reference (trim, linear model, the airframe's validation responses).
 ///
@@ -244,9 +273,7 @@ pub fn run_plan(
     opts: &RunOptions,
     observer: &dyn RunObserver,
 ) -> Result<(Report, Reference)> {
-    if opts.seeds == 0 {
-        return Err(input("--seeds must be at least 1"));
-    }
+    check_seeds(plan, opts.seeds)?;
     let method = opts.method.unwrap_or(plan.method);
     let mut r = reference_without_tests(plan)?;
     let validating = opts.validate && plan.validation.is_some();

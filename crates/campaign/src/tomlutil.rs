@@ -44,10 +44,34 @@ pub fn parse<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
     })
 }
 
-/// Reads a text file, naming it in the error (an input error: status 2).
+/// The largest TOML file aeroid reads (16 MiB; the bundled files are a few kB). A larger
+/// file, or an endless one such as `/dev/zero`, is an input error naming it: the file is read
+/// with this cap, never to its end.
+pub const MAX_TOML_BYTES: u64 = 16 << 20;
+
+/// Reads a text file of at most [`MAX_TOML_BYTES`], naming it in the error (an input error:
+/// status 2).
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| input(format!("{}: cannot read: {e}", path.display())))
+    use std::io::Read;
+    let cannot = |e: std::io::Error| input(format!("{}: cannot read: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TOML_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > MAX_TOML_BYTES {
+        return Err(input(format!(
+            "{}: the file is larger than {} MiB (the limit for a TOML file)",
+            path.display(),
+            MAX_TOML_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        cannot(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        ))
+    })
 }
 
 /// 1-based line number of byte `offset` in `text`.

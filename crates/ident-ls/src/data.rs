@@ -306,6 +306,10 @@ pub fn check_signal_name(name: &str) -> Result<(), IdentError> {
     Ok(())
 }
 
+/// The largest flight-record CSV [`read_csv`] reads (256 MiB, some 2 million rows of 15
+/// columns); it reads with this cap, so an endless file (`/dev/zero`) stops there.
+pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
 /// Reads one manoeuvre from a CSV file with a header row. `time_column` is in seconds.
 /// Values are converted to SI. Errors name the file, the column and the row (1-based data
 /// row and the file's line number): a missing column, a value that is not a number, NaN or
@@ -316,9 +320,28 @@ pub fn read_csv(
     time_column: &str,
     columns: &[ColumnSpec],
 ) -> Result<Manoeuvre, IdentError> {
+    use std::io::Read;
     let file = path.display().to_string();
-    let bytes = std::fs::read(path)
-        .map_err(|e| IdentError::data(&file, None, None, None, format!("cannot read: {e}")))?;
+    let cannot =
+        |e: std::io::Error| IdentError::data(&file, None, None, None, format!("cannot read: {e}"));
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(cannot)?
+        .take(MAX_CSV_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > MAX_CSV_BYTES {
+        return Err(IdentError::data(
+            &file,
+            None,
+            None,
+            None,
+            format!(
+                "the file is larger than {} MiB (the limit for a flight record)",
+                MAX_CSV_BYTES >> 20
+            ),
+        ));
+    }
     read_csv_bytes(&file, &bytes, time_column, columns)
 }
 

@@ -8,6 +8,7 @@ mod determinism;
 mod fuzz_readers;
 mod identification_files;
 mod interrupt;
+mod limits;
 mod methods;
 mod model_files;
 mod pipeline;
