@@ -1,8 +1,9 @@
 //! `aeroid`: identification of longitudinal aerodynamic derivatives of a fly-by-wire airliner.
 //!
 //! The binary only: the command line (clap), one file per subcommand under `commands/`,
-//! file writing ([`fsio`]), interrupts ([`interrupt`]) and exit statuses ([`error`]: 0 done,
-//! 1 a run-time failure, 2 bad input, 130 interrupted). The work is the libraries':
+//! file writing ([`fsio`]), signals ([`interrupt`]) and exit statuses ([`error`]: 0 done,
+//! 1 a run-time failure, 2 bad input, 130/143/129 ended by SIGINT/SIGTERM/SIGHUP). The work
+//! is the libraries':
 //! `campaign` (files to plans, the pipeline, runs) and `report` (rendering).
 
 mod commands;

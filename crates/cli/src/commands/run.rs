@@ -1,9 +1,12 @@
 //! `aeroid run CAMPAIGN [--out DIR] [--json] [--seeds N] [--quiet] [--method M]`: every case
-//! (and seed) through the whole method, in parallel; with `--out` each case's files, then
-//! `report.md` and `report.json` last (their presence means the run finished).
+//! (and seed) through the whole method, in parallel; with `--out DIR` each case's files, then
+//! `report.md` and `report.json`, into a staging directory beside DIR that replaces DIR when
+//! the run is complete ([`crate::fsio::Staging`]): DIR holds the whole previous run or the
+//! whole new one.
 
-use super::{create_dir, write_files};
-use crate::fsio::write_atomic;
+use super::{campaign_inputs, canonical, write_files};
+use crate::error::input_error;
+use crate::fsio::{resolve_out, write_atomic, Staging};
 use campaign::run::slug;
 use campaign::{
     run_plan, CampaignError, CaseOutcome, CaseSummary, Method, Plan, Reference, RunObserver,
@@ -66,9 +69,6 @@ impl RunObserver for CaseWriter<'_> {
             b
         };
         let _ = self.bar.set(bar);
-        if let Some(dir) = self.out {
-            create_dir(dir).map_err(as_campaign_error)?;
-        }
         Ok(())
     }
 
@@ -84,8 +84,7 @@ impl RunObserver for CaseWriter<'_> {
             let name = slug(&case.name, outcome.seed, self.seeds);
             let files = report::run::case_files(&name, outcome, summary, reference)
                 .map_err(|e| CampaignError::Failed(e.to_string()))?;
-            std::fs::create_dir_all(dir.join(&name))
-                .map_err(|e| CampaignError::Failed(e.to_string()))?;
+            crate::fsio::create_dir_all(&dir.join(&name)).map_err(as_campaign_error)?;
             write_files(dir, &files).map_err(as_campaign_error)?;
         }
         if let Some(b) = self.bar() {
@@ -99,9 +98,14 @@ impl RunObserver for CaseWriter<'_> {
 /// `--out`, and returns the text (or JSON) to print.
 pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
     let plan = campaign::load_campaign(path)?;
+    campaign::run::check_seeds(&plan, opts.seeds)?;
+    let staging = match &opts.out {
+        Some(out) => Some(Staging::begin(&checked_out_dir(out, &plan)?)?),
+        None => None,
+    };
     let writer = CaseWriter {
         plan: &plan,
-        out: opts.out.as_deref(),
+        out: staging.as_ref().map(Staging::path),
         seeds: opts.seeds,
         quiet: opts.quiet,
         bar: OnceLock::new(),
@@ -116,20 +120,72 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
     if let Some(b) = writer.bar() {
         b.finish_and_clear();
     }
+    drop(writer);
     let (summary, _) = result?;
     let paper = campaign::paper::load_for(path);
     let json_text = serde_json::to_string_pretty(&summary)? + "\n";
     let text = report::run::render_text(&summary, paper.as_ref());
-    if let Some(dir) = &opts.out {
+    if let Some(staging) = staging {
+        let dir = staging.path();
         write_atomic(
             &dir.join("report.md"),
             report::run::render_markdown(&summary, paper.as_ref()).as_bytes(),
         )?;
         write_atomic(&dir.join("report.json"), json_text.as_bytes())?;
+        staging.commit()?;
     }
     let mut s = if opts.json { json_text } else { text };
     if let (Some(dir), false) = (&opts.out, opts.json) {
         let _ = writeln!(s, "\nreport written to {}", dir.display());
     }
     Ok(s)
+}
+
+/// The directory `run --out OUT` replaces: OUT, or the directory a symbolic link OUT points
+/// to (written through, the link kept). Refused (input errors naming OUT): an OUT that exists
+/// and is not a directory, that is or contains the current directory (`--out .`, `--out ..`),
+/// or that contains one of the campaign's input files (they would be replaced).
+fn checked_out_dir(out: &Path, plan: &Plan) -> anyhow::Result<PathBuf> {
+    let target = resolve_out(out)?;
+    if let Ok(m) = std::fs::metadata(&target) {
+        if !m.is_dir() {
+            return Err(input_error(format!(
+                "{}: exists and is not a directory; --out names the run's directory",
+                out.display()
+            )));
+        }
+    }
+    let canon = canonical(&target);
+    if let Ok(cwd) = std::env::current_dir() {
+        if canonical(&cwd).starts_with(&canon) {
+            return Err(input_error(format!(
+                "{}: --out is the current directory or contains it; the run replaces its \
+                 --out directory as a whole: name a new directory",
+                out.display()
+            )));
+        }
+    }
+    for input in campaign_inputs(plan) {
+        if canonical(&input).starts_with(&canon) {
+            return Err(input_error(format!(
+                "{}: --out contains the input file {}; the run replaces its --out directory \
+                 as a whole: name another directory",
+                out.display(),
+                input.display()
+            )));
+        }
+    }
+    if target.is_dir() {
+        // The run replaces the directory as a whole: only an earlier run's (it has
+        // report.json) or an empty one.
+        let empty = std::fs::read_dir(&target).is_ok_and(|mut d| d.next().is_none());
+        if !empty && !target.join("report.json").is_file() {
+            return Err(input_error(format!(
+                "{}: exists and is not the output of an aeroid run (no report.json); the run \
+                 replaces its --out directory as a whole: name a new or empty directory",
+                out.display()
+            )));
+        }
+    }
+    Ok(canon)
 }

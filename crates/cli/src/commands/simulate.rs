@@ -1,8 +1,9 @@
 //! `aeroid simulate CAMPAIGN --case NAME --out FILE.csv [--truth] [--seed N]`: the virtual
 //! flight-test record of one case as CSV.
 
+use super::{campaign_inputs, canonical};
 use crate::error::input_error;
-use crate::fsio::write_atomic;
+use crate::fsio::{resolve_out, write_atomic};
 use std::path::Path;
 
 /// Flies the case ([`campaign::pipeline::simulate_case`]) and writes its record
@@ -16,14 +17,35 @@ pub fn run(
 ) -> anyhow::Result<String> {
     let plan = campaign::load_campaign(path)?;
     let name = plan.case(case)?.name.clone();
-    if out.is_dir() {
+    // A symbolic link is written through (its target replaced, the link kept).
+    let target = resolve_out(out)?;
+    if let Ok(m) = std::fs::metadata(&target) {
+        if m.is_dir() {
+            return Err(input_error(format!(
+                "{}: is a directory; give a CSV file name",
+                out.display()
+            )));
+        }
+        if !m.is_file() {
+            return Err(input_error(format!(
+                "{}: is not a regular file (a device, a pipe or a socket); give a CSV file name",
+                out.display()
+            )));
+        }
+    }
+    let canon = canonical(&target);
+    if let Some(input) = campaign_inputs(&plan)
+        .into_iter()
+        .find(|i| canonical(i) == canon)
+    {
         return Err(input_error(format!(
-            "{}: is a directory; give a CSV file name",
-            out.display()
+            "{}: is the input file {}; give another CSV file name",
+            out.display(),
+            input.display()
         )));
     }
     let rec = campaign::pipeline::simulate_case(&plan, case, seed, truth)?;
-    write_atomic(out, report::csv::to_csv(&rec, truth).as_bytes())?;
+    write_atomic(&target, report::csv::to_csv(&rec, truth).as_bytes())?;
     Ok(format!(
         "wrote {} ({} samples, case `{name}`{})\n",
         out.display(),

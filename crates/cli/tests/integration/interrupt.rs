@@ -1,5 +1,6 @@
-//! Ctrl-C during `aeroid run --out DIR`: exit status 130 (or 0 if it finished first), and
-//! every file left in DIR complete: no temporary files, report.json parses when present.
+//! Signals during `aeroid run --out DIR`: SIGINT, SIGTERM and SIGHUP give exit status 130,
+//! 143 and 129 (or 0 if it finished first) and one line; DIR holds the whole previous run or
+//! the whole new one, and no temporary file, staging directory or lock is left.
 #![cfg(unix)]
 
 use crate::support;
@@ -78,4 +79,79 @@ fn interrupted_run_leaves_only_complete_files() {
     if status.code() == Some(0) {
         assert!(out.join("report.json").is_file());
     }
+}
+
+/// Starts `aeroid run --out out --seeds 50` over a previous output in `out`, sends `signal`
+/// after 300 ms, and checks status `code` with one line on stderr, `out` exactly as before,
+/// and nothing else left beside it (or, if the run finished first, the new output whole).
+fn signal_leaves_the_previous_output(signal: &str, code: i32, word: &str) {
+    let d = tempfile::tempdir().unwrap();
+    campaign(d.path());
+    let out = d.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("report.json"), "{\"previous\": true}\n").unwrap();
+    std::fs::write(out.join("notes.md"), "previous run\n").unwrap();
+    let before = support::files(&out);
+    let mut child = Command::new(BIN)
+        .args([
+            "run",
+            "campaign.toml",
+            "--out",
+            "out",
+            "--seeds",
+            "50",
+            "--quiet",
+        ])
+        .current_dir(d.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args([signal, &pid]).status();
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "no exit after {signal}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    let mut left: Vec<String> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["campaign.toml", "out"], "left beside out: {stderr}");
+    if status.code() == Some(0) {
+        assert!(
+            !out.join("notes.md").exists(),
+            "the new output is not whole"
+        );
+        return;
+    }
+    assert_eq!(status.code(), Some(code), "status {status:?}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains(word), "{stderr}");
+    assert_eq!(support::files(&out), before, "the previous output changed");
+}
+
+#[test]
+fn sigint_leaves_the_previous_output_whole_and_exits_130() {
+    signal_leaves_the_previous_output("-INT", 130, "interrupted");
+}
+
+#[test]
+fn sigterm_leaves_the_previous_output_whole_and_exits_143() {
+    signal_leaves_the_previous_output("-TERM", 143, "SIGTERM");
+}
+
+#[test]
+fn sighup_leaves_the_previous_output_whole_and_exits_129() {
+    signal_leaves_the_previous_output("-HUP", 129, "SIGHUP");
 }

@@ -11,6 +11,7 @@ mod interrupt;
 mod limits;
 mod methods;
 mod model_files;
+mod outputs;
 mod pipeline;
 mod scale;
 mod support;
