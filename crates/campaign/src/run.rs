@@ -381,6 +381,39 @@ mod tests {
     use super::slug;
 
     #[test]
+    fn seed_counts_beyond_the_limits_are_input_errors_naming_seeds_before_any_work() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../configs/campaigns/table1.toml");
+        let plan = crate::load_campaign(&path).unwrap();
+        let cases = plan.cases.len() as u64;
+        assert!(cases > 1);
+        for seeds in [u64::MAX, 1_000_000_000, super::MAX_SEEDS + 1] {
+            let start = std::time::Instant::now();
+            let opts = super::RunOptions {
+                seeds,
+                ..super::RunOptions::default()
+            };
+            let e = super::run_plan(&plan, &opts, &super::Silent).unwrap_err();
+            assert!(e.is_input(), "{e}");
+            let m = e.one_line();
+            assert!(m.contains("--seeds") && m.contains("at most 10000"), "{m}");
+            assert!(
+                start.elapsed().as_secs() < 2,
+                "work started before the check"
+            );
+        }
+        // Within the per-case limit but beyond the jobs budget for this many cases.
+        let seeds = super::MAX_JOBS / cases + 1;
+        let e = super::check_seeds(&plan, seeds).unwrap_err();
+        let m = e.one_line();
+        assert!(
+            m.contains("--seeds") && m.contains(&format!("at most {}", super::MAX_JOBS / cases)),
+            "{m}"
+        );
+        assert!(super::check_seeds(&plan, super::MAX_JOBS / cases).is_ok());
+    }
+
+    #[test]
     fn a_case_directory_is_one_plain_component_that_never_escapes_the_output() {
         for (name, want) in [
             ("..", "case"),

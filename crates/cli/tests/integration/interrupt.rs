@@ -155,3 +155,34 @@ fn sigterm_leaves_the_previous_output_whole_and_exits_143() {
 fn sighup_leaves_the_previous_output_whole_and_exits_129() {
     signal_leaves_the_previous_output("-HUP", 129, "SIGHUP");
 }
+
+#[test]
+fn a_write_past_the_file_size_limit_fails_with_exit_1_and_leaves_the_previous_output() {
+    let d = tempfile::tempdir().unwrap();
+    Campaign::bundled("xfsz")
+        .case("doublet", 10.0, doublet(3.0, 1.0))
+        .write_in(d.path());
+    let out = d.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("report.json"), "{\"previous\": true}\n").unwrap();
+    let before = support::files(&out);
+    // `ulimit -f 8`: at most a few kB per file; record.csv is far larger (SIGXFSZ killed
+    // aeroid and left the temporary behind).
+    let o = Command::new("sh")
+        .args(["-c", "ulimit -f 8 && exec \"$0\" \"$@\"", BIN])
+        .args(["run", "campaign.toml", "--out", "out", "--quiet"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "status {:?}: {stderr}", o.status);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("record.csv"), "{stderr}");
+    assert_eq!(support::files(&out), before, "the previous output changed");
+    let mut left: Vec<String> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["campaign.toml", "out"]);
+}
