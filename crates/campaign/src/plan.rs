@@ -464,12 +464,12 @@ pub const MAX_CASE_MEMORY_BYTES: u64 = 1_000_000_000;
 
 /// Bytes of memory per sample of a case's record, all copies included (the simulated
 /// states, the noisy and loaded signals, regressors, differentiated signals and the
-/// validation overlays): about 70 f64 per sample, measured (a 3600 s record at 10 kHz took
-/// about 20 GB).
-pub const BYTES_PER_SAMPLE: u64 = 600;
+/// validation overlays): about 100 f64 per sample, measured (peak memory of `aeroid run
+/// --out` on one case at 200 Hz grows by 790 bytes per sample between 200 s and 800 s).
+pub const BYTES_PER_SAMPLE: u64 = 800;
 
 /// The most samples a case's record may have: [`MAX_CASE_MEMORY_BYTES`] /
-/// [`BYTES_PER_SAMPLE`] (1,666,666: 3600 s at 460 Hz, 166 s at 10 kHz).
+/// [`BYTES_PER_SAMPLE`] (1,250,000: 3600 s at 347 Hz, 125 s at 10 kHz).
 pub const MAX_SAMPLES_PER_CASE: usize = (MAX_CASE_MEMORY_BYTES / BYTES_PER_SAMPLE) as usize;
 
 /// The shortest short-period comparison window a tolerance set may give

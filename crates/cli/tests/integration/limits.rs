@@ -80,7 +80,7 @@ fn a_record_beyond_the_memory_budget_is_an_input_error_naming_record_s() {
     );
     let line = one_error_line(&o);
     assert!(
-        line.contains("campaign.toml:") && line.contains("record_s") && line.contains("1666666"),
+        line.contains("campaign.toml:") && line.contains("record_s") && line.contains("1250000"),
         "{line}"
     );
     assert!(!d.path().join("out").exists());
