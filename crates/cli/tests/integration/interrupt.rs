@@ -186,3 +186,46 @@ fn a_write_past_the_file_size_limit_fails_with_exit_1_and_leaves_the_previous_ou
     left.sort();
     assert_eq!(left, ["campaign.toml", "out"]);
 }
+
+#[test]
+fn a_second_run_into_the_same_out_while_one_is_running_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    campaign(d.path());
+    let mut first = Command::new(BIN)
+        .args([
+            "run",
+            "campaign.toml",
+            "--out",
+            "out",
+            "--seeds",
+            "50",
+            "--quiet",
+        ])
+        .current_dir(d.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !d.path().join("out.lock").exists() {
+        assert!(start.elapsed() < Duration::from_secs(20), "no lock taken");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = Command::new(BIN)
+        .args(["run", "campaign.toml", "--out", "out", "--quiet"])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("another aeroid run"), "{stderr}");
+    let _ = Command::new("kill")
+        .args(["-TERM", &first.id().to_string()])
+        .status();
+    let status = first.wait().unwrap();
+    assert!(matches!(status.code(), Some(143) | Some(0)), "{status:?}");
+    if status.code() == Some(143) {
+        assert!(!d.path().join("out").exists());
+    }
+    assert!(!d.path().join("out.lock").exists(), "the lock was left");
+}
