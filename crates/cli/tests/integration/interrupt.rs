@@ -229,3 +229,67 @@ fn a_second_run_into_the_same_out_while_one_is_running_is_refused() {
     }
     assert!(!d.path().join("out.lock").exists(), "the lock was left");
 }
+
+/// Fault injection: 50 runs (SIGINT and SIGTERM alternately) of a short campaign over a
+/// previous output, each signalled after a different delay from 0 to about 0.25 s (before,
+/// during and after the commit of the staging directory). Every time `out` is either the
+/// previous output byte for byte or the new one whole, and nothing else is left.
+#[test]
+fn signals_at_any_point_leave_the_previous_output_or_the_new_one_whole() {
+    let d = tempfile::tempdir().unwrap();
+    Campaign::bundled("faults")
+        .case("doublet", 5.0, doublet(3.0, 1.0))
+        .write_in(d.path());
+    let out = d.path().join("out");
+    let (mut old, mut new) = (0, 0);
+    for trial in 0..50u64 {
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("report.json"), "{\"previous\": true}\n").unwrap();
+        std::fs::write(out.join("notes.md"), "previous run\n").unwrap();
+        let before = support::files(&out);
+        let mut child = Command::new(BIN)
+            .args(["run", "campaign.toml", "--out", "out", "--quiet"])
+            .current_dir(d.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // A spread of delays (a fixed permutation of 0..50 steps of 5 ms).
+        let delay = (trial * 37 % 50) * 5;
+        std::thread::sleep(Duration::from_millis(delay));
+        let sig = if trial % 2 == 0 { "-INT" } else { "-TERM" };
+        let _ = Command::new("kill")
+            .args([sig, &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(
+            left,
+            ["campaign.toml", "out"],
+            "trial {trial} ({sig} after {delay} ms)"
+        );
+        if support::files(&out) == before {
+            old += 1;
+            continue;
+        }
+        new += 1;
+        assert!(
+            !out.join("notes.md").exists(),
+            "trial {trial}: a mixed output"
+        );
+        let report = std::fs::read(out.join("report.json")).unwrap();
+        serde_json::from_slice::<serde_json::Value>(&report).unwrap();
+        assert!(out.join("report.md").is_file() && out.join("doublet").is_dir());
+        assert!(
+            matches!(status.code(), Some(0) | Some(130) | Some(143)),
+            "trial {trial}: {status:?}"
+        );
+    }
+    eprintln!("fault injection: {old} trials kept the previous output, {new} the new one");
+    assert!(old > 0, "no trial was interrupted in time ({new} finished)");
+}
