@@ -36,7 +36,7 @@
 //! name (a canonical name gets its meaning, any other is the user's signal, in any unit);
 //! `[data.derived]` computes signals from others; regressors and outputs are expressions;
 //! `fixed`, `start`, `bounds` per equation; `[[state]]`, `[[observation]]`, `[output_error]`,
-//! `[iv]`, `[ftr]` (read by [`crate::modelfile`]).
+//! `[iv]`, `[ftr]` (read by the private `modelfile` module, shared with campaign files).
 //!
 //! Every problem with the file or the data is an input error (exit status 2) naming the file,
 //! the key (with its line), and for data the CSV file, column and row.
