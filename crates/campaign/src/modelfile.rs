@@ -604,18 +604,18 @@ pub fn read_model(
             ));
         }
     }
-    for (i, s) in parts.states.iter().enumerate() {
-        let expr = parse_expr(path, text, "state", i, "derivative", &s.derivative)?;
+    let model_expr = |table: &str, i: usize, key: &str, name: &str, text_: &str, what: &str| {
+        let section = sec(table);
+        let expr = parse_expr(path, text, &section, i, key, text_)?;
         if let Some(bad) = unknown(&expr, &model_names) {
             return Err(key_error_nth(
                 path,
                 text,
-                &sec("state"),
+                &section,
                 i,
-                "derivative",
+                key,
                 format!(
-                    "state `{}`: unknown name `{bad}` (signals, states and equations: {})",
-                    s.name,
+                    "{table} `{name}`: unknown name `{bad}` (signals, states and equations: {})",
                     list(&model_names)
                 ),
             ));
@@ -624,53 +624,31 @@ pub fn read_model(
             return Err(key_error_nth(
                 path,
                 text,
-                &sec("state"),
+                &section,
                 i,
-                "derivative",
-                format!(
-                    "state `{}`: deriv() has no meaning in a simulated state equation",
-                    s.name
-                ),
+                key,
+                format!("{table} `{name}`: deriv() has no meaning in a simulated {what}"),
             ));
         }
-        spec.states.push(NamedExpr {
-            name: s.name.clone(),
+        Ok(NamedExpr {
+            name: name.to_string(),
             expr,
-        });
+        })
+    };
+    for (i, s) in parts.states.iter().enumerate() {
+        let e = model_expr(
+            "state",
+            i,
+            "derivative",
+            &s.name,
+            &s.derivative,
+            "state equation",
+        )?;
+        spec.states.push(e);
     }
     for (i, o) in parts.observations.iter().enumerate() {
-        let expr = parse_expr(path, text, "observation", i, "value", &o.value)?;
-        if let Some(bad) = unknown(&expr, &model_names) {
-            return Err(key_error_nth(
-                path,
-                text,
-                &sec("observation"),
-                i,
-                "value",
-                format!(
-                    "observation `{}`: unknown name `{bad}` (signals, states and equations: {})",
-                    o.name,
-                    list(&model_names)
-                ),
-            ));
-        }
-        if expr.uses_deriv() {
-            return Err(key_error_nth(
-                path,
-                text,
-                &sec("observation"),
-                i,
-                "value",
-                format!(
-                    "observation `{}`: deriv() has no meaning in a simulated output",
-                    o.name
-                ),
-            ));
-        }
-        spec.observations.push(NamedExpr {
-            name: o.name.clone(),
-            expr,
-        });
+        let e = model_expr("observation", i, "value", &o.name, &o.value, "output")?;
+        spec.observations.push(e);
     }
     if !spec.observations.is_empty() && spec.states.is_empty() {
         return Err(key_error_nth(
