@@ -108,10 +108,16 @@ impl serde::Serialize for Method {
     }
 }
 
-/// The output-error options `estimate` uses for `manoeuvres`.
-pub fn output_error_options(manoeuvres: &[Manoeuvre]) -> ident_ls::OutputErrorOptions {
+/// The output-error options `estimate` uses for `manoeuvres` and `spec` (its
+/// `[output_error]` stabilisation).
+pub fn output_error_options(
+    manoeuvres: &[Manoeuvre],
+    spec: &EstimationSpec,
+) -> ident_ls::OutputErrorOptions {
     ident_ls::OutputErrorOptions {
         join_manoeuvres: ident_ls::output_error::contiguous(manoeuvres),
+        stabilise: spec.settings.stabilise,
+        feedback_gain_per_s: spec.settings.feedback_gain_per_s,
         ..Default::default()
     }
 }
@@ -167,6 +173,11 @@ fn dispatch(
     match method {
         Method::Ls => ident_ls::estimate(manoeuvres, spec).map_err(e),
         Method::OutputError if needs_nonlinear(spec) => {
+            if spec.settings.stabilise != ident_ls::output_error::Stabilise::Auto {
+                return Err(crate::error::input(
+                    "[output_error] stabilise applies to the linear output error; this model ([[state]] equations, expressions, fixed parameters or bounds) runs the nonlinear output error, which integrates the model as written",
+                ));
+            }
             ident_ls::output_error::nonlinear::estimate_nonlinear(manoeuvres, spec)
                 .map(|(est, _)| est)
                 .map_err(e)
@@ -176,7 +187,7 @@ fn dispatch(
             let mut est = ident_ls::estimate_output_error(
                 manoeuvres,
                 &state_spec,
-                &output_error_options(manoeuvres),
+                &output_error_options(manoeuvres, spec),
             )
             .map_err(e)?;
             est.warnings.extend(notes);

@@ -101,6 +101,10 @@ pub struct OutputErrorFile {
     pub outputs: Vec<String>,
     /// `measured` (default) or `estimated`.
     pub initial_states: Option<String>,
+    /// `auto` (default), `off`, `decoupling` or `feedback`.
+    pub stabilise: Option<String>,
+    /// The feedback gain of `stabilise = "feedback"`, 1/s.
+    pub feedback_gain_per_s: Option<f64>,
 }
 
 /// `[iv]`.
@@ -696,6 +700,43 @@ pub fn read_model(
                 ))
             }
         };
+        use ident_ls::output_error::Stabilise;
+        settings.stabilise = match oe.stabilise.as_deref() {
+            None | Some("auto") => Stabilise::Auto,
+            Some("off") => Stabilise::Off,
+            Some("decoupling") => Stabilise::Decoupling,
+            Some("feedback") => Stabilise::Feedback,
+            Some(other) => {
+                return Err(key_error(
+                    path,
+                    text,
+                    &sec("output_error"),
+                    "stabilise",
+                    format!("`{other}`: expected \"auto\", \"off\", \"decoupling\" or \"feedback\""),
+                ))
+            }
+        };
+        if let Some(k) = oe.feedback_gain_per_s {
+            if !(k.is_finite() && k > 0.0 && k <= 1e3) {
+                return Err(key_error(
+                    path,
+                    text,
+                    &sec("output_error"),
+                    "feedback_gain_per_s",
+                    format!("{k} must be a gain within 0..1000 1/s"),
+                ));
+            }
+            if settings.stabilise != Stabilise::Feedback {
+                return Err(key_error(
+                    path,
+                    text,
+                    &sec("output_error"),
+                    "feedback_gain_per_s",
+                    "applies to stabilise = \"feedback\" only",
+                ));
+            }
+        }
+        settings.feedback_gain_per_s = oe.feedback_gain_per_s;
     }
     if let Some(iv) = parts.iv {
         for s in &iv.instruments {

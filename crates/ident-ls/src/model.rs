@@ -290,6 +290,12 @@ pub struct MethodSettings {
     pub instruments: Vec<String>,
     /// Fourier-transform regression: the band, rad/s; `None`: the excited band.
     pub ftr_band_rad_s: Option<[f64; 2]>,
+    /// Output error: how an unstable model is simulated
+    /// ([`crate::output_error::Stabilise`]).
+    pub stabilise: crate::output_error::Stabilise,
+    /// Output error: the feedback gain of stabilised output error, 1/s; `None`: from the
+    /// start model.
+    pub feedback_gain_per_s: Option<f64>,
 }
 
 /// What to estimate: the one model specification every method reads.

@@ -2,8 +2,9 @@
 //! Runge-Kutta (Jategaonkar 2015, sec. 3.6 and 4.6): `x_(k+1) = x_k + h/6 (k1 + 2 k2 + 2 k3 +
 //! k4)`, `k_i = A x + B u` at the stages, the input `u_k` at the start of a step, the step
 //! average `(u_k + u_(k+1)) / 2` at mid-step and `u_(k+1)` at the end
-//! ([`InputInterpolation::Linear`], FVSysID's convention) or the average over all four stages
-//! ([`InputInterpolation::StepAverage`]). The sensitivities `S = dx/dtheta` obey
+//! ([`InputInterpolation::Linear`], FVSysID's convention), the average over all four stages
+//! ([`InputInterpolation::StepAverage`]) or `u_k` over the whole step
+//! ([`InputInterpolation::Hold`], a zero-order hold). The sensitivities `S = dx/dtheta` obey
 //! `dS/dt = A S + df/dtheta` and go through the same stages, which makes them the exact
 //! derivative of the discrete simulation.
 
@@ -140,6 +141,11 @@ pub(super) fn integrate(
                 InputInterpolation::Linear => {
                     us[0][c] = u0[c];
                     us[2][c] = u1[c];
+                }
+                InputInterpolation::Hold => {
+                    us[0][c] = u0[c];
+                    us[1][c] = u0[c];
+                    us[2][c] = u0[c];
                 }
             }
         }

@@ -73,7 +73,7 @@ use crate::solve::stats;
 use faer::Mat;
 use gauss_newton::{gn_step, inverse_information, relax, Relaxed};
 use noise::{colored_middle, whitening};
-use problem::{build_problem, state_name};
+use problem::{build_problem, state_name, Coupling};
 use sensitivities::{Eval, Solver};
 
 /// How the initial state of each record is obtained.
@@ -108,6 +108,9 @@ pub enum InputInterpolation {
     /// middle stages), `u_k+1` at the end (FVSysID's convention, the default).
     #[default]
     Linear,
+    /// `u_k` over the whole step: a zero-order hold, for records whose inputs are held
+    /// between samples (a discrete-time controller's command, a simulation that holds them).
+    Hold,
 }
 
 /// How the output sensitivities are computed.
@@ -134,6 +137,11 @@ pub enum Stabilise {
     /// Always equation decoupling (Jategaonkar 2015, sec. 9.3): each state's equation uses
     /// the measured values of the other states.
     Decoupling,
+    /// Stabilised output error (Jategaonkar 2015, sec. 9.4): the measured states fed back
+    /// into the integration, `xdot = A x + B u + k (z - x)`, with the diagonal gain
+    /// [`OutputErrorOptions::feedback_gain_per_s`] (default `max(1, 3 max Re(lambda))` of the
+    /// start model), which shifts every eigenvalue of the integrated model by `-k`.
+    Feedback,
 }
 
 /// Options of [`output_error`].
@@ -159,6 +167,8 @@ pub struct OutputErrorOptions {
     pub start: Vec<(String, f64)>,
     /// Simulation of an unstable model.
     pub stabilise: Stabilise,
+    /// The feedback gain of [`Stabilise::Feedback`], 1/s; `None`: from the start model.
+    pub feedback_gain_per_s: Option<f64>,
 }
 
 impl Default for OutputErrorOptions {
@@ -173,6 +183,7 @@ impl Default for OutputErrorOptions {
             tolerance: 1e-10,
             start: Vec::new(),
             stabilise: Stabilise::Auto,
+            feedback_gain_per_s: None,
         }
     }
 }
@@ -277,39 +288,72 @@ pub fn output_error(
         merged = o;
         &merged
     };
-    let coupled = build_problem(manoeuvres, spec, opts, false)?;
+    let coupled = build_problem(manoeuvres, spec, opts, Coupling::Coupled)?;
     let start = start_values(manoeuvres, spec, opts, &coupled)?;
     let start_eig = model_eigenvalues(&coupled.model, &start.theta);
-    let unstable = |ev: &[(f64, f64)]| ev.iter().any(|(re, _)| *re > 0.0);
-    let mut notes = Vec::new();
-    let decouple = match opts.stabilise {
-        Stabilise::Off => false,
-        Stabilise::Decoupling => true,
-        Stabilise::Auto => unstable(&start_eig),
-    };
-    if decouple && opts.stabilise == Stabilise::Auto {
-        notes.push(format!(
-            "output error: the start model is unstable (eigenvalues {}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)",
-            format_eigenvalues(&start_eig)
-        ));
-    }
-    let mut prob = if decouple {
-        build_problem(manoeuvres, spec, opts, true)?
-    } else {
-        coupled.clone()
-    };
-    let mut solver = Solver::new(&prob, opts, start.theta.len())?;
-    let relaxed = match relax(&mut solver, start.theta.clone(), &start.names) {
-        Err(IdentError::Numerical(m)) if !decouple && opts.stabilise == Stabilise::Auto => {
-            notes.push(format!(
-                "output error: the coupled simulation failed ({m}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)"
-            ));
-            prob = build_problem(manoeuvres, spec, opts, true)?;
-            solver = Solver::new(&prob, opts, start.theta.len())?;
-            relax(&mut solver, start.theta.clone(), &start.names)?
+    let mut fitted = fit_from(manoeuvres, spec, opts, &coupled, start.theta.clone(), &start, &start_eig)?;
+    let mut notes = std::mem::take(&mut fitted.notes);
+    // Given start values may lead to another local minimum than the equation-error start:
+    // both are run and the smaller det(R) (same coupling) is kept, with a warning when
+    // they disagree (a planted poor start must not give a silent wrong model).
+    if !opts.start.is_empty() {
+        if let Some(ls_theta) = start.ls_theta(&coupled) {
+            if ls_theta != start.theta {
+                let ls_eig = model_eigenvalues(&coupled.model, &ls_theta);
+                if let Ok(mut other) =
+                    fit_from(manoeuvres, spec, opts, &coupled, ls_theta, &start, &ls_eig)
+                {
+                    let np = coupled.names.len();
+                    let (dev, name) = largest_relative_difference(
+                        &fitted.relaxed.theta[..np],
+                        &other.relaxed.theta[..np],
+                        &coupled.names,
+                        &bias_parameters(spec),
+                    );
+                    if dev > 0.05 {
+                        // Both judged on one problem: the coupled one when both simulate,
+                        // else the decoupled one.
+                        let judge = |c: Coupling| -> Option<(f64, f64)> {
+                            let p = if c == Coupling::Coupled {
+                                coupled.clone()
+                            } else {
+                                build_problem(manoeuvres, spec, opts, c).ok()?
+                            };
+                            let mut solver = Solver::new(&p, opts, start.theta.len()).ok()?;
+                            let nx = p.model.nx;
+                            let mut d = |th: &[f64]| {
+                                let ev = solver.run(th, None);
+                                ev.e.iter()
+                                    .all(|v| v.is_finite())
+                                    .then(|| noise::det(&solver.covariance(&ev.e), nx))
+                            };
+                            Some((d(&fitted.relaxed.theta)?, d(&other.relaxed.theta)?))
+                        };
+                        let (d_given, d_ls) = judge(Coupling::Coupled)
+                            .or_else(|| judge(Coupling::Decoupled))
+                            .unwrap_or((fitted.relaxed.det_r, other.relaxed.det_r));
+                        let use_other = d_ls < d_given;
+                        notes.push(format!(
+                            "output error: the given start values and the equation-error start converge to different models ({name} differs by {:.0} %; det(R) {d_given:.4e} from the given start, {d_ls:.4e} from equation error): the one from the {} start is reported; check the start values",
+                            100.0 * dev,
+                            if use_other { "equation-error" } else { "given" }
+                        ));
+                        if use_other {
+                            notes.append(&mut other.notes);
+                            fitted = other;
+                        }
+                    }
+                }
+            }
         }
-        other => other?,
-    };
+    }
+    let Fitted {
+        prob,
+        relaxed,
+        coupling,
+        ..
+    } = fitted;
+    let mut solver = Solver::new(&prob, opts, start.theta.len())?;
     let unc = uncertainty(&mut solver, &relaxed, &start.names)?;
     let mut warnings = start
         .ls
@@ -322,12 +366,17 @@ pub fn output_error(
         warnings.push(format!(
             "output error: the identified model is unstable (eigenvalues {}): an unstable airframe, or a wrong model; the fit was made {}",
             format_eigenvalues(&eigenvalues),
-            if decouple_used(&prob, &coupled) {
-                "with the equations decoupled"
-            } else {
-                "with the coupled model"
-            }
+            coupling.describe()
         ));
+    } else if let Some(ls) = start.ls.as_ref() {
+        let ls_eig = model_eigenvalues(&coupled.model, &start.ls_theta(&coupled).unwrap_or_default());
+        if !ls.parameters.is_empty() && unstable(&ls_eig) && !eigenvalues.is_empty() {
+            warnings.push(format!(
+                "output error: the equation-error model is unstable (eigenvalues {}) but the output-error model is stable (eigenvalues {}): for an airframe flown under feedback a stable output-error model can be a wrong local minimum; check it with stabilise = \"decoupling\" or \"feedback\"",
+                format_eigenvalues(&ls_eig),
+                format_eigenvalues(&eigenvalues)
+            ));
+        }
     }
     warnings.extend(fit_warnings(manoeuvres, opts, relaxed.converged));
     let se = stats::standard_errors(unc.cov.as_ref(), unc.cov_c.as_ref(), &prob.names);
@@ -355,16 +404,165 @@ pub fn output_error(
     Ok(fit)
 }
 
-/// True when `prob` integrates fewer state couplings than `coupled` (it was decoupled).
-fn decouple_used(prob: &problem::Problem, coupled: &problem::Problem) -> bool {
-    let states = |p: &problem::Problem| {
-        p.model
-            .terms
-            .iter()
-            .filter(|t| matches!(t.source, problem::Source::State(_)))
-            .count()
+/// True when an eigenvalue has a positive real part.
+fn unstable(ev: &[(f64, f64)]) -> bool {
+    ev.iter().any(|(re, _)| *re > 0.0)
+}
+
+/// One relaxation: its problem (coupling), where it stopped, and what was done.
+struct Fitted {
+    prob: problem::Problem,
+    relaxed: Relaxed,
+    coupling: Coupling,
+    notes: Vec<String>,
+}
+
+impl Coupling {
+    fn describe(&self) -> String {
+        match self {
+            Coupling::Coupled => "with the coupled model".into(),
+            Coupling::Decoupled => "with the equations decoupled".into(),
+            Coupling::Feedback(k) => {
+                format!("with the measured states fed back through the gain {k:.4} 1/s")
+            }
+        }
+    }
+}
+
+/// The feedback gain of stabilised output error: the user's, else
+/// `max(1, 3 max Re(lambda))` 1/s over the start model's eigenvalues, which moves every
+/// eigenvalue at least twice its largest real part to the left.
+fn feedback_gain(opts: &OutputErrorOptions, start_eig: &[(f64, f64)]) -> f64 {
+    opts.feedback_gain_per_s.unwrap_or_else(|| {
+        let re = start_eig.iter().map(|e| e.0).fold(0.0, f64::max);
+        (3.0 * re).max(1.0)
+    })
+}
+
+/// Relaxes from `theta` with the coupling [`OutputErrorOptions::stabilise`] asks for, given
+/// the start model's eigenvalues `start_eig`: `Auto` decouples when they are unstable or
+/// the coupled simulation fails.
+fn fit_from(
+    manoeuvres: &[Manoeuvre],
+    spec: &EstimationSpec,
+    opts: &OutputErrorOptions,
+    coupled: &problem::Problem,
+    theta: Vec<f64>,
+    start: &Start,
+    start_eig: &[(f64, f64)],
+) -> Result<Fitted, IdentError> {
+    let mut notes = Vec::new();
+    let coupling = match opts.stabilise {
+        Stabilise::Off => Coupling::Coupled,
+        Stabilise::Decoupling => Coupling::Decoupled,
+        Stabilise::Feedback => Coupling::Feedback(feedback_gain(opts, start_eig)),
+        Stabilise::Auto if unstable(start_eig) => {
+            notes.push(format!(
+                "output error: the start model is unstable (eigenvalues {}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)",
+                format_eigenvalues(start_eig)
+            ));
+            Coupling::Decoupled
+        }
+        Stabilise::Auto => Coupling::Coupled,
     };
-    states(prob) != states(coupled)
+    let prob = if coupling == Coupling::Coupled {
+        coupled.clone()
+    } else {
+        build_problem(manoeuvres, spec, opts, coupling)?
+    };
+    let result = {
+        let mut solver = Solver::new(&prob, opts, theta.len())?;
+        relax(&mut solver, theta.clone(), &start.names)
+    };
+    match result {
+        Ok(relaxed) if coupling == Coupling::Decoupled && opts.stabilise == Stabilise::Auto => {
+            // The decoupled estimate (biased: the measured states' noise enters as inputs)
+            // starts the coupled model, kept when its simulation stays finite.
+            let refined = {
+                let mut solver = Solver::new(coupled, opts, theta.len())?;
+                relax(&mut solver, relaxed.theta.clone(), &start.names)
+            };
+            match refined {
+                Ok(r) => {
+                    notes.push(
+                        "output error: the decoupled estimates were then refined with the coupled model, whose simulation stays finite over the records".into(),
+                    );
+                    Ok(Fitted {
+                        prob: coupled.clone(),
+                        relaxed: r,
+                        coupling: Coupling::Coupled,
+                        notes,
+                    })
+                }
+                Err(_) => Ok(Fitted {
+                    prob,
+                    relaxed,
+                    coupling,
+                    notes,
+                }),
+            }
+        }
+        Ok(relaxed) => Ok(Fitted {
+            prob,
+            relaxed,
+            coupling,
+            notes,
+        }),
+        Err(IdentError::Numerical(m))
+            if coupling == Coupling::Coupled && opts.stabilise == Stabilise::Auto =>
+        {
+            notes.push(format!(
+                "output error: the coupled simulation failed ({m}): the equations are decoupled, each state integrated with the other states as measured (Jategaonkar 2015, sec. 9.3)"
+            ));
+            let prob = build_problem(manoeuvres, spec, opts, Coupling::Decoupled)?;
+            let relaxed = {
+                let mut solver = Solver::new(&prob, opts, theta.len())?;
+                relax(&mut solver, theta, &start.names)?
+            };
+            Ok(Fitted {
+                prob,
+                relaxed,
+                coupling: Coupling::Decoupled,
+                notes,
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The names of the bias parameters (trim terms, left out of model comparisons).
+fn bias_parameters(spec: &EstimationSpec) -> Vec<String> {
+    spec.equations
+        .iter()
+        .flat_map(|e| {
+            e.regressors
+                .iter()
+                .zip(e.parameter_names())
+                .filter(|(r, _)| **r == crate::model::Regressor::Bias)
+                .map(|(_, n)| n)
+        })
+        .collect()
+}
+
+/// The largest relative difference between two parameter vectors, and its parameter
+/// (`skip`: names left out).
+fn largest_relative_difference(
+    a: &[f64],
+    b: &[f64],
+    names: &[String],
+    skip: &[String],
+) -> (f64, String) {
+    let mut best = (0.0, String::new());
+    for ((x, y), n) in a.iter().zip(b).zip(names) {
+        if skip.contains(n) {
+            continue;
+        }
+        let d = (x - y).abs() / x.abs().max(y.abs()).max(1e-12);
+        if d > best.0 {
+            best = (d, n.clone());
+        }
+    }
+    best
 }
 
 /// Eigenvalues `(re, im)` of the coupled model's `A` at `theta` (sorted by real part,
@@ -404,6 +602,13 @@ fn check_options(opts: &OutputErrorOptions) -> Result<(), IdentError> {
             opts.tolerance, opts.max_iterations
         )));
     }
+    if let Some(k) = opts.feedback_gain_per_s {
+        if !(k.is_finite() && k > 0.0 && k <= 1e3) {
+            return Err(IdentError::Spec(format!(
+                "output error: feedback_gain_per_s = {k} must be within 0..1000 1/s"
+            )));
+        }
+    }
     Ok(())
 }
 
@@ -415,6 +620,19 @@ struct Start {
     names: Vec<String>,
     /// The equation-error estimates, when they could be computed.
     ls: Option<Estimates>,
+}
+
+impl Start {
+    /// `theta` with every model parameter from equation error (initial states as in
+    /// `theta`); `None` without equation-error estimates for all of them.
+    fn ls_theta(&self, prob: &problem::Problem) -> Option<Vec<f64>> {
+        let ls = self.ls.as_ref()?;
+        let mut theta = self.theta.clone();
+        for (j, n) in prob.names.iter().enumerate() {
+            theta[j] = ls.get(n)?.estimate;
+        }
+        Some(theta)
+    }
 }
 
 /// Start values: equation error ([`crate::estimate`]) overridden by `opts.start`; with

@@ -179,15 +179,29 @@ pub(super) struct Problem {
     pub(super) equations: Vec<String>,
 }
 
-/// `decouple`: equation decoupling (Jategaonkar 2015, sec. 9.3): in each state's equation the
-/// *other* states are the measured signals (inputs), only the state's own term is integrated,
-/// so an unstable coupled model can still be simulated.
+/// How the integrated model is coupled to the measurements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Coupling {
+    /// `xdot = A x + B u`, the model alone.
+    Coupled,
+    /// Equation decoupling (Jategaonkar 2015, sec. 9.3): in each state's equation the *other*
+    /// states are the measured signals (inputs), only the state's own term is integrated, so
+    /// an unstable coupled model can still be simulated.
+    Decoupled,
+    /// Stabilised output error (Jategaonkar 2015, sec. 9.4): `xdot = A x + B u + k (z - x)`,
+    /// the measured states `z` fed back through the fixed diagonal gain `k` (1/s), which moves
+    /// every eigenvalue of the integrated model by `-k`; `A` and `B` keep their meaning.
+    Feedback(f64),
+}
+
+/// Assembles the problem with the given [`Coupling`].
 pub(super) fn build_problem(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
     opts: &OutputErrorOptions,
-    decouple: bool,
+    coupling: Coupling,
 ) -> Result<Problem, IdentError> {
+    let decouple = coupling == Coupling::Decoupled;
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
@@ -272,6 +286,19 @@ pub(super) fn build_problem(
                     fixed_b.push((row, i, 1.0));
                 }
             }
+        }
+    }
+    if let Coupling::Feedback(k) = coupling {
+        // k (z - x): -k on the diagonal of A, +k on the measured state as an input.
+        for (row, s) in states.iter().enumerate() {
+            let r = match s {
+                Signal::Alpha => Regressor::Alpha,
+                Signal::Q => Regressor::Q,
+                _ => Regressor::Airspeed,
+            };
+            fixed_a.push((row, row, -k));
+            let i = input_index(r, row, &mut inputs);
+            fixed_b.push((row, i, k));
         }
     }
     let nu = inputs.len();

@@ -92,14 +92,16 @@ fn an_unstable_airframe_is_fitted_with_decoupled_equations_and_reported_unstable
 }
 
 #[test]
-fn auto_decouples_an_unstable_start_exactly_as_forced_decoupling() {
+fn auto_refines_the_decoupled_estimates_with_the_coupled_model_and_lands_closer_to_the_truth() {
     let m = unstable_record(2);
     let spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let hold = ident_ls::output_error::InputInterpolation::Hold;
     let forced = estimate_output_error(
         std::slice::from_ref(&m),
         &spec,
         &OutputErrorOptions {
             stabilise: Stabilise::Decoupling,
+            input_interpolation: hold,
             ..Default::default()
         },
     )
@@ -107,9 +109,133 @@ fn auto_decouples_an_unstable_start_exactly_as_forced_decoupling() {
     let auto = estimate_output_error(
         std::slice::from_ref(&m),
         &spec,
-        &OutputErrorOptions::default(),
+        &OutputErrorOptions {
+            input_interpolation: hold,
+            ..Default::default()
+        },
     )
     .unwrap();
-    // Auto decouples here (the start is unstable): the same as forcing it.
-    assert_eq!(forced.parameters, auto.parameters);
+    let w = auto.warnings.join("\n");
+    assert!(w.contains("decoupled") && w.contains("refined with the coupled model"), "{w}");
+    // Decoupling feeds the measured states' noise in as inputs (an errors-in-variables
+    // bias); the coupled refinement removes it.
+    let (e_forced, _) = worst_error(&forced);
+    let (e_auto, name) = worst_error(&auto);
+    assert!(
+        e_auto < e_forced && e_auto < 0.02,
+        "auto: {name} off by {:.2} %, forced decoupling {:.2} %",
+        100.0 * e_auto,
+        100.0 * e_forced
+    );
+}
+
+const TRUTH: [(&str, f64); 4] = [
+    ("Z_alpha", -0.8),
+    ("M_alpha", 2.0),
+    ("M_q", -1.5),
+    ("M_de", -6.0),
+];
+
+/// The largest relative error of the four derivatives against [`TRUTH`], and its name.
+fn worst_error(est: &ident_ls::Estimates) -> (f64, &'static str) {
+    TRUTH
+        .iter()
+        .map(|(n, t)| ((est.get(n).unwrap().estimate - t).abs() / t.abs(), *n))
+        .fold((0.0, ""), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+/// The largest error of the four derivatives in coloured-residual standard errors.
+fn worst_in_std_errors(est: &ident_ls::Estimates) -> (f64, &'static str) {
+    TRUTH
+        .iter()
+        .map(|(n, t)| {
+            let p = est.get(n).unwrap();
+            ((p.estimate - t).abs() / p.std_error_colored, *n)
+        })
+        .fold((0.0, ""), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+#[test]
+fn feedback_stabilised_output_error_fits_an_unstable_airframe_and_names_its_gain() {
+    let m = unstable_record(3);
+    let spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let est = estimate_output_error(
+        std::slice::from_ref(&m),
+        &spec,
+        &OutputErrorOptions {
+            stabilise: Stabilise::Feedback,
+            feedback_gain_per_s: Some(2.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (worst, name) = worst_error(&est);
+    assert!(worst < 0.1, "{name} off by {:.1} %", 100.0 * worst);
+    let w = est.warnings.join("\n");
+    assert!(
+        w.contains("identified model is unstable") && w.contains("gain 2.0000 1/s"),
+        "{w}"
+    );
+}
+
+#[test]
+fn feedback_gain_outside_its_range_is_an_error() {
+    let m = unstable_record(3);
+    let spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let err = estimate_output_error(
+        std::slice::from_ref(&m),
+        &spec,
+        &OutputErrorOptions {
+            stabilise: Stabilise::Feedback,
+            feedback_gain_per_s: Some(-1.0),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("feedback_gain_per_s"), "{err}");
+}
+
+/// Planted poor starts (a stable start with M_alpha of the wrong sign, the damping and
+/// control power far off): whatever each returns, it is either the truth (within 5 % or 4
+/// coloured standard errors) or the warnings say why it may not be.
+#[test]
+fn a_poor_start_on_an_unstable_airframe_never_gives_a_silent_wrong_model() {
+    let m = unstable_record(4);
+    let spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let starts: [&[(&str, f64)]; 3] = [
+        &[("M_alpha", -4.0), ("M_q", -0.5), ("Z_alpha", -2.0), ("M_de", -2.0)],
+        &[("M_alpha", 0.5), ("M_q", -4.0), ("Z_alpha", -0.1), ("M_de", -12.0)],
+        &[("M_alpha", -20.0), ("M_q", -10.0), ("Z_alpha", -5.0), ("M_de", -1.0)],
+    ];
+    for (i, start) in starts.iter().enumerate() {
+        for stabilise in [Stabilise::Auto, Stabilise::Off, Stabilise::Decoupling] {
+            let opts = OutputErrorOptions {
+                start: start.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+                // The record holds the elevator over each sample.
+                input_interpolation: ident_ls::output_error::InputInterpolation::Hold,
+                stabilise,
+                ..Default::default()
+            };
+            match estimate_output_error(std::slice::from_ref(&m), &spec, &opts) {
+                Err(e) => println!("start {i} {stabilise:?}: error {e}"),
+                Ok(est) => {
+                    let (worst, name) = worst_error(&est);
+                    let (sigmas, sname) = worst_in_std_errors(&est);
+                    println!(
+                        "start {i} {stabilise:?}: worst {name} {:.2} %, {sname} {sigmas:.1} sigma, warnings {:?}",
+                        100.0 * worst,
+                        est.warnings
+                    );
+                    if worst > 0.05 && sigmas > 4.0 {
+                        let w = est.warnings.join("\n");
+                        assert!(
+                            w.contains("different models") || w.contains("wrong local minimum"),
+                            "start {i} {stabilise:?}: {name} off by {:.1} % with warnings: {w}",
+                            100.0 * worst
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

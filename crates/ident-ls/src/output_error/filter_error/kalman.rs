@@ -34,10 +34,14 @@ fn rk4(
     u0: &[f64],
     u1: &[f64],
 ) -> Vec<f64> {
-    let um: Vec<f64> = u0.iter().zip(u1).map(|(p, q)| 0.5 * (p + q)).collect();
+    let mut um: Vec<f64> = u0.iter().zip(u1).map(|(p, q)| 0.5 * (p + q)).collect();
     let (us, ue) = match interp {
         InputInterpolation::Linear => (u0.to_vec(), u1.to_vec()),
         InputInterpolation::StepAverage => (um.clone(), um.clone()),
+        InputInterpolation::Hold => {
+            um = u0.to_vec();
+            (u0.to_vec(), u0.to_vec())
+        }
     };
     let f = |x: &[f64], u: &[f64]| -> Vec<f64> {
         (0..nx)
