@@ -237,6 +237,27 @@ fn an_expression_naming_an_unknown_signal_is_an_input_error_naming_key_and_name(
             W_FORM_FILE.replace("\"w^2\"", "\"w^\""),
             vec!["equation.regressors", "`M`"],
         ),
+        (
+            W_FORM_FILE.replace(
+                "initial_states = \"estimated\"",
+                "initial_states = \"estimated\"\nstabilise = \"sideways\"",
+            ),
+            vec!["output_error.stabilise", "`sideways`", "\"feedback\""],
+        ),
+        (
+            W_FORM_FILE.replace(
+                "initial_states = \"estimated\"",
+                "initial_states = \"estimated\"\nfeedback_gain_per_s = 2.0",
+            ),
+            vec!["output_error.feedback_gain_per_s", "stabilise = \"feedback\" only"],
+        ),
+        (
+            W_FORM_FILE.replace(
+                "initial_states = \"estimated\"",
+                "initial_states = \"estimated\"\nstabilise = \"feedback\"\nfeedback_gain_per_s = 1e308",
+            ),
+            vec!["output_error.feedback_gain_per_s", "0..1000"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&ident, &text).unwrap();
