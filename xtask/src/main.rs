@@ -1,8 +1,8 @@
 //! `cargo xtask`: reproductions of the paper's results, a thin caller of the `campaign`
 //! (computation) and `report` (rendering) libraries.
 //!
-//! `cargo xtask table1 [--seeds N] [--json] [--method M] [--no-write]` runs
-//! `configs/campaigns/table1.toml`, prints our Table 1 beside the paper's and evaluates the
+//! `cargo xtask table1 [--seeds N] [--json] [--method M] [--no-write] [--aircraft rss]` runs
+//! `configs/campaigns/table1.toml` (or `table1-rss.toml`, the statically unstable variant), prints our Table 1 beside the paper's and evaluates the
 //! paper's five conclusions on our numbers (root-mean-square relative error over the seeds).
 
 use anyhow::Context;
@@ -40,25 +40,46 @@ enum Cmd {
         /// their 95 % intervals (writes docs/table1-methods.md).
         #[arg(long)]
         methods: Option<String>,
+        /// `research-airliner` (default, `configs/campaigns/table1.toml`) or `rss` (the
+        /// statically unstable variant, `configs/campaigns/table1-rss.toml`, written to
+        /// docs/table1-rss.md).
+        #[arg(long, default_value = "research-airliner")]
+        aircraft: String,
     },
+}
+
+/// The campaign file and the doc stem of `--aircraft`.
+fn campaign_of(aircraft: &str) -> anyhow::Result<(&'static str, &'static str)> {
+    match aircraft {
+        "research-airliner" => Ok(("configs/campaigns/table1.toml", "table1")),
+        "rss" => Ok(("configs/campaigns/table1-rss.toml", "table1-rss")),
+        other => anyhow::bail!("--aircraft `{other}`: expected `research-airliner` or `rss`"),
+    }
 }
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn table1(seeds: u64, json: bool, method: Option<Method>, no_write: bool) -> anyhow::Result<bool> {
+fn table1(
+    seeds: u64,
+    json: bool,
+    method: Option<Method>,
+    no_write: bool,
+    aircraft: &str,
+) -> anyhow::Result<bool> {
     let root = workspace_root();
-    let plan = load_campaign(&root.join("configs/campaigns/table1.toml"))?;
+    let (file, stem) = campaign_of(aircraft)?;
+    let plan = load_campaign(&root.join(file))?;
     let paper = load_paper(&root.join("configs/paper/tables.toml"))?;
     let (out, report) = reproduce(&plan, &paper, seeds, method)?;
     let failures = failures(&report);
     let md = report::table1::markdown(&out, &report.reference, &failures);
     if !no_write {
         let name = if out.method == plan.method {
-            "table1.md".to_string()
+            format!("{stem}.md")
         } else {
-            format!("table1-{}.md", out.method)
+            format!("{stem}-{}.md", out.method)
         };
         std::fs::write(root.join("docs").join(&name), &md)
             .with_context(|| format!("writing docs/{name}"))?;
@@ -115,12 +136,13 @@ fn main() -> ExitCode {
             method,
             no_write,
             methods: None,
+            aircraft,
         } => match method
             .as_deref()
             .map(Method::parse)
             .transpose()
             .map_err(anyhow::Error::msg)
-            .and_then(|m| table1(seeds, json, m, no_write))
+            .and_then(|m| table1(seeds, json, m, no_write, &aircraft))
         {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => {

@@ -149,6 +149,8 @@ pub fn estimate(
     let spec = chosen.as_ref().unwrap_or(spec);
     let mut est = dispatch(method, manoeuvres, spec)?;
     est.structure = structure;
+    est.derivatives =
+        ident_ls::diff::used(manoeuvres, spec, matches!(method, Method::Ls | Method::Iv));
     est.warnings.extend(notes);
     if let Some(p) = est.parameters.iter().find(|p| !p.estimate.is_finite()) {
         return Err(crate::CampaignError::Ident(ident_ls::IdentError::Numerical(format!(

@@ -14,13 +14,16 @@
 //! `1.81 / (m dt)` rad/s.
 //!
 //! The [`Default`] (quadratic fit, `half_window_s = 0.05`) gives
+//! * at 20 Hz (m = 1, the central difference): cut-off 27.8 rad/s, gain error 1.0 % at
+//!   5 rad/s, 4.1 % at 10 rad/s;
 //! * at 25 Hz (m = 1, 3 points, the central difference): cut-off 34.8 rad/s (5.5 Hz), gain
 //!   error 0.7 % at 5 rad/s, 2.7 % at 10 rad/s;
 //! * at 50 Hz (m = 3, 7 points): cut-off 26.5 rad/s (4.2 Hz), 1.2 % at 5 rad/s, 4.7 % at 10 rad/s;
 //! * at 100 Hz (m = 5, 11 points): cut-off 33.3 rad/s (5.3 Hz), 0.7 % at 5 rad/s, 3.0 % at 10 rad/s;
 //!
 //! that is, within 5 % over the rigid-body band (up to 10 rad/s) and attenuating
-//! sensor noise above about 4-5 Hz.
+//! sensor noise above about 4-5 Hz. [`used`] describes what a method differentiated, for the
+//! reports.
 
 use crate::error::IdentError;
 use faer::linalg::solvers::SolveLstsq;
@@ -190,4 +193,130 @@ impl Differentiation {
         }
         Ok(())
     }
+}
+
+/// The differentiator a method used at one sample rate, as reported (`derivatives` in the
+/// JSON): the interior Savitzky-Golay filter, its -3 dB cut-off and its gain error at 1, 5
+/// and 10 rad/s, and the signals it produced (`qdot from q`, `deriv(...)`).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DerivativeUsed {
+    /// `savitzky-golay`.
+    pub kind: String,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Degree of the local polynomial.
+    pub poly_order: usize,
+    /// Points in the window, `2m + 1`.
+    pub points: usize,
+    /// Half-width actually used, `m dt`, s.
+    pub half_window_s: f64,
+    /// -3 dB cut-off of the gain relative to an ideal differentiator, rad/s.
+    pub cutoff_rad_s: f64,
+    /// `1 - |H(w)|/w` at 1, 5 and 10 rad/s, %.
+    pub gain_error_pct: [f64; 3],
+    /// The signals differentiated (`qdot from q`, or a `deriv(...)` of an expression).
+    pub signals: Vec<String>,
+    /// Manoeuvres at this rate.
+    pub manoeuvres: Vec<String>,
+}
+
+impl Differentiation {
+    /// `1 - |H(w)| / w` of the interior filter at `omega_rad_s` (exact discrete response).
+    pub fn gain_error(&self, dt_s: f64, omega_rad_s: f64) -> f64 {
+        let w = self.interior_weights(dt_s);
+        let m = (w.len() - 1) / 2;
+        let h: f64 = (1..=m)
+            .map(|k| (w[m + k] - w[m - k]) * (k as f64 * omega_rad_s * dt_s).sin())
+            .sum();
+        1.0 - h / omega_rad_s
+    }
+}
+
+/// What [`crate::estimate`] and the other time-domain methods differentiate for `spec` on
+/// `manoeuvres`: each derivative output (`qdot`, `alphadot`, `vdot`) a manoeuvre has no
+/// column for, and every `deriv(...)` of a derived signal or an expression, grouped by
+/// sample rate. `outputs`: false for methods that do not differentiate their outputs (output
+/// error integrates, FTR differentiates in the frequency domain).
+pub fn used(
+    manoeuvres: &[crate::data::Manoeuvre],
+    spec: &crate::model::EstimationSpec,
+    outputs: bool,
+) -> Vec<DerivativeUsed> {
+    use crate::model::{OutputKind, Regressor};
+    use crate::units::Signal;
+    let d = &spec.differentiation;
+    let mut exprs: Vec<String> = spec
+        .derived
+        .iter()
+        .map(|n| n.expr.to_string())
+        .collect();
+    for eq in &spec.equations {
+        if let OutputKind::Expr(e) = &eq.output {
+            exprs.push(e.to_string());
+        }
+        for r in &eq.regressors {
+            if let Regressor::Expr(e) = r {
+                exprs.push(e.expr.to_string());
+            }
+        }
+    }
+    let derivs: Vec<String> = exprs
+        .into_iter()
+        .filter(|e| e.contains("deriv("))
+        .collect();
+    let mut out: Vec<DerivativeUsed> = Vec::new();
+    for m in manoeuvres {
+        let dt = m.dt_s();
+        let mut signals = Vec::new();
+        if outputs {
+            for (target, source, label) in [
+                (Signal::Qdot, Signal::Q, "qdot from q"),
+                (Signal::Alphadot, Signal::Alpha, "alphadot from alpha"),
+                (Signal::Vdot, Signal::Airspeed, "vdot from airspeed"),
+            ] {
+                let output = match target {
+                    Signal::Qdot => OutputKind::Qdot,
+                    Signal::Alphadot => OutputKind::Alphadot,
+                    _ => OutputKind::Vdot,
+                };
+                let needed = spec.equations.iter().any(|e| e.output == output)
+                    || (target == Signal::Qdot
+                        && spec.equations.iter().any(|e| e.output == OutputKind::Cm));
+                if needed && m.signal(target).is_none() && m.signal(source).is_some() {
+                    signals.push(label.to_string());
+                }
+            }
+        }
+        signals.extend(derivs.iter().cloned());
+        if signals.is_empty() || !(dt.is_finite() && dt > 0.0) {
+            continue;
+        }
+        let rate = 1.0 / dt;
+        if let Some(u) = out
+            .iter_mut()
+            .find(|u| (u.sample_rate_hz - rate).abs() <= 1e-9 * rate)
+        {
+            for s in signals {
+                if !u.signals.contains(&s) {
+                    u.signals.push(s);
+                }
+            }
+            u.manoeuvres.push(m.name.clone());
+            continue;
+        }
+        let mh = d.half_width(dt);
+        out.push(DerivativeUsed {
+            kind: "savitzky-golay".into(),
+            sample_rate_hz: rate,
+            poly_order: d.poly_order,
+            points: 2 * mh + 1,
+            half_window_s: mh as f64 * dt,
+            cutoff_rad_s: d.cutoff_rad_s(dt),
+            gain_error_pct: [1.0, 5.0, 10.0].map(|w| 100.0 * d.gain_error(dt, w)),
+            signals,
+            manoeuvres: vec![m.name.clone()],
+        });
+    }
+    out
 }

@@ -243,6 +243,7 @@ pub fn estimate_ftr(
         ]),
         eigenvalues: Vec::new(),
         structure: Vec::new(),
+        derivatives: Vec::new(),
     })
 }
 

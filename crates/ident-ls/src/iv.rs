@@ -222,6 +222,7 @@ pub fn estimate_iv(
         band_rad_s: None,
         eigenvalues: Vec::new(),
         structure: Vec::new(),
+        derivatives: Vec::new(),
     })
 }
 

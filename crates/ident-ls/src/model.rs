@@ -488,6 +488,11 @@ pub struct Estimates {
     /// that ran [`crate::structure::determine`]); empty otherwise.
     #[cfg_attr(feature = "serde", serde(default))]
     pub structure: Vec<crate::structure::EquationStructure>,
+    /// The differentiator used for the derivative signals not measured, one entry per
+    /// sample rate (set by the caller, [`crate::diff::used`]); empty when nothing was
+    /// differentiated.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub derivatives: Vec<crate::diff::DerivativeUsed>,
 }
 
 impl Estimates {
@@ -1055,6 +1060,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         band_rad_s: None,
         eigenvalues: Vec::new(),
         structure: Vec::new(),
+        derivatives: Vec::new(),
     })
 }
 

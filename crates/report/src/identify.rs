@@ -53,6 +53,9 @@ struct JsonReport<'a> {
     /// Eigenvalues `[re, im]` of the identified model (output error).
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     eigenvalues: &'a [[f64; 2]],
+    /// The differentiator used for derivative signals not measured, per sample rate.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    derivatives: &'a [ident_ls::diff::DerivativeUsed],
     warnings: &'a [String],
 }
 
@@ -105,6 +108,7 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
             .collect(),
         band_rad_s: est.band_rad_s,
         eigenvalues: &est.eigenvalues,
+        derivatives: &est.derivatives,
         warnings: &est.warnings,
     };
     crate::json_text(&report)
@@ -209,6 +213,20 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
     }
     if let Some([lo, hi]) = est.band_rad_s {
         s.push_str(&format!("Frequency band: {lo:.4} to {hi:.4} rad/s\n"));
+    }
+    for d in &est.derivatives {
+        s.push_str(&format!(
+            "Differentiation at {:.4} Hz: Savitzky-Golay, degree {}, {} points ({:.4} s half window), cut-off {:.4} rad/s, gain error {:.3} / {:.3} / {:.3} % at 1 / 5 / 10 rad/s: {}\n",
+            d.sample_rate_hz,
+            d.poly_order,
+            d.points,
+            d.half_window_s,
+            d.cutoff_rad_s,
+            d.gain_error_pct[0],
+            d.gain_error_pct[1],
+            d.gain_error_pct[2],
+            d.signals.join(", ")
+        ));
     }
     s.push_str("Units: SI, angles in rad (per rad, per rad/s, per m/s).\n\n");
     let rows: Vec<Vec<String>> = est

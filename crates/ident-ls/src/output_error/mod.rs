@@ -847,6 +847,7 @@ fn assemble(
             band_rad_s: None,
             eigenvalues: Vec::new(),
             structure: Vec::new(),
+            derivatives: Vec::new(),
         },
         states: prob
             .states

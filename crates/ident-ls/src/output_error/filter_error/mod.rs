@@ -592,6 +592,7 @@ fn assemble(
             band_rad_s: None,
             eigenvalues: eigenvalues.iter().map(|&(re, im)| [re, im]).collect(),
             structure: Vec::new(),
+            derivatives: Vec::new(),
         },
         states: prob
             .states

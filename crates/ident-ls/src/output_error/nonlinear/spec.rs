@@ -292,6 +292,7 @@ pub fn estimate_nonlinear(
         band_rad_s: None,
         eigenvalues: Vec::new(),
         structure: Vec::new(),
+        derivatives: Vec::new(),
     };
     Ok((est, fit))
 }
