@@ -107,6 +107,9 @@ struct AircraftToml {
 struct DiffToml {
     half_window_s: Option<f64>,
     poly_order: Option<usize>,
+    /// Signals held between samples: equation error at mid-samples.
+    #[serde(default)]
+    held: Vec<String>,
 }
 
 /// A checked identification file: the manoeuvres (read, converted, windowed) and the spec.
@@ -248,6 +251,16 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
         if let Some(p) = d.poly_order {
             differentiation.poly_order = p;
         }
+        for h in &d.held {
+            if !signal_names.contains(h) {
+                return Err(input(format!(
+                    "{file}: key `differentiation.held`{}: unknown signal `{h}` (signals: {})",
+                    at(&text, "held"),
+                    signal_names.iter().cloned().collect::<Vec<_>>().join(", ")
+                )));
+            }
+        }
+        spec.settings.held_inputs = d.held.clone();
     }
     let aircraft = doc.aircraft.as_ref().map(|a| MassGeometry {
         mass_kg: a.mass_kg,

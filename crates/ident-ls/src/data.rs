@@ -568,6 +568,100 @@ pub fn with_derived<'a>(
     Ok(std::borrow::Cow::Owned(out))
 }
 
+/// The manoeuvre at mid-samples `t_k + dt/2`, for equation error on a record whose inputs
+/// are held between samples (zero-order hold): the signals named in `held` keep their value
+/// at `t_k`, every other signal is the average of `t_k` and `t_(k+1)`, and each derivative
+/// (`qdot`, `alphadot`, `vdot`) the record has no column for is the two-point difference
+/// `(x_(k+1) - x_k) / dt` of its state. For a continuous-time model driven by held inputs
+/// all three are right to `O(dt^2)` at the mid-sample, where the sample-aligned central
+/// difference mixes the inputs before and after `t_k` (a half-sample delay).
+///
+/// Errors: a name in `held` that is no signal of the manoeuvre, fewer than 3 samples.
+///
+/// ```
+/// use ident_ls::{data::mid_sample, Manoeuvre, Signal};
+/// use std::collections::BTreeMap;
+///
+/// // q = 2 t under a held elevator: the mid-sample slope is exact, q is averaged.
+/// let t: Vec<f64> = (0..4).map(|i| i as f64 * 0.5).collect();
+/// let q: Vec<f64> = t.iter().map(|t| 2.0 * t).collect();
+/// let de = vec![0.1, 0.2, 0.3, 0.4];
+/// let m = Manoeuvre::new("m", t, BTreeMap::from([(Signal::Q, q), (Signal::Elevator, de)]))?;
+/// let mid = mid_sample(&m, &["elevator".to_string()])?;
+/// assert_eq!(mid.t_s, vec![0.25, 0.75, 1.25]);
+/// assert_eq!(mid.signal(Signal::Qdot).unwrap(), &[2.0, 2.0, 2.0]);
+/// assert_eq!(mid.signal(Signal::Q).unwrap(), &[0.5, 1.5, 2.5]);
+/// assert_eq!(mid.signal(Signal::Elevator).unwrap(), &[0.1, 0.2, 0.3]);
+/// # Ok::<(), ident_ls::IdentError>(())
+/// ```
+pub fn mid_sample(m: &Manoeuvre, held: &[String]) -> Result<Manoeuvre, IdentError> {
+    let n = m.len();
+    if n < 3 {
+        return Err(IdentError::data(
+            &m.name,
+            None,
+            None,
+            None,
+            format!("mid-sample equation error needs at least 3 samples, got {n}"),
+        ));
+    }
+    let names = m.names();
+    for h in held {
+        if m.column(h).is_none() {
+            return Err(IdentError::Spec(format!(
+                "held input `{h}` is no signal of `{}` (signals: {})",
+                m.name,
+                names.join(", ")
+            )));
+        }
+    }
+    let dt = m.dt_s();
+    let mid = |name: &str, v: &[f64]| -> Vec<f64> {
+        if held.iter().any(|h| h == name) {
+            v[..n - 1].to_vec()
+        } else {
+            v.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+        }
+    };
+    let t: Vec<f64> = m.t_s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let mut signals: BTreeMap<Signal, Vec<f64>> = m
+        .signals
+        .iter()
+        .map(|(s, v)| (*s, mid(s.name(), v)))
+        .collect();
+    for (target, source) in [
+        (Signal::Qdot, Signal::Q),
+        (Signal::Alphadot, Signal::Alpha),
+        (Signal::Vdot, Signal::Airspeed),
+    ] {
+        if let (None, Some(x)) = (m.signal(target), m.signal(source)) {
+            signals.insert(target, x.windows(2).map(|w| (w[1] - w[0]) / dt).collect());
+        }
+    }
+    let mut out = Manoeuvre::new(&m.name, t, signals)?;
+    for (k, v) in &m.named {
+        out.insert(k, mid(k, v))?;
+    }
+    Ok(out)
+}
+
+/// The manoeuvres equation error regresses: [`with_derived`], then [`mid_sample`] when the
+/// spec names held inputs (`settings.held_inputs`).
+pub(crate) fn equation_error_records<'a>(
+    manoeuvres: &'a [Manoeuvre],
+    spec: &crate::model::EstimationSpec,
+) -> Result<std::borrow::Cow<'a, [Manoeuvre]>, IdentError> {
+    let derived = with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    if spec.settings.held_inputs.is_empty() {
+        return Ok(derived);
+    }
+    derived
+        .iter()
+        .map(|m| mid_sample(m, &spec.settings.held_inputs))
+        .collect::<Result<Vec<_>, _>>()
+        .map(std::borrow::Cow::Owned)
+}
+
 /// Why an expression could not be evaluated over a manoeuvre.
 pub(crate) enum EvalError {
     /// A name that is no column.

@@ -201,7 +201,8 @@ impl Differentiation {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DerivativeUsed {
-    /// `savitzky-golay`.
+    /// `savitzky-golay`, or `mid-sample difference` for held inputs
+    /// ([`crate::data::mid_sample`]).
     pub kind: String,
     /// Sample rate, Hz.
     pub sample_rate_hz: f64,
@@ -306,6 +307,26 @@ pub fn used(
             continue;
         }
         let mh = d.half_width(dt);
+        if outputs && !spec.settings.held_inputs.is_empty() {
+            // Mid-sample two-point difference: gain sin(x)/x, x = w dt / 2.
+            let sinc = |w: f64| {
+                let x = 0.5 * w * dt;
+                x.sin() / x
+            };
+            out.push(DerivativeUsed {
+                kind: "mid-sample difference".into(),
+                sample_rate_hz: rate,
+                poly_order: 1,
+                points: 2,
+                half_window_s: 0.5 * dt,
+                // sin(x)/x = 1/sqrt(2) at x = 1.391557.
+                cutoff_rad_s: 2.0 * 1.391_557_4 / dt,
+                gain_error_pct: [1.0, 5.0, 10.0].map(|w| 100.0 * (1.0 - sinc(w))),
+                signals,
+                manoeuvres: vec![m.name.clone()],
+            });
+            continue;
+        }
         out.push(DerivativeUsed {
             kind: "savitzky-golay".into(),
             sample_rate_hz: rate,

@@ -139,7 +139,7 @@ pub fn estimate_iv(
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
     crate::model::check_spec(spec)?;
-    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
     let names: Vec<String> = if opts.instruments.is_empty() {
         vec![Signal::Loaded.name().to_string()]
     } else {

@@ -296,6 +296,9 @@ pub struct MethodSettings {
     /// Output error: the feedback gain of stabilised output error, 1/s; `None`: from the
     /// start model.
     pub feedback_gain_per_s: Option<f64>,
+    /// Equation error (`ls`, `iv`): signals held between samples (zero-order hold); when
+    /// not empty, the regression is made at mid-samples ([`crate::data::mid_sample`]).
+    pub held_inputs: Vec<String>,
 }
 
 /// What to estimate: the one model specification every method reads.
@@ -947,7 +950,7 @@ pub fn build_regression(
     spec: &EstimationSpec,
     eq: &EquationSpec,
 ) -> Result<Regression, IdentError> {
-    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
     let needed = needed_signals(spec);
     let prepared = manoeuvres
         .iter()
@@ -1008,7 +1011,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
-    let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
+    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
     let needed = needed_signals(spec);
     let prepared = manoeuvres
         .iter()

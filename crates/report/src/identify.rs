@@ -216,8 +216,9 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
     }
     for d in &est.derivatives {
         s.push_str(&format!(
-            "Differentiation at {:.4} Hz: Savitzky-Golay, degree {}, {} points ({:.4} s half window), cut-off {:.4} rad/s, gain error {:.3} / {:.3} / {:.3} % at 1 / 5 / 10 rad/s: {}\n",
+            "Differentiation at {:.4} Hz: {}, degree {}, {} points ({:.4} s half window), cut-off {:.4} rad/s, gain error {:.3} / {:.3} / {:.3} % at 1 / 5 / 10 rad/s: {}\n",
             d.sample_rate_hz,
+            d.kind,
             d.poly_order,
             d.points,
             d.half_window_s,

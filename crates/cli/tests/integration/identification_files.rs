@@ -54,7 +54,7 @@ fn attas_configs_run() {
     assert_eq!(d["points"], 3);
     let signals = d["signals"].to_string();
     assert!(signals.contains("alphadot from alpha"), "{d}");
-    assert!(text.contains("Differentiation at 25.0000 Hz"), "{text}");
+    assert!(text.contains("Differentiation at 25.0000 Hz: savitzky-golay"), "{text}");
     let oe = run_identify(&repo().join("configs/attas/attas-oe.toml"), true).unwrap();
     let v_oe: serde_json::Value = serde_json::from_str(&oe).unwrap();
     assert!(v_oe.get("derivatives").is_none(), "output error integrates: {oe}");

@@ -258,6 +258,10 @@ fn an_expression_naming_an_unknown_signal_is_an_input_error_naming_key_and_name(
             ),
             vec!["output_error.feedback_gain_per_s", "0..1000"],
         ),
+        (
+            format!("{W_FORM_FILE}\n[differentiation]\nheld = [\"stick\"]\n"),
+            vec!["differentiation.held", "unknown signal `stick`"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&ident, &text).unwrap();

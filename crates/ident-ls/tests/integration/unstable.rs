@@ -239,3 +239,30 @@ fn a_poor_start_on_an_unstable_airframe_never_gives_a_silent_wrong_model() {
         }
     }
 }
+
+/// The record holds the elevator over each sample (it jumps at every sample under the
+/// feedback): sample-aligned equation error sees a half-sample input delay, mid-sample
+/// equation error (`held_inputs`) does not.
+#[test]
+fn equation_error_at_mid_samples_removes_the_bias_of_a_held_elevator() {
+    let m = unstable_record(5);
+    let mut spec = EstimationSpec::short_period(OutputKind::Alphadot);
+    let aligned = ident_ls::estimate(std::slice::from_ref(&m), &spec).unwrap();
+    spec.settings.held_inputs = vec!["elevator".into()];
+    let mid = ident_ls::estimate(std::slice::from_ref(&m), &spec).unwrap();
+    let (e_aligned, n_aligned) = worst_error(&aligned);
+    let (e_mid, n_mid) = worst_error(&mid);
+    println!(
+        "sample-aligned: {n_aligned} {:.2} %, mid-sample: {n_mid} {:.3} %",
+        100.0 * e_aligned,
+        100.0 * e_mid
+    );
+    assert!(e_mid < 0.01, "mid-sample: {n_mid} off by {:.2} %", 100.0 * e_mid);
+    assert!(e_mid < 0.25 * e_aligned, "{e_mid} vs {e_aligned}");
+    // One sample fewer: the regression is made between samples.
+    assert_eq!(mid.equations[0].samples + 1, aligned.equations[0].samples);
+    // A held name that is no signal is an error naming it.
+    spec.settings.held_inputs = vec!["stick".into()];
+    let err = ident_ls::estimate(std::slice::from_ref(&m), &spec).unwrap_err();
+    assert!(err.to_string().contains("`stick`"), "{err}");
+}
