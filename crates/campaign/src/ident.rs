@@ -47,6 +47,7 @@ use crate::modelfile::{
     read_model, EquationFile, FtrFile, IvFile, ModelParts, ObservationFile, OutputErrorFile,
     StateFile,
 };
+use crate::tomlutil::fmt_value;
 use ident_ls::{
     read_csv, ColumnSpec, Differentiation, Estimates, EstimationSpec, Manoeuvre, MassGeometry,
     Signal, Unit,
@@ -149,6 +150,47 @@ fn at(text: &str, key: &str) -> String {
     }
 }
 
+/// Plausible ranges of an identification file's `[aircraft]` values (SI): any airplane from a
+/// model of 0.1 kg to the heaviest airliners and freighters (an A380 or An-225: 6e5 kg,
+/// 845 m^2, a chord of about 12 m), with margin either side. A value outside is a typo or
+/// a unit mistake (tonnes typed for kg, `1e308`), not an airplane: it gave NaN estimates.
+pub const IDENT_AIRCRAFT_RANGES: [(&str, f64, f64); 4] = [
+    ("mass_kg", 0.1, 1.0e6),
+    ("iyy_kg_m2", 1.0e-5, 1.0e9),
+    ("wing_area_m2", 0.01, 2000.0),
+    ("mean_chord_m", 0.01, 50.0),
+];
+
+/// Plausible reference airspeeds (`data.airspeed_ref_mps`), m/s: a model airplane at 1 m/s
+/// to Mach 3.
+pub const AIRSPEED_RANGE_MPS: (f64, f64) = (1.0, 1000.0);
+
+fn check_ident_aircraft(path: &Path, text: &str, a: &AircraftToml) -> Result<()> {
+    for (key, lo, hi) in IDENT_AIRCRAFT_RANGES {
+        let v = match key {
+            "mass_kg" => a.mass_kg,
+            "iyy_kg_m2" => a.iyy_kg_m2,
+            "wing_area_m2" => a.wing_area_m2,
+            _ => a.mean_chord_m,
+        };
+        if !(lo..=hi).contains(&v) {
+            return Err(crate::tomlutil::key_error(
+                path,
+                text,
+                "aircraft",
+                key,
+                format!(
+                    "{} is not a plausible value (expected {}..{})",
+                    fmt_value(v),
+                    fmt_value(lo),
+                    fmt_value(hi)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Reads and checks an identification file and its CSV records.
 pub fn load(path: &Path) -> Result<LoadedIdent> {
     let file = path.display().to_string();
@@ -247,6 +289,26 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
         }
         if let Some(p) = d.poly_order {
             differentiation.poly_order = p;
+        }
+    }
+    if let Some(a) = &doc.aircraft {
+        check_ident_aircraft(path, &text, a)?;
+    }
+    if let Some(v) = data.airspeed_ref_mps {
+        let (lo, hi) = AIRSPEED_RANGE_MPS;
+        if !(lo..=hi).contains(&v) {
+            return Err(crate::tomlutil::key_error(
+                path,
+                &text,
+                "data",
+                "airspeed_ref_mps",
+                format!(
+                    "{} m/s is not a plausible airspeed (expected {}..{})",
+                    fmt_value(v),
+                    fmt_value(lo),
+                    fmt_value(hi)
+                ),
+            ));
         }
     }
     let aircraft = doc.aircraft.as_ref().map(|a| MassGeometry {

@@ -302,15 +302,27 @@ pub fn read_model(
 
     // Equations.
     let section = parts.equation_section;
-    let mut seen = BTreeSet::new();
+    let mut seen: BTreeMap<String, String> = BTreeMap::new();
     for (i, e) in parts.equations.iter().enumerate() {
         let err = |key: &str, msg: String| key_error_nth(path, text, section, i, key, msg);
         if e.name.trim().is_empty() {
             return Err(err("name", "an equation needs a name".into()));
         }
-        if !seen.insert(e.name.clone()) {
-            return Err(err("name", format!("equation `{}` is given twice", e.name)));
+        // Names that differ only by case or blanks (`Z`, `z`, `Z `) name their parameters
+        // alike (`Z_alpha`, `z_alpha`, `Z _alpha`): one model, two spellings; refused.
+        let key = e.name.trim().to_lowercase();
+        if let Some(other) = seen.get(&key) {
+            let msg = if *other == e.name {
+                format!("equation `{}` is given twice", e.name)
+            } else {
+                format!(
+                    "equation `{}` is named like equation `{other}` (names must differ by more than case or blanks)",
+                    e.name
+                )
+            };
+            return Err(err("name", msg));
         }
+        seen.insert(key, e.name.clone());
         let output = OutputKind::parse(&e.output)
             .map_err(|x| err("output", format!("equation `{}`: {x}", e.name)))?;
         if let (Some(_), Some(m)) = (signals, missing(output_needs(&output), &signal_names)) {

@@ -57,9 +57,11 @@ pub fn reference_without_tests(plan: &Plan) -> Result<Reference> {
     })
 }
 
-/// Why the airframe's validation tests cannot be flown, when the failure is the airframe's
-/// own divergence (an unstable bare airframe flown with the law cut off): a diagnosis every
-/// case reports, not the end of the campaign. `None` for any other error.
+/// Why the airframe's validation tests cannot be flown or evaluated, when the failure is the
+/// airframe's own (an unstable bare airframe that diverges with the law cut off, or a
+/// response the objective tests cannot measure: no phugoid cycle in the record at a very
+/// high airspeed): a diagnosis every case reports, naming the campaign file and the cause,
+/// not the end of the campaign. `None` for any other error (bad input, a bug).
 pub fn airframe_divergence(plan: &Plan, e: &crate::CampaignError) -> Option<String> {
     use crate::CampaignError as C;
     let diverged = matches!(
@@ -69,9 +71,22 @@ pub fn airframe_divergence(plan: &Plan, e: &crate::CampaignError) -> Option<Stri
                 aero_model::AeroError::Diverged { .. }
             ))
     );
-    diverged.then(|| {
-        format!(
+    if diverged {
+        return Some(format!(
             "validation not run: the bare airframe of {} diverges in the objective tests, which fly it with the law cut off ({}); an unstable airframe cannot be validated open loop",
+            plan.path.display(),
+            e.one_line()
+        ));
+    }
+    use ccar60_validate::ValidationError as V;
+    let airframes_own = match e {
+        C::Validation(V::InvalidPlan { .. } | V::InvalidTolerance { .. }) => false,
+        C::Validation(_) | C::Model(_) => true,
+        _ => false,
+    };
+    airframes_own.then(|| {
+        format!(
+            "validation not run: the objective tests of the bare airframe of {} cannot be evaluated at this trim ({}); its responses are outside what the tests measure",
             plan.path.display(),
             e.one_line()
         )
@@ -260,6 +275,21 @@ pub fn validate_case(
     }
 }
 
+/// A departure in the (noise-free) record: the angle of attack beyond the aircraft's stall
+/// limit (`limits.alpha_max_deg`, either sign), where its aerodynamic data end. `None` when
+/// the flight stays inside.
+pub fn departure(plan: &Plan, truth: &FlightRecord) -> Option<String> {
+    let limit = plan.aircraft.limits.alpha_max_rad;
+    let k = truth.alpha_rad.iter().position(|a| a.abs() > limit)?;
+    Some(format!(
+        "departure at t = {:.3} s: the angle of attack reached {:.1} deg, past the stall limit {:.1} deg of {} (`limits.alpha_max_deg`), where the aerodynamic data end; the record is not identified (reduce the excitation amplitude)",
+        truth.t_s[k],
+        truth.alpha_rad[k].to_degrees(),
+        limit.to_degrees(),
+        plan.aircraft_path.display()
+    ))
+}
+
 /// The virtual flight test and the identification of one case with one noise seed, up to the
 /// identified model (no validation). Needs only the trim and linearisation of `r`.
 pub fn fly_and_identify(
@@ -300,6 +330,7 @@ pub fn fly_and_identify(
             });
         }
     };
+    let departure = departure(plan, &run.truth);
     let mut warnings = Vec::new();
     if run.rate_limited_steps > 0 {
         warnings.push(format!(
@@ -326,6 +357,12 @@ pub fn fly_and_identify(
         warnings,
         error: None,
     };
+    if let Some(d) = departure {
+        // The aerodynamic data end at the stall: what the record shows past it is not the
+        // airplane's, and a model identified from it would be.
+        out.error = Some(format!("virtual flight test: {d}"));
+        return Ok(out);
+    }
     let coefficients = plan
         .identification
         .equations

@@ -189,22 +189,42 @@ impl Plan {
     }
 }
 
-/// The CSV column names of the flight record and the channel and unit factor (SI per column unit).
-pub const NOISE_COLUMNS: [(&str, Channel, f64); 11] = [
-    ("airspeed_mps", Channel::Airspeed, 1.0),
-    ("alpha_deg", Channel::Alpha, std::f64::consts::PI / 180.0),
-    ("q_dps", Channel::Q, std::f64::consts::PI / 180.0),
-    ("theta_deg", Channel::Theta, std::f64::consts::PI / 180.0),
-    ("altitude_m", Channel::Altitude, 1.0),
-    ("ax_mps2", Channel::Ax, 1.0),
-    ("az_mps2", Channel::Az, 1.0),
-    ("axk_mps2", Channel::Axk, 1.0),
-    ("nz_g", Channel::Nz, 1.0),
-    ("de_deg", Channel::Elevator, std::f64::consts::PI / 180.0),
+/// The CSV column names of the flight record, the channel, the unit factor (SI per column
+/// unit) and the largest sensor-noise standard deviation a campaign may give it, in the
+/// column's unit. The bounds are beyond any flight-test sensor (a vane with 10 deg of noise,
+/// an air-data system with 50 m/s) and of the order of the channel's whole range: a larger
+/// value is a typo or a unit mistake (1e10 deg), and it would drown every record.
+pub const NOISE_COLUMNS: [(&str, Channel, f64, f64); 11] = [
+    ("airspeed_mps", Channel::Airspeed, 1.0, 50.0),
+    (
+        "alpha_deg",
+        Channel::Alpha,
+        std::f64::consts::PI / 180.0,
+        10.0,
+    ),
+    ("q_dps", Channel::Q, std::f64::consts::PI / 180.0, 50.0),
+    (
+        "theta_deg",
+        Channel::Theta,
+        std::f64::consts::PI / 180.0,
+        10.0,
+    ),
+    ("altitude_m", Channel::Altitude, 1.0, 1000.0),
+    ("ax_mps2", Channel::Ax, 1.0, 50.0),
+    ("az_mps2", Channel::Az, 1.0, 50.0),
+    ("axk_mps2", Channel::Axk, 1.0, 50.0),
+    ("nz_g", Channel::Nz, 1.0, 5.0),
+    (
+        "de_deg",
+        Channel::Elevator,
+        std::f64::consts::PI / 180.0,
+        10.0,
+    ),
     (
         "de_loaded_deg",
         Channel::ElevatorLoaded,
         std::f64::consts::PI / 180.0,
+        10.0,
     ),
 ];
 
@@ -533,7 +553,7 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
     if let Some(s) = &f.sensors {
         noise.seed = s.seed;
         for (col, &std) in &s.noise {
-            let Some((_, ch, k)) = NOISE_COLUMNS.iter().find(|(c, _, _)| c == col) else {
+            let Some((_, ch, k, max)) = NOISE_COLUMNS.iter().find(|(c, ..)| c == col) else {
                 let names: Vec<&str> = NOISE_COLUMNS.iter().map(|c| c.0).collect();
                 return Err(key_error(
                     path,
@@ -543,13 +563,16 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
                     format!("unknown column (columns: {})", names.join(", ")),
                 ));
             };
-            if !(std.is_finite() && std >= 0.0) {
+            if !(std.is_finite() && (0.0..=*max).contains(&std)) {
                 return Err(key_error(
                     path,
                     &text,
                     "sensors.noise",
                     col,
-                    format!("standard deviation {std} must be finite and >= 0"),
+                    format!(
+                        "standard deviation {} must lie in 0..{max} (in the column's unit; more is beyond any sensor)",
+                        fmt_value(std)
+                    ),
                 ));
             }
             noise.std[*ch as usize] = std * k;
@@ -626,6 +649,27 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
             tolerances_path: None,
         }),
     };
+
+    // The objective tests are simulated at the campaign's sample rate: a rate they cannot
+    // use is this file's error (it was a bare `invalid test plan` at run time, exit 1).
+    if validation.is_some() {
+        let tp = ccar60_validate::TestPlan {
+            dt_s: 1.0 / f.sample_rate_hz,
+            ..ccar60_validate::TestPlan::default()
+        };
+        if let Err(e) = tp.validate() {
+            return Err(key_error(
+                path,
+                &text,
+                "",
+                "sample_rate_hz",
+                format!(
+                    "{} Hz is too low for the validation tests ({e}); sample at 2 Hz or more, or set [validation] enabled = false",
+                    fmt_value(f.sample_rate_hz)
+                ),
+            ));
+        }
+    }
 
     if f.case.is_empty() {
         return Err(input(format!(

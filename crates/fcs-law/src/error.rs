@@ -6,8 +6,8 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum FcsError {
-    /// A gain is negative or not finite.
-    #[error("invalid control-law gain `{key}`: {value} (must be finite and >= 0)")]
+    /// A gain is negative, not finite, or beyond [`crate::MAX_GAIN`].
+    #[error("invalid control-law gain `{key}`: {} (must lie in 0..{})", fmt_gain(*value), crate::MAX_GAIN)]
     InvalidGain {
         /// The gain's key.
         key: &'static str,
@@ -20,4 +20,14 @@ pub enum FcsError {
     /// The airframe model failed (divergence, linearisation).
     #[error(transparent)]
     Model(#[from] aero_model::AeroError),
+}
+
+/// A gain as a message prints it: exponent form when huge or tiny (`1e308`, not 309 digits).
+fn fmt_gain(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }

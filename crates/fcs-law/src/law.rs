@@ -12,6 +12,12 @@
 
 use crate::error::FcsError;
 
+/// Largest accepted control-law gain, in the gain's SI unit (rad/rad, rad/(rad/s), rad/g,
+/// g/(rad/s)): 100 rad of elevator per rad of angle of attack (or per g) is already far
+/// beyond any elevator's travel, so a larger gain is a typo or a unit mistake. The defaults
+/// are at most 6 (`FbwGains::default`).
+pub const MAX_GAIN: f64 = 100.0;
+
 /// Gains of the simple law of Fig. 1 (angle of attack and pitch rate feedback).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimpleGains {
@@ -85,10 +91,10 @@ impl ControlLaw {
         }
     }
 
-    /// Checks the gains (finite, non-negative).
+    /// Checks the gains (finite, in `0..=`[`MAX_GAIN`]).
     pub fn validate(&self) -> Result<(), FcsError> {
         let check = |key: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
+            if v.is_finite() && (0.0..=MAX_GAIN).contains(&v) {
                 Ok(())
             } else {
                 Err(FcsError::InvalidGain { key, value: v })

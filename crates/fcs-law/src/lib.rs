@@ -35,6 +35,6 @@ pub mod sim;
 
 pub use actuator::Actuator;
 pub use error::FcsError;
-pub use law::{ControlLaw, FbwGains, Feedback, LawState, SimpleGains};
+pub use law::{ControlLaw, FbwGains, Feedback, LawState, SimpleGains, MAX_GAIN};
 pub use linear::{ClosedLoopLinear, NCL};
 pub use sim::{simulate_closed_loop, ClosedLoopRun};

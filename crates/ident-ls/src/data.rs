@@ -12,6 +12,30 @@ pub const MAX_ABS_VALUE: f64 = 1e12;
 /// Fewest samples a manoeuvre (or a window of one) may have.
 pub const MIN_SAMPLES: usize = 10;
 
+/// Longest piece of a file's content (a cell, a column name) that an error message quotes
+/// in full; longer ones are cut there with an ellipsis and their length, so a CSV error is
+/// one short line whatever the file holds (an unterminated quote makes one cell of the rest
+/// of the file).
+pub const MAX_QUOTED_CHARS: usize = 80;
+
+/// `s` as an error message quotes it: control characters (newlines of a quoted cell) escaped,
+/// at most [`MAX_QUOTED_CHARS`] characters, then `...` and the length.
+pub fn quoted(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars().take(MAX_QUOTED_CHARS) {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    let n = s.chars().count();
+    if n > MAX_QUOTED_CHARS {
+        out.push_str(&format!("...({n} characters)"));
+    }
+    out
+}
+
 /// Largest accepted deviation of any time step from the nominal (median) step, relative to
 /// the nominal step. Equation-error
 /// estimation and the differentiator assume uniform sampling.
@@ -345,6 +369,59 @@ pub fn read_csv(
     read_csv_bytes(&file, &bytes, time_column, columns)
 }
 
+/// The 1-based line of byte offsets into a text, asked in increasing order (each byte is
+/// looked at once).
+struct LineCounter<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    line: u64,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        LineCounter {
+            bytes,
+            at: 0,
+            line: 1,
+        }
+    }
+
+    /// The line of the record the csv reader places at `offset`: that position can be the
+    /// end of the previous line (the `\n` of a CRLF), so line ends there are skipped.
+    fn line_at(&mut self, offset: usize) -> u64 {
+        let mut end = offset.min(self.bytes.len());
+        while matches!(self.bytes.get(end), Some(b'\r' | b'\n')) {
+            end += 1;
+        }
+        if end > self.at {
+            let n = self.bytes[self.at..end]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            self.line += n as u64;
+            self.at = end;
+        }
+        self.line
+    }
+}
+
+/// Most header columns an error message lists.
+const MAX_LISTED_COLUMNS: usize = 30;
+
+/// The header's columns for an error message: each [`quoted`], at most
+/// [`MAX_LISTED_COLUMNS`], then how many more.
+fn column_list(headers: &csv::StringRecord) -> String {
+    let mut names: Vec<String> = headers
+        .iter()
+        .take(MAX_LISTED_COLUMNS)
+        .map(quoted)
+        .collect();
+    if headers.len() > MAX_LISTED_COLUMNS {
+        names.push(format!("... {} more", headers.len() - MAX_LISTED_COLUMNS));
+    }
+    names.join(", ")
+}
+
 /// As [`read_csv`], from bytes already in memory; `source` names them in errors.
 pub fn read_csv_bytes(
     source: &str,
@@ -404,7 +481,7 @@ pub fn read_csv_bytes(
                 Some(1),
                 format!(
                     "no such column in the header (columns: {})",
-                    headers.iter().collect::<Vec<_>>().join(", ")
+                    column_list(&headers)
                 ),
             )
         })
@@ -420,9 +497,10 @@ pub fn read_csv_bytes(
     let mut lines: Vec<u64> = Vec::new();
     let mut record = csv::StringRecord::new();
     let mut row = 0usize;
+    let mut lines_to = LineCounter::new(bytes);
     loop {
         let more = rdr.read_record(&mut record).map_err(|e| {
-            let line = e.position().map(|p| p.line());
+            let line = e.position().map(|p| lines_to.line_at(p.byte() as usize));
             IdentError::data(
                 file,
                 None,
@@ -435,10 +513,12 @@ pub fn read_csv_bytes(
             break;
         }
         row += 1;
-        let line = record
-            .position()
-            .map(|p| p.line())
-            .unwrap_or(row as u64 + 1);
+        // The line from the record's byte offset (the csv crate's own line count is one short
+        // per line in a file with CRLF line ends).
+        let line = match record.position() {
+            Some(p) => lines_to.line_at(p.byte() as usize),
+            None => row as u64 + 1,
+        };
         let parse = |col: usize, name: &str| -> Result<f64, IdentError> {
             let s = record.get(col).unwrap_or("");
             let v: f64 = s.parse().map_err(|_| {
@@ -447,7 +527,7 @@ pub fn read_csv_bytes(
                     Some(name),
                     Some(row),
                     Some(line),
-                    format!("`{s}` is not a number"),
+                    format!("`{}` is not a number", quoted(s)),
                 )
             })?;
             if !v.is_finite() {
@@ -456,7 +536,7 @@ pub fn read_csv_bytes(
                     Some(name),
                     Some(row),
                     Some(line),
-                    format!("value `{s}` is not finite"),
+                    format!("value `{}` is not finite", quoted(s)),
                 ));
             }
             if v.abs() > MAX_ABS_VALUE {
@@ -465,7 +545,7 @@ pub fn read_csv_bytes(
                     Some(name),
                     Some(row),
                     Some(line),
-                    format!("value `{s}` is beyond {MAX_ABS_VALUE:e}: no flight-test quantity is that large (a unit or export error?)"),
+                    format!("value `{}` is beyond {MAX_ABS_VALUE:e}: no flight-test quantity is that large (a unit or export error?)", quoted(s)),
                 ));
             }
             Ok(v)
@@ -496,6 +576,25 @@ pub fn read_csv_bytes(
             None,
             format!("{} data rows; at least {MIN_SAMPLES} are needed", t.len()),
         ));
+    }
+    // Airspeed is a magnitude: a negative one is a negated column (or a signed velocity
+    // component), and it flips the sign of every airspeed-scaled estimate silently.
+    for (c, v) in columns.iter().zip(&vals) {
+        if c.signal() != Some(Signal::Airspeed) {
+            continue;
+        }
+        if let Some(i) = v.iter().position(|&x| x < 0.0) {
+            return Err(IdentError::data(
+                file,
+                Some(&c.column),
+                Some(i + 1),
+                Some(lines[i]),
+                format!(
+                    "airspeed {} m/s is negative (a negated column, or a velocity component instead of the airspeed?)",
+                    v[i]
+                ),
+            ));
+        }
     }
     let mut signals = BTreeMap::new();
     let mut named = BTreeMap::new();

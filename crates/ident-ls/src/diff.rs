@@ -158,8 +158,14 @@ impl Differentiation {
         let m = self.half_width(dt_s);
         let n = 2 * m + 1;
         if y.len() < n {
+            // A time column in ns or us makes the step tiny and the window huge: say so.
+            let hint = if dt_s < crate::quality::MIN_PLAUSIBLE_DT_S {
+                "; the sample interval is implausibly short: is the time column in seconds?"
+            } else {
+                ""
+            };
             return Err(IdentError::Spec(format!(
-                "differentiation over {n} points (half window {} s at dt {dt_s} s) needs at least {n} samples, got {}",
+                "differentiation over {n} points (half window {} s at dt {dt_s:e} s) needs at least {n} samples, got {}{hint}",
                 self.half_window_s,
                 y.len()
             )));

@@ -130,7 +130,7 @@ impl IdentError {
         IdentError::Data {
             location: Location {
                 source: source.to_string(),
-                column: column.map(str::to_string),
+                column: column.map(crate::data::quoted),
                 row,
                 line,
             },
