@@ -405,21 +405,25 @@ impl<'a> LineCounter<'a> {
     }
 }
 
-/// Most header columns an error message lists.
-const MAX_LISTED_COLUMNS: usize = 30;
+/// Most characters of header column names an error message lists.
+const MAX_LISTED_CHARS: usize = 400;
 
-/// The header's columns for an error message: each [`quoted`], at most
-/// [`MAX_LISTED_COLUMNS`], then how many more.
+/// The header's columns for an error message: each [`quoted`], as many as fit in
+/// [`MAX_LISTED_CHARS`], then how many more.
 fn column_list(headers: &csv::StringRecord) -> String {
-    let mut names: Vec<String> = headers
-        .iter()
-        .take(MAX_LISTED_COLUMNS)
-        .map(quoted)
-        .collect();
-    if headers.len() > MAX_LISTED_COLUMNS {
-        names.push(format!("... {} more", headers.len() - MAX_LISTED_COLUMNS));
+    let mut out = String::new();
+    for (i, h) in headers.iter().enumerate() {
+        let q = quoted(h);
+        if i > 0 && out.chars().count() + q.chars().count() > MAX_LISTED_CHARS {
+            out.push_str(&format!(", ... {} more", headers.len() - i));
+            break;
+        }
+        if i > 0 {
+            out.push_str(", ");
+        }
+        out.push_str(&q);
     }
-    names.join(", ")
+    out
 }
 
 /// As [`read_csv`], from bytes already in memory; `source` names them in errors.

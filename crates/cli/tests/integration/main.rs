@@ -6,6 +6,7 @@ mod compat_cmd;
 mod configs;
 mod determinism;
 mod fuzz_readers;
+mod guards;
 mod identification_files;
 mod interrupt;
 mod limits;
