@@ -597,8 +597,9 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
                     "identification",
                     "airspeed_ref_mps",
                     v,
-                    v > 1.0,
-                    "must be a positive airspeed",
+                    (crate::ident::AIRSPEED_RANGE_MPS.0..=crate::ident::AIRSPEED_RANGE_MPS.1)
+                        .contains(&v),
+                    "m/s is not a plausible airspeed (expected 1..1000)",
                 )?;
             }
             identification.airspeed_ref_mps = i.airspeed_ref_mps;

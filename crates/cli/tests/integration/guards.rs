@@ -301,7 +301,7 @@ fn a_negated_airspeed_column_is_an_input_error_naming_the_column_and_row() {
 // ------------------------------------------------------------------ 7. gains and noise
 
 #[test]
-fn huge_control_law_gains_and_sensor_noise_are_input_errors_with_the_allowed_range() {
+fn huge_gains_noise_and_reference_airspeed_in_a_campaign_are_input_errors_with_the_allowed_range() {
     let d = tempfile::tempdir().unwrap();
     let base = Campaign::bundled("guards").case("short", 5.0, sweep(10.0, 2.0, 0.5, 5.0));
     for (text, key, range) in [
@@ -321,6 +321,14 @@ fn huge_control_law_gains_and_sensor_noise_are_input_errors_with_the_allowed_ran
             base.clone().noise(&[("alpha_deg", 1e10)]).text(),
             "campaign.toml:15: `sensors.noise.alpha_deg`",
             "standard deviation 1e10 must lie in 0..10",
+        ),
+        (
+            base.text().replace(
+                "\n[sensors]",
+                "\n[identification]\nairspeed_ref_mps = 5000.0\n\n[sensors]",
+            ),
+            "`identification.airspeed_ref_mps`",
+            "5000 m/s is not a plausible airspeed (expected 1..1000)",
         ),
         (
             base.clone().noise(&[("nz_g", 6.0)]).text(),
