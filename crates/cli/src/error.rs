@@ -17,6 +17,24 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// A verdict that failed (a validation): the report is printed as usual, then one line on
+/// stderr, and the binary exits with status 1 (`--no-fail` makes it exit 0).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FailedVerdict {
+    /// The report, printed to stdout.
+    pub report: String,
+    /// What failed, one line.
+    pub summary: String,
+}
+
+impl fmt::Display for FailedVerdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.summary)
+    }
+}
+
+impl std::error::Error for FailedVerdict {}
+
 /// Builds an `anyhow::Error` carrying an [`InputError`].
 pub fn input_error(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))

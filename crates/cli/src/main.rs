@@ -107,6 +107,9 @@ enum Command {
         /// a campaign names its own in its `[validation]` table.
         #[arg(long)]
         tolerances: Option<PathBuf>,
+        /// Exit 0 even when the validation fails (default: exit status 1).
+        #[arg(long)]
+        no_fail: bool,
     },
     /// Check the kinematic consistency of the records of an identification file (alpha-vane
     /// lever arm, rate and specific-force biases) before identifying from them.
@@ -201,17 +204,21 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             json,
             plots,
             tolerances,
+            no_fail,
         } => match (case, against) {
             (Some(_), None) if tolerances.is_some() => Err(input_error(
                 "--tolerances applies to --against; a campaign names its tolerance set in [validation]",
             )),
-            (Some(c), None) => commands::validate::case(&file, &c, json, plots.as_deref()),
+            (Some(c), None) => {
+                commands::validate::case(&file, &c, json, plots.as_deref(), no_fail)
+            }
             (None, Some(csv)) => commands::validate::against(
                 &file,
                 &csv,
                 json,
                 plots.as_deref(),
                 tolerances.as_deref(),
+                no_fail,
             ),
             _ => Err(input_error(
                 "validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)",
@@ -248,6 +255,13 @@ fn main() -> ExitCode {
                 return ExitCode::from(1);
             }
             ExitCode::SUCCESS
+        }
+        Err(e) if e.downcast_ref::<error::FailedVerdict>().is_some() => {
+            let v = e.downcast_ref::<error::FailedVerdict>().expect("checked");
+            let mut out = std::io::stdout().lock();
+            let _ = out.write_all(v.report.as_bytes()).and_then(|_| out.flush());
+            eprintln!("aeroid: {}", v.summary);
+            ExitCode::from(1)
         }
         Err(e) => {
             eprintln!("aeroid: error: {}", one_line(&e));

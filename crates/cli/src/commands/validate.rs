@@ -3,11 +3,32 @@
 //! flight).
 
 use super::{create_dir, write_files};
+use crate::error::FailedVerdict;
 use std::path::Path;
 
+/// `report` as the command's result: an error carrying it when the validation failed and
+/// `no_fail` is not set (exit status 1 after the report is printed).
+fn verdict(report: String, passed: bool, what: &str, no_fail: bool) -> anyhow::Result<String> {
+    if passed || no_fail {
+        Ok(report)
+    } else {
+        Err(anyhow::Error::new(FailedVerdict {
+            report,
+            summary: format!("validation FAILED: {what} (exit status 1; --no-fail exits 0)"),
+        }))
+    }
+}
+
 /// Identifies and validates one case ([`campaign::validate::validate_campaign_case`]);
-/// with `plots` writes the overlays (`validation.svg`) into that directory.
-pub fn case(path: &Path, case: &str, json: bool, plots: Option<&Path>) -> anyhow::Result<String> {
+/// with `plots` writes the overlays (`validation.svg`) into that directory. A failed
+/// validation is a [`FailedVerdict`] unless `no_fail`.
+pub fn case(
+    path: &Path,
+    case: &str,
+    json: bool,
+    plots: Option<&Path>,
+    no_fail: bool,
+) -> anyhow::Result<String> {
     let plan = campaign::load_campaign(path)?;
     let v = campaign::validate::validate_campaign_case(&plan, case)?;
     if let Some(dir) = plots {
@@ -16,7 +37,13 @@ pub fn case(path: &Path, case: &str, json: bool, plots: Option<&Path>) -> anyhow
             report::run::validation_figure(Path::new("validation.svg"), &v.case, &v.validation)?;
         write_files(dir, fig.as_slice())?;
     }
-    Ok(report::validate::case(&v, json)?)
+    let passed = v.validation.passed;
+    verdict(
+        report::validate::case(&v, json)?,
+        passed,
+        &format!("case `{case}` of {}", path.display()),
+        no_fail,
+    )
 }
 
 /// Identifies from `ident` and validates the model against the record `flight`
@@ -28,6 +55,7 @@ pub fn against(
     json: bool,
     plots: Option<&Path>,
     tolerances: Option<&Path>,
+    no_fail: bool,
 ) -> anyhow::Result<String> {
     let loaded = campaign::ident::load(ident)?;
     let v = campaign::validate::validate_against_record(&loaded, flight, tolerances)?;
@@ -45,5 +73,11 @@ pub fn against(
         )?;
         write_files(dir, fig.as_slice())?;
     }
-    Ok(report::validate::against_record(ident, flight, &v, json)?)
+    let passed = v.passed;
+    verdict(
+        report::validate::against_record(ident, flight, &v, json)?,
+        passed,
+        &format!("{} against {}", ident.display(), flight.display()),
+        no_fail,
+    )
 }

@@ -54,11 +54,24 @@ fn measured_record_validation_takes_a_tolerance_file() {
         "--against",
         "tests/data/attas/attas_elv2.csv",
     ];
+    // The LS model of ATTAS fails CCAR-60 on the second record: the report is printed in
+    // full, one line on stderr says so, and the exit status is 1.
     let default = aeroid(&args);
-    assert_success(&default);
-    assert!(String::from_utf8_lossy(&default.stdout).contains("CCAR-60"));
+    assert_eq!(default.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&default.stdout);
+    assert!(text.contains("CCAR-60") && text.contains("FAIL"), "{text}");
+    let err = String::from_utf8_lossy(&default.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("validation FAILED") && err.contains("--no-fail"), "{err}");
+    // --no-fail: the same report, exit 0.
+    let mut no_fail = args.to_vec();
+    no_fail.push("--no-fail");
+    let out = aeroid(&no_fail);
+    assert_success(&out);
+    assert_eq!(out.stdout, default.stdout);
     let mut with = args.to_vec();
     with.extend([
+        "--no-fail",
         "--tolerances",
         "configs/tolerances/faa-part60.toml",
         "--json",
