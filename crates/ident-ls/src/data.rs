@@ -1,4 +1,5 @@
-//! Manoeuvres (time histories of canonical signals, SI) and reading them from CSV.
+//! Manoeuvres (time histories of canonical signals, SI) and reading them from CSV (and,
+//! through [`read_record`], from MATLAB MAT-files: [`crate::mat`]).
 
 use crate::error::IdentError;
 use crate::units::{Signal, Unit};
@@ -33,7 +34,7 @@ pub struct Manoeuvre {
 }
 
 /// A time-axis problem: index of the offending sample and the message.
-fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
+pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
     for (i, v) in t.iter().enumerate() {
         if !v.is_finite() {
             return Err((i, format!("time {v} is not a finite number")));
@@ -247,17 +248,20 @@ impl Manoeuvre {
     }
 }
 
-/// Which CSV column holds a signal, under which name, and in which unit.
+/// Which CSV column (or MAT-file variable) holds a signal, under which name, and in which unit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnSpec {
     /// The signal's name: a canonical one ([`Signal::name`]: `alpha`, `q`, ...) or the
     /// user's own (`w`, `thrust`, `pilot`), which must be a valid expression name
     /// (`[A-Za-z_][A-Za-z0-9_]*`).
     pub name: String,
-    /// The CSV column header.
+    /// The CSV column header (the variable name in a MAT-file).
     pub column: String,
     /// The unit of the column's values.
     pub unit: Unit,
+    /// The 1-based column of a matrix variable in a MAT-file (`data(:, index)`); `None` for
+    /// a CSV column or a vector variable. A CSV record refuses an index.
+    pub index: Option<usize>,
 }
 
 impl ColumnSpec {
@@ -267,6 +271,17 @@ impl ColumnSpec {
             name: signal.name().to_string(),
             column: column.into(),
             unit,
+            index: None,
+        }
+    }
+
+    /// A column under any name (canonical or the user's own), without a matrix index.
+    pub fn new(name: impl Into<String>, column: impl Into<String>, unit: Unit) -> Self {
+        ColumnSpec {
+            name: name.into(),
+            column: column.into(),
+            unit,
+            index: None,
         }
     }
 
@@ -320,10 +335,46 @@ pub fn read_csv(
     time_column: &str,
     columns: &[ColumnSpec],
 ) -> Result<Manoeuvre, IdentError> {
-    use std::io::Read;
     let file = path.display().to_string();
+    let bytes = read_capped(path, &file)?;
+    read_csv_bytes(&file, &bytes, time_column, columns)
+}
+
+/// Reads a flight record of either kind: a MATLAB MAT-file ([`crate::mat::read_mat`]) when
+/// its name ends in `.mat` or its bytes begin with a MAT-file header, else a CSV file
+/// ([`read_csv`]). `time_index` is the 1-based column of a matrix time variable (MAT-files
+/// only, as [`ColumnSpec::index`]). The same limits and errors as the reader it dispatches to.
+pub fn read_record(
+    path: &Path,
+    time_column: &str,
+    time_index: Option<usize>,
+    columns: &[ColumnSpec],
+) -> Result<Manoeuvre, IdentError> {
+    let file = path.display().to_string();
+    let bytes = read_capped(path, &file)?;
+    let by_name = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mat"));
+    if by_name || crate::mat::looks_like_mat(&bytes) {
+        return crate::mat::read_mat_bytes(&file, &bytes, time_column, time_index, columns);
+    }
+    if time_index.is_some() {
+        return Err(IdentError::data(
+            &file,
+            Some(time_column),
+            None,
+            None,
+            "`index` addresses a column of a MAT-file's matrix variable; a CSV column is named by its header alone",
+        ));
+    }
+    read_csv_bytes(&file, &bytes, time_column, columns)
+}
+
+/// The bytes of `path`, read with the cap [`MAX_CSV_BYTES`] (an endless file stops there).
+pub(crate) fn read_capped(path: &Path, file: &str) -> Result<Vec<u8>, IdentError> {
+    use std::io::Read;
     let cannot =
-        |e: std::io::Error| IdentError::data(&file, None, None, None, format!("cannot read: {e}"));
+        |e: std::io::Error| IdentError::data(file, None, None, None, format!("cannot read: {e}"));
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .map_err(cannot)?
@@ -332,7 +383,7 @@ pub fn read_csv(
         .map_err(cannot)?;
     if bytes.len() as u64 > MAX_CSV_BYTES {
         return Err(IdentError::data(
-            &file,
+            file,
             None,
             None,
             None,
@@ -342,17 +393,11 @@ pub fn read_csv(
             ),
         ));
     }
-    read_csv_bytes(&file, &bytes, time_column, columns)
+    Ok(bytes)
 }
 
-/// As [`read_csv`], from bytes already in memory; `source` names them in errors.
-pub fn read_csv_bytes(
-    source: &str,
-    bytes: &[u8],
-    time_column: &str,
-    columns: &[ColumnSpec],
-) -> Result<Manoeuvre, IdentError> {
-    let file = source;
+/// Checks a column map: each column ([`ColumnSpec::check`]), no signal mapped twice.
+pub(crate) fn check_columns(file: &str, columns: &[ColumnSpec]) -> Result<(), IdentError> {
     for (i, c) in columns.iter().enumerate() {
         c.check()
             .map_err(|e| IdentError::data(file, Some(&c.column), None, None, e.to_string()))?;
@@ -365,6 +410,73 @@ pub fn read_csv_bytes(
                 format!("signal `{}` is mapped twice", c.name),
             ));
         }
+    }
+    Ok(())
+}
+
+/// A value of a record (in the file's units): finite and within [`MAX_ABS_VALUE`].
+pub(crate) fn check_value(v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("value {v} is not finite"));
+    }
+    if v.abs() > MAX_ABS_VALUE {
+        return Err(format!("value {v:e} is beyond {MAX_ABS_VALUE:e}: no flight-test quantity is that large (a unit or export error?)"));
+    }
+    Ok(())
+}
+
+/// The manoeuvre of a record read: at least [`MIN_SAMPLES`] (`what`: "data rows" or
+/// "samples" in the message), canonical columns to `signals`, the others to `named`.
+pub(crate) fn assemble(
+    file: &str,
+    t: Vec<f64>,
+    columns: &[ColumnSpec],
+    vals: Vec<Vec<f64>>,
+    what: &str,
+) -> Result<Manoeuvre, IdentError> {
+    if t.len() < MIN_SAMPLES {
+        return Err(IdentError::data(
+            file,
+            None,
+            None,
+            None,
+            format!("{} {what}; at least {MIN_SAMPLES} are needed", t.len()),
+        ));
+    }
+    let mut signals = BTreeMap::new();
+    let mut named = BTreeMap::new();
+    for (c, v) in columns.iter().zip(vals) {
+        match c.signal() {
+            Some(s) => {
+                signals.insert(s, v);
+            }
+            None => {
+                named.insert(c.name.clone(), v);
+            }
+        }
+    }
+    let mut m = Manoeuvre::new(file, t, signals)?;
+    m.named = named;
+    Ok(m)
+}
+
+/// As [`read_csv`], from bytes already in memory; `source` names them in errors.
+pub fn read_csv_bytes(
+    source: &str,
+    bytes: &[u8],
+    time_column: &str,
+    columns: &[ColumnSpec],
+) -> Result<Manoeuvre, IdentError> {
+    let file = source;
+    check_columns(file, columns)?;
+    if let Some(c) = columns.iter().find(|c| c.index.is_some()) {
+        return Err(IdentError::data(
+            file,
+            Some(&c.column),
+            None,
+            None,
+            format!("signal `{}`: `index` addresses a column of a MAT-file's matrix variable; a CSV column is named by its header alone", c.name),
+        ));
     }
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -488,30 +600,7 @@ pub fn read_csv_bytes(
     check_time(&t).map_err(|(i, m)| {
         IdentError::data(file, Some(time_column), Some(i + 1), Some(lines[i]), m)
     })?;
-    if t.len() < MIN_SAMPLES {
-        return Err(IdentError::data(
-            file,
-            None,
-            None,
-            None,
-            format!("{} data rows; at least {MIN_SAMPLES} are needed", t.len()),
-        ));
-    }
-    let mut signals = BTreeMap::new();
-    let mut named = BTreeMap::new();
-    for (c, v) in columns.iter().zip(vals) {
-        match c.signal() {
-            Some(s) => {
-                signals.insert(s, v);
-            }
-            None => {
-                named.insert(c.name.clone(), v);
-            }
-        }
-    }
-    let mut m = Manoeuvre::new(file, t, signals)?;
-    m.named = named;
-    Ok(m)
+    assemble(file, t, columns, vals, "data rows")
 }
 
 /// The manoeuvres with the derived signals of a model added (`[data.derived]`: `alpha =

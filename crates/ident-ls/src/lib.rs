@@ -10,7 +10,9 @@
 //! (closed-loop data) give warnings with the numbers, exactly collinear ones an error naming them.
 //!
 //! * [`units`]: canonical [`Signal`]s, [`Unit`]s and their conversion to SI.
-//! * [`data`]: [`Manoeuvre`] (checked, uniform time) and [`read_csv`].
+//! * [`data`]: [`Manoeuvre`] (checked, uniform time), [`read_csv`], and [`read_record`]
+//!   (CSV or MAT-file by the file).
+//! * [`mat`]: MATLAB Level 5 MAT-files (v5, v7 compressed; not v7.3) as records ([`mat::read_mat`]).
 //! * [`lagsum`]: the FFT lag sums under the coloured-residual standard errors.
 //! * [`diff`]: the smoothed differentiator for `qdot`, `alphadot`, `Vdot` ([`Differentiation`]).
 //! * [`expr`]: the expression language of the open model structure ([`expr::Expr`] parsed,
@@ -81,6 +83,7 @@ pub mod ftr;
 pub mod iv;
 pub mod lagsum;
 pub mod linear;
+pub mod mat;
 pub mod model;
 pub mod output_error;
 pub mod quality;
@@ -95,7 +98,8 @@ pub use faer;
 
 pub use compat::{check_kinematics, refer_alpha, KinematicCheck};
 pub use data::{
-    read_csv, read_csv_bytes, with_derived, ColumnSpec, Manoeuvre, MIN_SAMPLES, TIME_STEP_TOLERANCE,
+    read_csv, read_csv_bytes, read_record, with_derived, ColumnSpec, Manoeuvre, MIN_SAMPLES,
+    TIME_STEP_TOLERANCE,
 };
 pub use diff::Differentiation;
 pub use error::{IdentError, Location};

@@ -171,11 +171,13 @@ fn columns() -> Vec<ColumnSpec> {
             name: Signal::Alpha.name().into(),
             column: "alpha_deg".into(),
             unit: Unit::Deg,
+            index: None,
         },
         ColumnSpec {
             name: Signal::Q.name().into(),
             column: "q_dps".into(),
             unit: Unit::DegPerS,
+            index: None,
         },
     ]
 }

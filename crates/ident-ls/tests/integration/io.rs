@@ -68,6 +68,7 @@ fn cols(spec: &[(Signal, &str, &str)]) -> Vec<ColumnSpec> {
             name: s.name().to_string(),
             column: c.to_string(),
             unit: Unit::parse(u).unwrap(),
+            index: None,
         })
         .collect()
 }

@@ -8,6 +8,7 @@ mod expr;
 mod filter_error;
 mod io;
 mod lagsum;
+mod mat;
 mod methods_attas;
 mod methods_ftr;
 mod methods_iv;

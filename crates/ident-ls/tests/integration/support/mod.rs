@@ -1,6 +1,8 @@
 //! Shared by the ATTAS tests: the real records (tests/data/attas, source in its README) and
 //! the published output-error estimates (tests/data/attas/published-oe.toml).
 
+pub mod matwriter;
+
 use ident_ls::{read_csv, ColumnSpec, Manoeuvre, Signal, Unit};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -16,6 +18,7 @@ pub fn attas_columns() -> Vec<ColumnSpec> {
         name: signal.name().to_string(),
         column: column.to_string(),
         unit: Unit::parse(unit).unwrap(),
+        index: None,
     };
     vec![
         c(Signal::Airspeed, "vtas_mps", "m/s"),
