@@ -1,10 +1,12 @@
-//! Identification files (IDENT.toml + CSV records): read once into a checked [`LoadedIdent`].
+//! Identification files (IDENT.toml + CSV or MATLAB MAT-file records): read once into a
+//! checked [`LoadedIdent`].
 //!
 //! ```toml
 //! method = "ls"                 # optional; "ls" (equation-error least squares) is the default
 //! [data]
 //! files = ["maneuver1.csv", "maneuver2.csv"]   # relative to this file; one manoeuvre each
-//! time = "t_s"
+//!                               # (a `.mat` file: MATLAB v5/v7, variables as columns)
+//! time = "t_s"                  # or a MAT-file matrix column: { column = "data", index = 1 }
 //! t_start_s = 0.0               # optional window, applied to every file
 //! t_end_s = 25.0
 //! airspeed_ref_mps = 128.5      # optional V0 (default: the mean airspeed of all records)
@@ -17,6 +19,7 @@
 //! elevator = { column = "de_deg", unit = "deg" }
 //! az       = { column = "az_mps2", unit = "m/s^2" }
 //! qdot     = { column = "qdot_dps2", unit = "deg/s^2" }   # optional (else differentiated)
+//! # theta  = { column = "data", index = 8, unit = "deg" }  # a MAT-file matrix, 1-based
 //! [aircraft]                    # coefficient form / qhat only
 //! mass_kg = 60000.0
 //! iyy_kg_m2 = 4.0e6
@@ -39,7 +42,8 @@
 //! `[iv]`, `[ftr]` (read by the private `modelfile` module, shared with campaign files).
 //!
 //! Every problem with the file or the data is an input error (exit status 2) naming the file,
-//! the key (with its line), and for data the CSV file, column and row.
+//! the key (with its line), and for data the CSV file, column and row (the MAT-file,
+//! variable and sample).
 
 use crate::error::{input, Result};
 use crate::method::Method;
@@ -48,7 +52,7 @@ use crate::modelfile::{
     StateFile,
 };
 use ident_ls::{
-    read_csv, ColumnSpec, Differentiation, Estimates, EstimationSpec, Manoeuvre, MassGeometry,
+    read_record, ColumnSpec, Differentiation, Estimates, EstimationSpec, Manoeuvre, MassGeometry,
     Signal, Unit,
 };
 use serde::Deserialize;
@@ -77,7 +81,8 @@ struct IdentToml {
 #[serde(deny_unknown_fields)]
 struct DataToml {
     files: Vec<String>,
-    time: String,
+    /// `"t_s"`, or `{ column = "data", index = 1 }` (a MAT-file matrix column).
+    time: toml::Value,
     t_start_s: Option<f64>,
     t_end_s: Option<f64>,
     airspeed_ref_mps: Option<f64>,
@@ -91,6 +96,32 @@ struct DataToml {
 struct SignalToml {
     column: String,
     unit: String,
+    /// The 1-based column of a matrix variable of a MAT-file.
+    index: Option<usize>,
+}
+
+/// `time = "t_s"`, or a matrix column of a MAT-file: `time = { column = "data", index = 1 }`.
+fn time_parts(v: &toml::Value) -> std::result::Result<(String, Option<usize>), String> {
+    const FORM: &str = "expected a column name (`time = \"t_s\"`) or a MAT-file matrix column (`time = { column = \"data\", index = 1 }`)";
+    match v {
+        toml::Value::String(s) => Ok((s.clone(), None)),
+        toml::Value::Table(t) => {
+            if let Some(k) = t.keys().find(|k| *k != "column" && *k != "index") {
+                return Err(format!("unknown key `{k}`: {FORM}"));
+            }
+            let column = match t.get("column") {
+                Some(toml::Value::String(s)) => s.clone(),
+                _ => return Err(FORM.into()),
+            };
+            let index = match t.get("index") {
+                None => None,
+                Some(toml::Value::Integer(i)) if *i >= 1 => Some(*i as usize),
+                Some(_) => return Err(format!("`index` is a 1-based column number: {FORM}")),
+            };
+            Ok((column, index))
+        }
+        _ => Err(FORM.into()),
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -116,7 +147,8 @@ pub struct LoadedIdent {
     pub path: PathBuf,
     /// Estimation method (the file's `method`, `ls` by default).
     pub method: Method,
-    /// The CSV files, resolved against the identification file's directory.
+    /// The record files (CSV or MAT-file), resolved against the identification file's
+    /// directory.
     pub files: Vec<PathBuf>,
     /// One manoeuvre per file, SI.
     pub manoeuvres: Vec<Manoeuvre>,
@@ -125,8 +157,11 @@ pub struct LoadedIdent {
     /// The alpha vane's distance ahead of the reference point, when the file refers alpha to
     /// that point (`data.alpha_vane_ahead_m`), m.
     pub alpha_vane_ahead_m: Option<f64>,
-    /// The time column of the records.
+    /// The time column of the records (the variable of a MAT-file).
     pub time_column: String,
+    /// The 1-based column of the time in a MAT-file's matrix variable (`time = { column,
+    /// index }`).
+    pub time_index: Option<usize>,
     /// The column map of the records (`[data.signals]`).
     pub columns: Vec<ColumnSpec>,
 }
@@ -180,6 +215,7 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
             name: name.clone(),
             column: s.column.clone(),
             unit,
+            index: s.index,
         };
         spec.check().map_err(|e| {
             let key = if Signal::parse(name).is_ok() {
@@ -256,12 +292,16 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
         mean_chord_m: a.mean_chord_m,
     });
     // Records.
+    let (time_column, time_index) = time_parts(&data.time)
+        .map_err(|e| input(format!("{file}: key `data.time`{}: {e}", at(&text, "time"))))?;
+    let time_column = time_column.as_str();
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut files = Vec::new();
     let mut manoeuvres = Vec::new();
     for f in &data.files {
         let p = dir.join(f);
-        let m = read_csv(&p, &data.time, &columns).map_err(|e| input(format!("{file}: {e}")))?;
+        let m = read_record(&p, time_column, time_index, &columns)
+            .map_err(|e| input(format!("{file}: {e}")))?;
         let m = match (data.t_start_s, data.t_end_s) {
             (None, None) => m,
             (a, b) => m
@@ -296,7 +336,8 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
             ..spec
         },
         alpha_vane_ahead_m: data.alpha_vane_ahead_m,
-        time_column: data.time.clone(),
+        time_column: time_column.to_string(),
+        time_index,
         columns,
     })
 }
@@ -329,7 +370,7 @@ impl LoadedIdent {
     /// Reads another record (a flight not used for the identification, e.g. for
     /// validation) with this file's time column and signal map, unwindowed.
     pub fn read_record(&self, flight: &Path) -> Result<Manoeuvre> {
-        read_csv(flight, &self.time_column, &self.columns)
+        read_record(flight, &self.time_column, self.time_index, &self.columns)
             .map_err(|e| input(format!("{}: {e}", flight.display())))
     }
 }

@@ -9,6 +9,7 @@ mod fuzz_readers;
 mod identification_files;
 mod interrupt;
 mod limits;
+mod mat_files;
 mod methods;
 mod model_files;
 mod outputs;
