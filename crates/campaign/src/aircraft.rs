@@ -2,7 +2,7 @@
 
 use crate::error::Result;
 use crate::tomlutil::read_text;
-use crate::tomlutil::{fmt_value, key_error, parse};
+use crate::tomlutil::{fmt_value, key_error};
 use aero_model::{
     ActuatorData, AeroCoefficients, Aircraft, Geometry, Limits, MassProperties, Propulsion,
 };
@@ -165,7 +165,8 @@ fn check_aircraft_ranges(path: &Path, text: &str, f: &AircraftFile) -> Result<()
 /// Reads and validates an aircraft file.
 pub fn load_aircraft(path: &Path) -> Result<Aircraft> {
     let text = read_text(path)?;
-    let f: AircraftFile = parse(path, &text)?;
+    let f: AircraftFile =
+        crate::tomlutil::parse_kind(path, &text, crate::tomlutil::FileKind::Aircraft)?;
     check_name(&f.name).map_err(|m| key_error(path, &text, "", "name", m))?;
     for (key, v) in [
         ("rate_limit_deg_s", f.actuator.rate_limit_deg_s),

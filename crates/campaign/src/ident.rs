@@ -188,7 +188,8 @@ fn at(text: &str, key: &str) -> String {
 pub fn load(path: &Path) -> Result<LoadedIdent> {
     let file = path.display().to_string();
     let text = crate::tomlutil::read_text(path)?;
-    let doc: IdentToml = crate::tomlutil::parse(path, &text)?;
+    let doc: IdentToml =
+        crate::tomlutil::parse_kind(path, &text, crate::tomlutil::FileKind::Identification)?;
     let method = match doc.method.as_deref() {
         None => Method::Ls,
         Some(m) => Method::parse(m)
@@ -206,6 +207,13 @@ pub fn load(path: &Path) -> Result<LoadedIdent> {
     let mut columns = Vec::new();
     for (name, s) in &data.signals {
         let unit = Unit::parse(&s.unit).map_err(|e| {
+            let e = match e {
+                ident_ls::IdentError::UnknownUnit { unit, known } => format!(
+                    "unknown unit `{unit}`{} (known: {known})",
+                    crate::tomlutil::hint(&unit, known.split(", "))
+                ),
+                e => e.to_string(),
+            };
             input(format!(
                 "{file}: key `data.signals.{name}.unit`{}: {e}",
                 at(&text, name)

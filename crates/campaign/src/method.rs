@@ -82,7 +82,8 @@ impl Method {
             .ok_or_else(|| {
                 let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
                 format!(
-                    "unknown identification method `{name}` (methods: {})",
+                    "unknown identification method `{name}`{} (methods: {})",
+                    crate::tomlutil::hint(name, names.iter().copied()),
                     names.join(", ")
                 )
             })

@@ -219,6 +219,11 @@ fn list(known: &BTreeSet<String>) -> String {
     known.iter().cloned().collect::<Vec<_>>().join(", ")
 }
 
+/// ` (did you mean `x`?)` for an unknown name close to a known one.
+fn hint_in(bad: &str, known: &BTreeSet<String>) -> String {
+    crate::tomlutil::hint(bad, known.iter().map(String::as_str))
+}
+
 /// Reads the model parts of a file into `spec` (equations, parameter settings, derived
 /// signals, states, observations, method settings). `signals` are the names the records
 /// hold (`None`: not known, as in a campaign whose records are simulated with every canonical
@@ -290,7 +295,11 @@ pub fn read_model(
                     let why = if all_derived.contains(bad) {
                         format!("`{bad}` and `{name}` depend on each other")
                     } else {
-                        format!("unknown signal `{bad}` (signals: {})", list(&base))
+                        format!(
+                            "unknown signal `{bad}`{} (signals: {})",
+                            hint_in(bad, &base),
+                            list(&base)
+                        )
                     };
                     return Err(key_error(path, text, &derived_sec, name, why));
                 }
@@ -329,9 +338,10 @@ pub fn read_model(
                 return Err(err(
                     "output",
                     format!(
-                        "equation `{}`: unknown signal `{bad}` in `{}` (signals: {})",
+                        "equation `{}`: unknown signal `{bad}` in `{}`{} (signals: {})",
                         e.name,
                         e.output,
+                        hint_in(bad, &signal_names),
                         list(&signal_names)
                     ),
                 ));
@@ -373,9 +383,10 @@ pub fn read_model(
                     return Err(err(
                         "regressors",
                         format!(
-                            "equation `{}`: unknown signal `{bad}` in `{}` (signals: {})",
+                            "equation `{}`: unknown signal `{bad}` in `{}`{} (signals: {})",
                             e.name,
                             r.text(),
+                            hint_in(bad, &signal_names),
                             list(&signal_names)
                         ),
                     ));
@@ -463,7 +474,7 @@ pub fn read_model(
                     }
                     if let Regressor::Expr(xr) = &reg {
                         if let Some(bad) = unknown(&xr.expr, &signal_names) {
-                            return Err(err("candidates", format!("equation `{}`: unknown signal `{bad}` in candidate `{text}` (signals: {})", e.name, list(&signal_names))));
+                            return Err(err("candidates", format!("equation `{}`: unknown signal `{bad}` in candidate `{text}`{} (signals: {})", e.name, hint_in(bad, &signal_names), list(&signal_names))));
                         }
                     }
                     cands.push(reg);
@@ -615,7 +626,8 @@ pub fn read_model(
                 i,
                 key,
                 format!(
-                    "{table} `{name}`: unknown name `{bad}` (signals, states and equations: {})",
+                    "{table} `{name}`: unknown name `{bad}`{} (signals, states and equations: {})",
+                    hint_in(bad, &model_names),
                     list(&model_names)
                 ),
             ));
@@ -705,7 +717,11 @@ pub fn read_model(
                     text,
                     &sec("iv"),
                     "instruments",
-                    format!("unknown signal `{s}` (signals: {})", list(&signal_names)),
+                    format!(
+                        "unknown signal `{s}`{} (signals: {})",
+                        hint_in(s, &signal_names),
+                        list(&signal_names)
+                    ),
                 ));
             }
         }

@@ -481,7 +481,8 @@ pub const MIN_SHORT_PERIOD_WINDOW_S: f64 = 1.0;
 /// Reads a campaign file (and the aircraft and tolerance files it names) into a [`Plan`].
 pub fn load_campaign(path: &Path) -> Result<Plan> {
     let text = read_text(path)?;
-    let f: CampaignFile = parse(path, &text)?;
+    let f: CampaignFile =
+        crate::tomlutil::parse_kind(path, &text, crate::tomlutil::FileKind::Campaign)?;
     check_name(&f.name).map_err(|m| key_error(path, &text, "", "name", m))?;
     let num = |section: &str, key: &str, v: f64, ok: bool, why: &str| -> Result<()> {
         if v.is_finite() && ok {

@@ -4,8 +4,165 @@ use crate::error::{input, CampaignError, Result};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
+/// The kinds of TOML file aeroid reads, told apart by their keys ([`FileKind::of`]) so that a
+/// file given to the wrong command gets an error that says what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// A campaign file (`aeroid run`): `aircraft = "..."`, `[trim]`, `[fcs]`, `[[case]]`.
+    Campaign,
+    /// An identification file (`aeroid identify`): `[data]` with `files`, `[[equation]]`.
+    Identification,
+    /// An aircraft file (named by a campaign): `[mass]`, `[geometry]`, `[aero]`.
+    Aircraft,
+}
+
+impl FileKind {
+    /// The kind of file `text` looks like, when it parses as TOML and has the marks of one.
+    pub fn of(text: &str) -> Option<FileKind> {
+        let t: toml::Table = toml::from_str(text).ok()?;
+        let table = |k: &str| t.get(k).is_some_and(toml::Value::is_table);
+        if t.get("aircraft").is_some_and(toml::Value::is_str)
+            || table("trim")
+            || table("fcs")
+            || t.get("case").is_some_and(toml::Value::is_array)
+        {
+            return Some(FileKind::Campaign);
+        }
+        if t.get("data")
+            .and_then(toml::Value::as_table)
+            .is_some_and(|d| d.contains_key("files"))
+            || t.get("equation").is_some_and(toml::Value::is_array)
+        {
+            return Some(FileKind::Identification);
+        }
+        if table("aero") || table("geometry") || table("mass") {
+            return Some(FileKind::Aircraft);
+        }
+        None
+    }
+
+    fn noun(self) -> &'static str {
+        match self {
+            FileKind::Campaign => "a campaign file",
+            FileKind::Identification => "an identification file",
+            FileKind::Aircraft => "an aircraft file",
+        }
+    }
+
+    /// What to do with a file of this kind.
+    fn advice(self, file: &str) -> String {
+        match self {
+            FileKind::Campaign => format!("use `aeroid run {file}`"),
+            FileKind::Identification => format!("use `aeroid identify {file}`"),
+            FileKind::Aircraft => {
+                "a campaign file names it (`aircraft = \"...\"`); use `aeroid run CAMPAIGN`".into()
+            }
+        }
+    }
+}
+
+/// As [`parse`] for a file that should be of kind `want`: when it does not parse and looks
+/// like a file of another kind, the error says so ("FILE is a campaign file; use `aeroid run
+/// FILE`") instead of quoting the first key that did not fit.
+pub fn parse_kind<T: DeserializeOwned>(path: &Path, text: &str, want: FileKind) -> Result<T> {
+    parse(path, text).map_err(|e| match FileKind::of(text) {
+        Some(kind) if kind != want => {
+            let file = path.display().to_string();
+            input(format!(
+                "{file} is {}, not {}; {}",
+                kind.noun(),
+                want.noun(),
+                kind.advice(&file)
+            ))
+        }
+        _ => e,
+    })
+}
+
+/// The candidate closest to `word` when it is close enough to be a likely typo (an edit
+/// distance, a transposition counting as one edit, of at most a third of the word's length
+/// rounded up, and at most 3), for "did you mean" hints.
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    if word.is_empty() || word.len() > 64 {
+        return None;
+    }
+    let limit = (word.chars().count().div_ceil(3)).clamp(1, 3);
+    candidates
+        .into_iter()
+        .filter(|c| *c != word)
+        .map(|c| {
+            (
+                strsim::osa_distance(&word.to_lowercase(), &c.to_lowercase()),
+                c,
+            )
+        })
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// ` (did you mean `X`?)` when [`did_you_mean`] finds one, else nothing.
+pub fn hint<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    match did_you_mean(word, candidates) {
+        Some(c) => format!(" (did you mean `{c}`?)"),
+        None => String::new(),
+    }
+}
+
+/// The words in backticks of a message (serde's lists of expected keys and variants).
+fn backticked(msg: &str) -> Vec<&str> {
+    msg.split('`').skip(1).step_by(2).collect()
+}
+
+/// The header of the table (`[data.signals]`, `[[equation]]`) that holds byte `offset`.
+fn table_at(text: &str, offset: usize) -> Option<&str> {
+    text[..offset.min(text.len())]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.split('#').next().unwrap_or(l).trim())
+}
+
+/// serde's `unknown field `x`, expected one of `a`, `b`` (or `unknown variant`) rewritten as
+/// `unknown key `x` in [table] (did you mean `a`?)`; other messages unchanged.
+fn rewrite_unknown(msg: &str, text: &str, offset: Option<usize>) -> String {
+    let (what, rest) = if let Some(r) = msg.strip_prefix("unknown field ") {
+        ("key", r)
+    } else if let Some(r) = msg.strip_prefix("unknown variant ") {
+        ("value", r)
+    } else {
+        return msg.to_string();
+    };
+    let words = backticked(rest);
+    let Some((word, expected)) = words.split_first() else {
+        return msg.to_string();
+    };
+    let place = match offset.and_then(|o| table_at(text, o)) {
+        Some(t) if what == "key" => format!(" in {t}"),
+        _ => String::new(),
+    };
+    match did_you_mean(word, expected.iter().copied()) {
+        Some(c) => format!("unknown {what} `{word}`{place} (did you mean `{c}`?)"),
+        None if expected.is_empty() => format!("unknown {what} `{word}`{place}"),
+        None => format!(
+            "unknown {what} `{word}`{place}; expected one of {}",
+            expected
+                .iter()
+                .map(|e| format!("`{e}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
 /// Parses `text` (the contents of `path`) into `T`; a syntax error, an unknown or missing key
-/// or a wrong type becomes one input-error line naming the file, the line and the key.
+/// or a wrong type becomes one input-error line naming the file, the line and the key. An
+/// unknown key is named with its table and the closest valid key ("unknown key `regresors`
+/// in [[equation]] (did you mean `regressors`?)").
 pub fn parse<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
     if text.trim().is_empty() {
         return Err(input(format!("{}: the file is empty", path.display())));
@@ -19,6 +176,7 @@ pub fn parse<T: DeserializeOwned>(path: &Path, text: &str) -> Result<T> {
             .filter(|l| !l.is_empty())
             .collect::<Vec<_>>()
             .join(" ");
+        let msg = rewrite_unknown(&msg, text, e.span().map(|s| s.start));
         // Serde's messages do not name the key of a wrong type: quote the line.
         let quoted = e
             .span()

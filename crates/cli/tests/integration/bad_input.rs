@@ -324,7 +324,7 @@ fn absurdly_long_values_give_a_short_line() {
     // A 1 MB key.
     f.write("campaign.toml", &format!("{long} = 1\n{}", campaign()));
     let line = f.bad_run();
-    names(&line, &["campaign.toml:1", "unknown field", "characters)"]);
+    names(&line, &["campaign.toml:1", "unknown key", "characters)"]);
     assert!(line.len() < 600, "{}", line.len());
     // A 1 MB campaign name and case name.
     f.write(

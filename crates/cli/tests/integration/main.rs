@@ -5,6 +5,7 @@ mod bad_input;
 mod compat_cmd;
 mod configs;
 mod determinism;
+mod file_kinds_and_hints;
 mod fuzz_readers;
 mod identification_files;
 mod interrupt;
