@@ -132,6 +132,14 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Write a commented template of an identification or campaign file (never overwrites).
+    Init {
+        /// Which file: `identify` or `campaign`.
+        kind: commands::init::Kind,
+        /// Output file (default: identify.toml or campaign.toml here).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// The identification methods as `--method` values (`--help` lists them).
@@ -224,6 +232,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             method,
             plots,
         } => commands::identify::run(&ident, json, method.map(Method::from), plots.as_deref()),
+        Command::Init { kind, out } => commands::init::run(kind, out.as_deref()),
     }
 }
 

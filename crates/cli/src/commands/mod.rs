@@ -5,6 +5,7 @@
 pub mod compat;
 pub mod design;
 pub mod identify;
+pub mod init;
 pub mod run;
 pub mod simulate;
 pub mod trim;

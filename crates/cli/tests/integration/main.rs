@@ -8,6 +8,7 @@ mod determinism;
 mod file_kinds_and_hints;
 mod fuzz_readers;
 mod identification_files;
+mod init_cmd;
 mod interrupt;
 mod limits;
 mod mat_files;
