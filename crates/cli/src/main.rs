@@ -12,7 +12,7 @@ mod fsio;
 mod interrupt;
 
 use campaign::Method;
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use error::{input_error, is_input_error, one_line};
 use std::io::Write;
 use std::path::PathBuf;
@@ -140,6 +140,17 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Print the shell completion script (e.g. `aeroid completions bash > ~/.local/share/bash-completion/completions/aeroid`).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff), or write one page per subcommand into a folder.
+    Man {
+        /// Write aeroid.1 and aeroid-SUBCOMMAND.1 into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// The identification methods as `--method` values (`--help` lists them).
@@ -233,6 +244,8 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             plots,
         } => commands::identify::run(&ident, json, method.map(Method::from), plots.as_deref()),
         Command::Init { kind, out } => commands::init::run(kind, out.as_deref()),
+        Command::Completions { shell } => commands::completions::run(shell, Cli::command()),
+        Command::Man { out } => commands::man::run(Cli::command(), out.as_deref()),
     }
 }
 

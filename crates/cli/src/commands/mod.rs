@@ -3,9 +3,11 @@
 //! atomically ([`crate::fsio::write_atomic`]).
 
 pub mod compat;
+pub mod completions;
 pub mod design;
 pub mod identify;
 pub mod init;
+pub mod man;
 pub mod run;
 pub mod simulate;
 pub mod trim;

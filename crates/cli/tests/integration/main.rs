@@ -3,6 +3,7 @@
 
 mod bad_input;
 mod compat_cmd;
+mod completions_man;
 mod configs;
 mod determinism;
 mod file_kinds_and_hints;
