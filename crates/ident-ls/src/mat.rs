@@ -288,7 +288,10 @@ impl<'s> Reader<'s> {
         let class = f & 0xff;
         let complex = f & 0x0800 != 0;
         let dims_el = self.element(data, &mut pos, field)?;
-        if dims_el.kind != MI_INT32 || dims_el.data.len() % 4 != 0 || dims_el.data.is_empty() {
+        if dims_el.kind != MI_INT32
+            || !dims_el.data.len().is_multiple_of(4)
+            || dims_el.data.is_empty()
+        {
             return Err(self.err(field, "malformed dimensions"));
         }
         let dims: Vec<usize> = dims_el
@@ -351,7 +354,7 @@ impl<'s> Reader<'s> {
         }
         let len = self.u32_at(len_el.data) as usize;
         let names_el = self.element(data, &mut pos, Some(name))?;
-        if len == 0 || names_el.data.len() % len != 0 {
+        if len == 0 || !names_el.data.len().is_multiple_of(len) {
             return Err(self.err(Some(name), "malformed struct field names"));
         }
         if count != 1 {
