@@ -358,4 +358,33 @@ mod tests {
         assert_eq!(fmt_value(-0.5), "-0.5");
         assert_eq!(fmt_value(f64::NAN), "NaN");
     }
+
+    #[test]
+    fn unknown_keys_are_named_with_their_table_and_the_closest_valid_key() {
+        let t = "[[equation]]\nname = \"Z\"\nregresors = []\n";
+        let m = rewrite_unknown(
+            "unknown field `regresors`, expected one of `name`, `output`, `regressors`",
+            t,
+            t.find("regresors"),
+        );
+        assert_eq!(
+            m,
+            "unknown key `regresors` in [[equation]] (did you mean `regressors`?)"
+        );
+        assert_eq!(did_you_mean("alfa", ["alpha", "q"]), Some("alpha"));
+        assert_eq!(did_you_mean("xyz", ["alpha", "q"]), None);
+        assert_eq!(did_you_mean("alpha", ["alpha"]), None);
+    }
+
+    #[test]
+    fn file_kinds_are_told_apart_by_their_keys() {
+        let campaign = "name = \"c\"\naircraft = \"a.toml\"\n[trim]\nairspeed_mps = 1.0\n";
+        let ident = "[data]\nfiles = [\"a.csv\"]\ntime = \"t\"\n";
+        let aircraft = "name = \"a\"\n[mass]\nmass_kg = 1.0\n";
+        assert_eq!(FileKind::of(campaign), Some(FileKind::Campaign));
+        assert_eq!(FileKind::of(ident), Some(FileKind::Identification));
+        assert_eq!(FileKind::of(aircraft), Some(FileKind::Aircraft));
+        assert_eq!(FileKind::of("x = 1"), None);
+        assert_eq!(FileKind::of("not toml ["), None);
+    }
 }

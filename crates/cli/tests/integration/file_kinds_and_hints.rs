@@ -113,3 +113,23 @@ fn misspelt_keys_units_signals_and_methods_get_the_closest_valid_one() {
         "{e}"
     );
 }
+
+#[test]
+fn a_misspelt_method_flag_gets_the_similar_method_from_clap() {
+    let o = std::process::Command::new(support::BIN)
+        .args([
+            "identify",
+            "configs/attas/attas-ls.toml",
+            "--method",
+            "output_error",
+        ])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("a similar value exists: 'output-error'"),
+        "{err}"
+    );
+}
