@@ -86,7 +86,8 @@ pub fn looks_like_mat(bytes: &[u8]) -> bool {
 /// [`MAX_MAT_INFLATED_BYTES`] inflated.
 pub fn read_mat_contents(source: &str, bytes: &[u8]) -> Result<MatContents, IdentError> {
     let err = |m: String| IdentError::data(source, None, None, None, m);
-    if bytes.len() >= 8 && bytes[..8] == *b"\x89HDF\r\n\x1a\n"
+    if bytes.starts_with(b"MATLAB 7.3")
+        || bytes.len() >= 8 && bytes[..8] == *b"\x89HDF\r\n\x1a\n"
         || bytes.len() >= 520 && bytes[512..520] == *b"\x89HDF\r\n\x1a\n"
     {
         return Err(err(V73.into()));
