@@ -3,13 +3,17 @@
 
 mod bad_input;
 mod compat_cmd;
+mod completions_man;
 mod configs;
 mod determinism;
+mod file_kinds_and_hints;
 mod fuzz_readers;
 mod guards;
 mod identification_files;
+mod init_cmd;
 mod interrupt;
 mod limits;
+mod mat_files;
 mod methods;
 mod model_files;
 mod outputs;
