@@ -736,7 +736,9 @@ pub fn read_model(
                     text,
                     &sec("output_error"),
                     "stabilise",
-                    format!("`{other}`: expected \"auto\", \"off\", \"decoupling\" or \"feedback\""),
+                    format!(
+                        "`{other}`: expected \"auto\", \"off\", \"decoupling\" or \"feedback\""
+                    ),
                 ))
             }
         };

@@ -253,11 +253,7 @@ pub fn used(
     use crate::model::{OutputKind, Regressor};
     use crate::units::Signal;
     let d = &spec.differentiation;
-    let mut exprs: Vec<String> = spec
-        .derived
-        .iter()
-        .map(|n| n.expr.to_string())
-        .collect();
+    let mut exprs: Vec<String> = spec.derived.iter().map(|n| n.expr.to_string()).collect();
     for eq in &spec.equations {
         if let OutputKind::Expr(e) = &eq.output {
             exprs.push(e.to_string());
@@ -268,10 +264,7 @@ pub fn used(
             }
         }
     }
-    let derivs: Vec<String> = exprs
-        .into_iter()
-        .filter(|e| e.contains("deriv("))
-        .collect();
+    let derivs: Vec<String> = exprs.into_iter().filter(|e| e.contains("deriv(")).collect();
     let mut out: Vec<DerivativeUsed> = Vec::new();
     for m in manoeuvres {
         let dt = m.dt_s();

@@ -50,14 +50,23 @@ fn attas_configs_run() {
     // differentiated by the three-point fit (m = round(0.05 s / 0.04 s) = 1).
     let d = &v["derivatives"][0];
     assert_eq!(d["kind"], "savitzky-golay");
-    assert!((d["sample_rate_hz"].as_f64().unwrap() - 25.0).abs() < 1e-6, "{d}");
+    assert!(
+        (d["sample_rate_hz"].as_f64().unwrap() - 25.0).abs() < 1e-6,
+        "{d}"
+    );
     assert_eq!(d["points"], 3);
     let signals = d["signals"].to_string();
     assert!(signals.contains("alphadot from alpha"), "{d}");
-    assert!(text.contains("Differentiation at 25.0000 Hz: savitzky-golay"), "{text}");
+    assert!(
+        text.contains("Differentiation at 25.0000 Hz: savitzky-golay"),
+        "{text}"
+    );
     let oe = run_identify(&repo().join("configs/attas/attas-oe.toml"), true).unwrap();
     let v_oe: serde_json::Value = serde_json::from_str(&oe).unwrap();
-    assert!(v_oe.get("derivatives").is_none(), "output error integrates: {oe}");
+    assert!(
+        v_oe.get("derivatives").is_none(),
+        "output error integrates: {oe}"
+    );
     // The az/V0 variant.
     let az = run_identify(&repo().join("configs/attas/attas-ls-az.toml"), true).unwrap();
     let v: serde_json::Value = serde_json::from_str(&az).unwrap();

@@ -62,7 +62,10 @@ fn measured_record_validation_takes_a_tolerance_file() {
     assert!(text.contains("CCAR-60") && text.contains("FAIL"), "{text}");
     let err = String::from_utf8_lossy(&default.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("validation FAILED") && err.contains("--no-fail"), "{err}");
+    assert!(
+        err.contains("validation FAILED") && err.contains("--no-fail"),
+        "{err}"
+    );
     // --no-fail: the same report, exit 0.
     let mut no_fail = args.to_vec();
     no_fail.push("--no-fail");

@@ -291,7 +291,15 @@ pub fn output_error(
     let coupled = build_problem(manoeuvres, spec, opts, Coupling::Coupled)?;
     let start = start_values(manoeuvres, spec, opts, &coupled)?;
     let start_eig = model_eigenvalues(&coupled.model, &start.theta);
-    let mut fitted = fit_from(manoeuvres, spec, opts, &coupled, start.theta.clone(), &start, &start_eig)?;
+    let mut fitted = fit_from(
+        manoeuvres,
+        spec,
+        opts,
+        &coupled,
+        start.theta.clone(),
+        &start,
+        &start_eig,
+    )?;
     let mut notes = std::mem::take(&mut fitted.notes);
     // Given start values may lead to another local minimum than the equation-error start:
     // both are run and the smaller det(R) (same coupling) is kept, with a warning when
@@ -369,7 +377,10 @@ pub fn output_error(
             coupling.describe()
         ));
     } else if let Some(ls) = start.ls.as_ref() {
-        let ls_eig = model_eigenvalues(&coupled.model, &start.ls_theta(&coupled).unwrap_or_default());
+        let ls_eig = model_eigenvalues(
+            &coupled.model,
+            &start.ls_theta(&coupled).unwrap_or_default(),
+        );
         if !ls.parameters.is_empty() && unstable(&ls_eig) && !eigenvalues.is_empty() {
             warnings.push(format!(
                 "output error: the equation-error model is unstable (eigenvalues {}) but the output-error model is stable (eigenvalues {}): for an airframe flown under feedback a stable output-error model can be a wrong local minimum; check it with stabilise = \"decoupling\" or \"feedback\"",

@@ -218,7 +218,15 @@ fn manoeuvre_checks_and_windows() {
 #[test]
 fn differentiator_on_a_sine() {
     let d = Differentiation::default();
-    for (dt, omega) in [(0.05, 2.0), (0.05, 5.0), (0.04, 2.0), (0.04, 5.0), (0.01, 2.0), (0.01, 5.0), (0.02, 8.0)] {
+    for (dt, omega) in [
+        (0.05, 2.0),
+        (0.05, 5.0),
+        (0.04, 2.0),
+        (0.04, 5.0),
+        (0.01, 2.0),
+        (0.01, 5.0),
+        (0.02, 8.0),
+    ] {
         let m = d.half_width(dt);
         let n = 1000;
         let y: Vec<f64> = (0..n).map(|i| (omega * i as f64 * dt).sin()).collect();

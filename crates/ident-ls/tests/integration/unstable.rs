@@ -116,7 +116,10 @@ fn auto_refines_the_decoupled_estimates_with_the_coupled_model_and_lands_closer_
     )
     .unwrap();
     let w = auto.warnings.join("\n");
-    assert!(w.contains("decoupled") && w.contains("refined with the coupled model"), "{w}");
+    assert!(
+        w.contains("decoupled") && w.contains("refined with the coupled model"),
+        "{w}"
+    );
     // Decoupling feeds the measured states' noise in as inputs (an errors-in-variables
     // bias); the coupled refinement removes it.
     let (e_forced, _) = worst_error(&forced);
@@ -203,9 +206,24 @@ fn a_poor_start_on_an_unstable_airframe_never_gives_a_silent_wrong_model() {
     let m = unstable_record(4);
     let spec = EstimationSpec::short_period(OutputKind::Alphadot);
     let starts: [&[(&str, f64)]; 3] = [
-        &[("M_alpha", -4.0), ("M_q", -0.5), ("Z_alpha", -2.0), ("M_de", -2.0)],
-        &[("M_alpha", 0.5), ("M_q", -4.0), ("Z_alpha", -0.1), ("M_de", -12.0)],
-        &[("M_alpha", -20.0), ("M_q", -10.0), ("Z_alpha", -5.0), ("M_de", -1.0)],
+        &[
+            ("M_alpha", -4.0),
+            ("M_q", -0.5),
+            ("Z_alpha", -2.0),
+            ("M_de", -2.0),
+        ],
+        &[
+            ("M_alpha", 0.5),
+            ("M_q", -4.0),
+            ("Z_alpha", -0.1),
+            ("M_de", -12.0),
+        ],
+        &[
+            ("M_alpha", -20.0),
+            ("M_q", -10.0),
+            ("Z_alpha", -5.0),
+            ("M_de", -1.0),
+        ],
     ];
     for (i, start) in starts.iter().enumerate() {
         for stabilise in [Stabilise::Auto, Stabilise::Off, Stabilise::Decoupling] {
@@ -257,7 +275,11 @@ fn equation_error_at_mid_samples_removes_the_bias_of_a_held_elevator() {
         100.0 * e_aligned,
         100.0 * e_mid
     );
-    assert!(e_mid < 0.01, "mid-sample: {n_mid} off by {:.2} %", 100.0 * e_mid);
+    assert!(
+        e_mid < 0.01,
+        "mid-sample: {n_mid} off by {:.2} %",
+        100.0 * e_mid
+    );
     assert!(e_mid < 0.25 * e_aligned, "{e_mid} vs {e_aligned}");
     // One sample fewer: the regression is made between samples.
     assert_eq!(mid.equations[0].samples + 1, aligned.equations[0].samples);

@@ -203,7 +203,12 @@ pub fn filter_error(
     };
     let oe = output_error(manoeuvres, spec, &oe_opts)?;
     let manoeuvres = &*crate::data::with_derived(manoeuvres, &spec.derived, &spec.differentiation)?;
-    let prob = build_problem(manoeuvres, spec, &oe_opts, super::problem::Coupling::Coupled)?;
+    let prob = build_problem(
+        manoeuvres,
+        spec,
+        &oe_opts,
+        super::problem::Coupling::Coupled,
+    )?;
     let dt = prob.records[0].dt;
     for (m, rec) in manoeuvres.iter().zip(&prob.records) {
         if (rec.dt - dt).abs() > 1e-6 * dt {
