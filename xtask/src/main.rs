@@ -1,7 +1,7 @@
 //! `cargo xtask`: reproductions of the paper's results, a thin caller of the `campaign`
 //! (computation) and `report` (rendering) libraries.
 //!
-//! `cargo xtask table1 [--seeds N] [--json] [--method M] [--no-write] [--aircraft rss]` runs
+//! `cargo xtask table1 [--seeds N] [--json] [--method M] [--write] [--aircraft rss]` runs
 //! `configs/campaigns/table1.toml` (or `table1-rss.toml`, the statically unstable variant), prints our Table 1 beside the paper's and evaluates the
 //! paper's five conclusions on our numbers (root-mean-square relative error over the seeds).
 
@@ -33,9 +33,10 @@ enum Cmd {
         /// Identification method (default: the campaign's, `ls`).
         #[arg(long)]
         method: Option<String>,
-        /// Do not rewrite docs/table1.md.
+        /// Rewrite docs/table1.md (or the page of `--aircraft` / `--method` / `--methods`);
+        /// without it nothing under docs/ is touched.
         #[arg(long)]
-        no_write: bool,
+        write: bool,
         /// `all`: every identification method side by side per row, with the coverage of
         /// their 95 % intervals (writes docs/table1-methods.md).
         #[arg(long)]
@@ -65,7 +66,7 @@ fn table1(
     seeds: u64,
     json: bool,
     method: Option<Method>,
-    no_write: bool,
+    write: bool,
     aircraft: &str,
 ) -> anyhow::Result<bool> {
     let root = workspace_root();
@@ -75,7 +76,7 @@ fn table1(
     let (out, report) = reproduce(&plan, &paper, seeds, method)?;
     let failures = failures(&report);
     let md = report::table1::markdown(&out, &report.reference, &failures);
-    if !no_write {
+    if write {
         let name = if out.method == plan.method {
             format!("{stem}.md")
         } else {
@@ -95,14 +96,14 @@ fn table1(
     Ok(out.required_hold())
 }
 
-fn methods_all(seeds: u64, no_write: bool) -> anyhow::Result<()> {
+fn methods_all(seeds: u64, write: bool) -> anyhow::Result<()> {
     let root = workspace_root();
     let plan = load_campaign(&root.join("configs/campaigns/table1.toml"))?;
     let paper = load_paper(&root.join("configs/paper/tables.toml"))?;
     let per_method = campaign::table1::every_method(&plan, seeds)?;
     let (md, text) = report::table1::every_method(&plan, &paper, seeds, &per_method);
     print!("{text}");
-    if !no_write {
+    if write {
         std::fs::write(root.join("docs/table1-methods.md"), md)
             .context("writing docs/table1-methods.md")?;
     }
@@ -114,7 +115,7 @@ fn main() -> ExitCode {
     match cli.command {
         Cmd::Table1 {
             seeds,
-            no_write,
+            write,
             methods: Some(m),
             ..
         } => {
@@ -122,7 +123,7 @@ fn main() -> ExitCode {
                 eprintln!("xtask: --methods takes `all`");
                 return ExitCode::from(2);
             }
-            match methods_all(seeds, no_write) {
+            match methods_all(seeds, write) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("xtask: error: {e:#}");
@@ -134,7 +135,7 @@ fn main() -> ExitCode {
             seeds,
             json,
             method,
-            no_write,
+            write,
             methods: None,
             aircraft,
         } => match method
@@ -142,7 +143,7 @@ fn main() -> ExitCode {
             .map(Method::parse)
             .transpose()
             .map_err(anyhow::Error::msg)
-            .and_then(|m| table1(seeds, json, m, no_write, &aircraft))
+            .and_then(|m| table1(seeds, json, m, write, &aircraft))
         {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => {
