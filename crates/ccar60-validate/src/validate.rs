@@ -1170,7 +1170,15 @@ pub fn validate_against_record(
             tol.record.angle_of_attack_deg,
         ));
     }
-    if airspeed.is_some() {
+    // A model without airspeed dynamics (a short-period model) simulates a flat zero: not a
+    // comparison, so the channel is left out and a note says why.
+    let model_has_airspeed = response.airspeed_mps.iter().any(|v| *v != 0.0);
+    if airspeed.is_some() && !model_has_airspeed {
+        notes.push(
+            "airspeed not compared: the model has no airspeed dynamics (a short-period model), its airspeed stays at the reference".into(),
+        );
+    }
+    if airspeed.is_some() && model_has_airspeed {
         channels.push(stats(
             "airspeed",
             "m/s",

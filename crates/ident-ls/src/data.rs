@@ -787,15 +787,16 @@ pub fn with_derived<'a>(
 /// use std::collections::BTreeMap;
 ///
 /// // q = 2 t under a held elevator: the mid-sample slope is exact, q is averaged.
-/// let t: Vec<f64> = (0..4).map(|i| i as f64 * 0.5).collect();
+/// let t: Vec<f64> = (0..12).map(|i| i as f64 * 0.5).collect();
 /// let q: Vec<f64> = t.iter().map(|t| 2.0 * t).collect();
-/// let de = vec![0.1, 0.2, 0.3, 0.4];
+/// let de: Vec<f64> = (0..12).map(|i| 0.1 * i as f64).collect();
 /// let m = Manoeuvre::new("m", t, BTreeMap::from([(Signal::Q, q), (Signal::Elevator, de)]))?;
 /// let mid = mid_sample(&m, &["elevator".to_string()])?;
-/// assert_eq!(mid.t_s, vec![0.25, 0.75, 1.25]);
-/// assert_eq!(mid.signal(Signal::Qdot).unwrap(), &[2.0, 2.0, 2.0]);
-/// assert_eq!(mid.signal(Signal::Q).unwrap(), &[0.5, 1.5, 2.5]);
-/// assert_eq!(mid.signal(Signal::Elevator).unwrap(), &[0.1, 0.2, 0.3]);
+/// assert_eq!(mid.len(), 11);
+/// assert_eq!(mid.t_s[..3], [0.25, 0.75, 1.25]);
+/// assert_eq!(mid.signal(Signal::Qdot).unwrap()[..3], [2.0, 2.0, 2.0]);
+/// assert_eq!(mid.signal(Signal::Q).unwrap()[..3], [0.5, 1.5, 2.5]);
+/// assert_eq!(mid.signal(Signal::Elevator).unwrap()[..3], [0.0, 0.1, 0.2]);
 /// # Ok::<(), ident_ls::IdentError>(())
 /// ```
 pub fn mid_sample(m: &Manoeuvre, held: &[String]) -> Result<Manoeuvre, IdentError> {

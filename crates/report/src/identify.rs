@@ -31,12 +31,25 @@ struct JsonEquation<'a> {
     residual_rms: f64,
     condition_number: f64,
     max_vif: f64,
+    /// The regressors' correlation matrix and VIFs (equation error; empty elsewhere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    regressor_correlation: Option<JsonCorrelation<'a>>,
     /// Structure determination: the chosen regressors, in order of entry.
     #[serde(skip_serializing_if = "Option::is_none")]
     selected: Option<&'a [String]>,
     /// Structure determination: every step.
     #[serde(skip_serializing_if = "Option::is_none")]
     structure: Option<&'a [ident_ls::structure::Step]>,
+}
+
+#[derive(Serialize)]
+struct JsonCorrelation<'a> {
+    /// The non-constant regressors, in column order.
+    regressors: &'a [String],
+    /// Variance-inflation factor of each.
+    vif: &'a [f64],
+    /// Correlation matrix, row-major in the order of `regressors`.
+    matrix: &'a [Vec<f64>],
 }
 
 #[derive(Serialize)]
@@ -100,6 +113,13 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                         residual_rms: e.residual_rms,
                         condition_number: e.condition_number,
                         max_vif: e.max_vif,
+                        regressor_correlation: (!e.regressors.is_empty()).then_some(
+                            JsonCorrelation {
+                                regressors: &e.regressors,
+                                vif: &e.vif,
+                                matrix: &e.correlation,
+                            },
+                        ),
                         selected: st.map(|s| s.selected.as_slice()),
                         structure: st.map(|s| s.steps.as_slice()),
                     },
@@ -300,6 +320,34 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
         2,
     ));
     s.push('\n');
+    for e in est.equations.iter().filter(|e| e.regressors.len() > 1) {
+        s.push_str(&format!(
+            "Regressor correlation of equation `{}` (|r| above 0.9 makes their parameters hard to separate):\n",
+            e.name
+        ));
+        let mut header = vec![String::new()];
+        header.extend(e.regressors.iter().cloned());
+        header.push("VIF".into());
+        let rows: Vec<Vec<String>> = e
+            .regressors
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut row = vec![r.clone()];
+                row.extend(
+                    e.correlation
+                        .get(i)
+                        .map(|c| c.iter().map(|v| format!("{v:+.3}")).collect::<Vec<_>>())
+                        .unwrap_or_default(),
+                );
+                row.push(e.vif.get(i).map_or(String::new(), |v| format!("{v:.2}")));
+                row
+            })
+            .collect();
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        s.push_str(&table(&header, &rows, 2));
+        s.push('\n');
+    }
     for st in &est.structure {
         s.push_str(&format!(
             "Structure of equation `{}` (selected: {}):\n",

@@ -45,7 +45,27 @@ fn attas_configs_run() {
         assert!(e / oe > 0.5 && e / oe < 2.0, "{name} {e} vs {oe}");
     }
     assert_eq!(v["equations"]["M"]["samples"], 1252);
+    // The regressor correlation matrix: symmetric, unit diagonal, one VIF per regressor.
+    let c = &v["equations"]["M"]["regressor_correlation"];
+    let names = c["regressors"].as_array().unwrap();
+    let m = c["matrix"].as_array().unwrap();
+    assert!(names.len() >= 2 && m.len() == names.len(), "{c}");
+    assert_eq!(c["vif"].as_array().unwrap().len(), names.len());
+    for (i, row) in m.iter().enumerate() {
+        for (j, r) in row.as_array().unwrap().iter().enumerate() {
+            let r = r.as_f64().unwrap();
+            let rt = m[j][i].as_f64().unwrap();
+            assert!(
+                (r - rt).abs() < 1e-12 && (i != j || (r - 1.0).abs() < 1e-9),
+                "{c}"
+            );
+        }
+    }
     assert!(text.contains("M_alpha") && text.contains("cond(H scaled)"));
+    assert!(
+        text.contains("Regressor correlation of equation `M`"),
+        "{text}"
+    );
     // The differentiator used is reported: ATTAS is sampled at 25 Hz, alphadot and qdot
     // differentiated by the three-point fit (m = round(0.05 s / 0.04 s) = 1).
     let d = &v["derivatives"][0];

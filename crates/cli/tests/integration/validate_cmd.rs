@@ -91,6 +91,12 @@ fn measured_record_validation_takes_a_tolerance_file() {
     assert!(ch
         .iter()
         .any(|c| c["channel"] == "pitch rate" && c["theil_u"].as_f64().unwrap() > 0.0));
+    // The short-period model has no airspeed dynamics: no flat-zero airspeed "model" scored,
+    // a note instead.
+    assert!(!ch.iter().any(|c| c["channel"] == "airspeed"), "{ch:?}");
+    assert!(v["validation"]["notes"]
+        .to_string()
+        .contains("airspeed not compared"));
     // a missing tolerance file is bad input: status 2, one line
     let mut bad = args.to_vec();
     bad.extend(["--tolerances", "nonexistent.toml"]);
