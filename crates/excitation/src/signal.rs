@@ -5,6 +5,12 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::error::ExcitationError;
+use crate::multisine::{Multisine, Spectrum};
+
+/// The value of a designed multisine (peak 1) scaled by `amplitude`, `tau` into its window.
+fn multisine_value(m: &Multisine, amplitude: f64, tau: f64) -> f64 {
+    amplitude * m.value_at(tau)
+}
 
 /// Tolerance on step and window edges, as a fraction of the step (or of the window length for
 /// sines and sweeps).
@@ -180,6 +186,40 @@ pub enum Excitation {
         /// How the frequency moves from `start_rad_s` to `end_rad_s`.
         schedule: Schedule,
     },
+    /// An optimised multisine of period `duration_s` over `[low_rad_s, high_rad_s]` with a
+    /// flat amplitude spectrum, scaled to peak `|amplitude|` (see
+    /// [`Multisine::design`](crate::multisine::Multisine::design): harmonics of
+    /// `1 / duration_s`, Schroeder phases improved for a low relative peak factor), one period
+    /// from `start_s`. Deterministic: the variant stores the design parameters and the signal
+    /// is designed from them when sampled ([`sample_into`](Self::sample_into) designs once
+    /// per call; [`value_at`](Self::value_at) designs at every call, so sample instead).
+    ///
+    /// ```
+    /// use excitation::Excitation;
+    ///
+    /// let m = Excitation::Multisine {
+    ///     amplitude: 1.0, start_s: 0.0, low_rad_s: 0.15, high_rad_s: 2.5, duration_s: 50.0,
+    /// };
+    /// m.validate()?;
+    /// let x = m.try_sample(100.0, 6000)?;
+    /// let peak = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    /// assert!((peak - 1.0).abs() < 0.02);
+    /// assert!(x[5000..].iter().all(|v| *v == 0.0)); // one period, then off
+    /// assert!(m.relative_peak_factor().unwrap() < 1.6);
+    /// # Ok::<(), excitation::ExcitationError>(())
+    /// ```
+    Multisine {
+        /// Peak amplitude (signed: a negative value flips the signal).
+        amplitude: f64,
+        /// Time the multisine begins, s.
+        start_s: f64,
+        /// Low edge of the band, rad/s.
+        low_rad_s: f64,
+        /// High edge of the band, rad/s.
+        high_rad_s: f64,
+        /// Period and length of the active window, s.
+        duration_s: f64,
+    },
 }
 
 /// Levels (in units of the amplitude) of the successive steps of a doublet.
@@ -328,6 +368,12 @@ impl Excitation {
                 check_positive(kind, "duration_s", duration_s)?;
                 ("duration_s", duration_s)
             }
+            Excitation::Multisine { duration_s, .. } => {
+                if let Some(Err(e)) = self.multisine_design() {
+                    return Err(e);
+                }
+                ("duration_s", duration_s)
+            }
         };
         if !self.end_s().is_finite() {
             return Err(ExcitationError::InvalidField {
@@ -340,7 +386,8 @@ impl Excitation {
         Ok(())
     }
 
-    /// Short name of the kind: `"pulse"`, `"doublet"`, `"3211"`, `"sine"` or `"sweep"`.
+    /// Short name of the kind: `"pulse"`, `"doublet"`, `"3211"`, `"sine"`, `"sweep"` or
+    /// `"multisine"`.
     pub fn kind(&self) -> &'static str {
         match self {
             Excitation::Pulse { .. } => "pulse",
@@ -348,6 +395,7 @@ impl Excitation {
             Excitation::ThreeTwoOneOne { .. } => "3211",
             Excitation::Sine { .. } => "sine",
             Excitation::Sweep { .. } => "sweep",
+            Excitation::Multisine { .. } => "multisine",
         }
     }
 
@@ -358,7 +406,8 @@ impl Excitation {
             | Excitation::Doublet { amplitude, .. }
             | Excitation::ThreeTwoOneOne { amplitude, .. }
             | Excitation::Sine { amplitude, .. }
-            | Excitation::Sweep { amplitude, .. } => amplitude,
+            | Excitation::Sweep { amplitude, .. }
+            | Excitation::Multisine { amplitude, .. } => amplitude,
         }
     }
 
@@ -369,7 +418,8 @@ impl Excitation {
             | Excitation::Doublet { start_s, .. }
             | Excitation::ThreeTwoOneOne { start_s, .. }
             | Excitation::Sine { start_s, .. }
-            | Excitation::Sweep { start_s, .. } => start_s,
+            | Excitation::Sweep { start_s, .. }
+            | Excitation::Multisine { start_s, .. } => start_s,
         }
     }
 
@@ -379,9 +429,9 @@ impl Excitation {
             Excitation::Pulse { width_s, .. } => width_s,
             Excitation::Doublet { step_s, .. } => DOUBLET_LEVELS.len() as f64 * step_s,
             Excitation::ThreeTwoOneOne { step_s, .. } => LEVELS_3211.len() as f64 * step_s,
-            Excitation::Sine { duration_s, .. } | Excitation::Sweep { duration_s, .. } => {
-                duration_s
-            }
+            Excitation::Sine { duration_s, .. }
+            | Excitation::Sweep { duration_s, .. }
+            | Excitation::Multisine { duration_s, .. } => duration_s,
         }
     }
 
@@ -409,6 +459,11 @@ impl Excitation {
                 ..
             }
             | Excitation::Sweep {
+                start_s,
+                duration_s,
+                ..
+            }
+            | Excitation::Multisine {
                 start_s,
                 duration_s,
                 ..
@@ -452,7 +507,69 @@ impl Excitation {
                     None => 0.0,
                 }
             }
+            Excitation::Multisine {
+                start_s,
+                duration_s,
+                ..
+            } => match (
+                window_tau(t_s, start_s, duration_s),
+                self.multisine_design(),
+            ) {
+                (Some(tau), Some(Ok(m))) => multisine_value(&m, self.amplitude(), tau),
+                _ => 0.0,
+            },
         }
+    }
+
+    /// The multisine of a [`Excitation::Multisine`], designed from its parameters (scaled to
+    /// peak 1: the variant's amplitude multiplies it); `None` for the other kinds.
+    ///
+    /// # Errors
+    /// The band or duration that [`Multisine::design`](crate::multisine::Multisine::design)
+    /// rejects, named as the variant spells the field.
+    pub fn multisine_design(&self) -> Option<Result<Multisine, ExcitationError>> {
+        match *self {
+            Excitation::Multisine {
+                low_rad_s,
+                high_rad_s,
+                duration_s,
+                ..
+            } => Some(
+                Multisine::design(low_rad_s, high_rad_s, duration_s, 1.0, 1, &Spectrum::Flat)
+                    .map(|mut v| v.remove(0))
+                    .map_err(|e| match e {
+                        ExcitationError::InvalidField {
+                            field,
+                            value,
+                            reason,
+                            ..
+                        } => {
+                            let field = match (field, value) {
+                                ("band_rad_s", v) if v == low_rad_s => "low_rad_s",
+                                ("band_rad_s", _) => "high_rad_s",
+                                (f, _) => f,
+                            };
+                            ExcitationError::InvalidField {
+                                kind: "multisine",
+                                field,
+                                value,
+                                reason,
+                            }
+                        }
+                        other => other,
+                    }),
+            ),
+            _ => None,
+        }
+    }
+
+    /// The relative peak factor of a multisine
+    /// ([`Multisine::relative_peak_factor`](crate::multisine::Multisine::relative_peak_factor));
+    /// `None` for the other kinds and for a multisine that fails to design.
+    pub fn relative_peak_factor(&self) -> Option<f64> {
+        self.multisine_design()
+            .and_then(Result::ok)
+            .map(|m| m.relative_peak_factor())
     }
 
     /// Phase `phi(t)` of a sine or sweep inside its window (`phi(start_s) = 0`), rad;
@@ -540,6 +657,11 @@ impl Excitation {
                 end_rad_s,
                 ..
             } => Some((start_rad_s.min(end_rad_s), start_rad_s.max(end_rad_s))),
+            Excitation::Multisine {
+                low_rad_s,
+                high_rad_s,
+                ..
+            } => Some((low_rad_s, high_rad_s)),
             _ => None,
         }
     }
@@ -552,8 +674,26 @@ impl Excitation {
         out
     }
 
-    /// Fills `out` with the samples of [`sample`](Self::sample), without allocating.
+    /// Fills `out` with the samples of [`sample`](Self::sample), without allocating (a
+    /// multisine is designed once per call, then evaluated at each sample).
     pub fn sample_into(&self, sample_rate_hz: f64, out: &mut [f64]) {
+        if let Excitation::Multisine {
+            amplitude,
+            start_s,
+            duration_s,
+            ..
+        } = *self
+        {
+            let m = self.multisine_design().and_then(Result::ok);
+            for (k, o) in out.iter_mut().enumerate() {
+                let t = k as f64 / sample_rate_hz;
+                *o = match (&m, window_tau(t, start_s, duration_s)) {
+                    (Some(m), Some(tau)) => multisine_value(m, amplitude, tau),
+                    _ => 0.0,
+                };
+            }
+            return;
+        }
         for (k, o) in out.iter_mut().enumerate() {
             *o = self.value_at(k as f64 / sample_rate_hz);
         }
@@ -641,7 +781,8 @@ impl Excitation {
             | Excitation::Doublet { amplitude: a, .. }
             | Excitation::ThreeTwoOneOne { amplitude: a, .. }
             | Excitation::Sine { amplitude: a, .. }
-            | Excitation::Sweep { amplitude: a, .. } => *a = amplitude,
+            | Excitation::Sweep { amplitude: a, .. }
+            | Excitation::Multisine { amplitude: a, .. } => *a = amplitude,
         }
         e
     }
@@ -654,7 +795,8 @@ impl Excitation {
             | Excitation::Doublet { start_s: s, .. }
             | Excitation::ThreeTwoOneOne { start_s: s, .. }
             | Excitation::Sine { start_s: s, .. }
-            | Excitation::Sweep { start_s: s, .. } => *s = start_s,
+            | Excitation::Sweep { start_s: s, .. }
+            | Excitation::Multisine { start_s: s, .. } => *s = start_s,
         }
         e
     }
@@ -700,6 +842,16 @@ impl fmt::Display for Excitation {
             } => write!(
                 f,
                 "{schedule} sweep A={amplitude} {start_rad_s}~{end_rad_s} rad/s from {start_s} s for {duration_s} s"
+            ),
+            Excitation::Multisine {
+                amplitude,
+                start_s,
+                low_rad_s,
+                high_rad_s,
+                duration_s,
+            } => write!(
+                f,
+                "multisine A={amplitude} {low_rad_s}~{high_rad_s} rad/s from {start_s} s for {duration_s} s"
             ),
         }
     }
