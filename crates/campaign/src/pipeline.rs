@@ -132,6 +132,12 @@ pub struct ExcitationReport {
     /// End frequency of a sweep, rad/s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub end_rad_s: Option<f64>,
+    /// Band of a multisine, `[low, high]` rad/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub band_rad_s: Option<[f64; 2]>,
+    /// Relative peak factor of a multisine (Morelli's: 1 for one sine).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_factor: Option<f64>,
     /// Active duration, s.
     pub duration_s: f64,
     /// Record length, s.
@@ -175,11 +181,21 @@ fn excitation_report(c: &CasePlan) -> ExcitationReport {
         } => (Some(start_rad_s), Some(end_rad_s)),
         _ => (None, None),
     };
+    let band = match c.excitation {
+        Multisine {
+            low_rad_s,
+            high_rad_s,
+            ..
+        } => Some([low_rad_s, high_rad_s]),
+        _ => None,
+    };
     ExcitationReport {
         kind: c.excitation.kind().to_string(),
         amplitude_deg: c.excitation.amplitude().to_degrees(),
         start_rad_s: s,
         end_rad_s: e,
+        band_rad_s: band,
+        peak_factor: c.excitation.relative_peak_factor(),
         duration_s: c.excitation.duration_s(),
         record_s: c.record_s,
     }

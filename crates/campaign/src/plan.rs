@@ -116,7 +116,16 @@ struct ExcitationFile {
     step_s: Option<f64>,
     width_s: Option<f64>,
     schedule: Option<String>,
+    band_rad_s: Option<[f64; 2]>,
+    spectrum: Option<String>,
 }
+
+/// The amplitude spectra a campaign's multisine may ask for (`spectrum = "..."`).
+const MULTISINE_SPECTRA: [&str; 1] = ["flat"];
+
+/// The most harmonics of `1 / duration_s` a campaign's multisine may hold (the phase
+/// optimisation costs about harmonics^2 x 3200 cosines: well under a second at this bound).
+pub const MAX_MULTISINE_HARMONICS: usize = 200;
 
 /// One case of a campaign, validated.
 #[derive(Debug, Clone, PartialEq)]
@@ -283,6 +292,7 @@ fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<E
         "sine" => &["omega_rad_s", "duration_s"],
         "3211" | "doublet" => &["step_s"],
         "pulse" => &["width_s"],
+        "multisine" => &["band_rad_s", "duration_s", "spectrum"],
         _ => &[],
     };
     let given = [
@@ -293,6 +303,8 @@ fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<E
         ("step_s", e.step_s.is_some()),
         ("width_s", e.width_s.is_some()),
         ("schedule", e.schedule.is_some()),
+        ("band_rad_s", e.band_rad_s.is_some()),
+        ("spectrum", e.spectrum.is_some()),
     ];
     if !applies.is_empty() {
         let not_applying: Vec<(&str, bool)> = given
@@ -340,10 +352,79 @@ fn excitation_from(path: &Path, text: &str, ci: usize, c: &CaseFile) -> Result<E
             start_s: e.start_s,
             width_s: need(e.width_s, "width_s")?,
         },
+        "multisine" => {
+            if let Some(sp) = e.spectrum.as_deref() {
+                if !MULTISINE_SPECTRA.contains(&sp) {
+                    return Err(err(
+                        "spectrum",
+                        format!(
+                            "unknown multisine spectrum `{sp}` (flat){}",
+                            crate::tomlutil::hint(sp, MULTISINE_SPECTRA)
+                        ),
+                    ));
+                }
+            }
+            let [low, high] = e.band_rad_s.ok_or_else(|| {
+                err(
+                    "band_rad_s",
+                    "excitation kind `multisine` needs `band_rad_s = [low, high]`".into(),
+                )
+            })?;
+            if !(low.is_finite() && high.is_finite() && low > 0.0 && high > low) {
+                return Err(err(
+                    "band_rad_s",
+                    format!(
+                        "band [{}, {}] rad/s must be positive and increasing",
+                        fmt_value(low),
+                        fmt_value(high)
+                    ),
+                ));
+            }
+            let duration_s = need(e.duration_s, "duration_s")?;
+            if duration_s.is_finite() && duration_s > 0.0 {
+                let w0 = std::f64::consts::TAU / duration_s;
+                let harmonics = (high / w0).floor() - (low / w0).ceil().max(1.0) + 1.0;
+                if harmonics < 1.0 {
+                    return Err(err(
+                        "band_rad_s",
+                        format!(
+                            "band [{}, {}] rad/s holds no harmonic of 1/{} s: widen it or lengthen `duration_s`",
+                            fmt_value(low),
+                            fmt_value(high),
+                            fmt_value(duration_s)
+                        ),
+                    ));
+                }
+                if harmonics > MAX_MULTISINE_HARMONICS as f64 {
+                    return Err(err(
+                        "band_rad_s",
+                        format!(
+                            "band [{}, {}] rad/s over {} s holds {harmonics} harmonics, at most {MAX_MULTISINE_HARMONICS}: narrow it or shorten `duration_s`",
+                            fmt_value(low),
+                            fmt_value(high),
+                            fmt_value(duration_s)
+                        ),
+                    ));
+                }
+            }
+            Excitation::Multisine {
+                amplitude: a,
+                start_s: e.start_s,
+                low_rad_s: low,
+                high_rad_s: high,
+                duration_s,
+            }
+        }
         other => {
             return Err(err(
                 "kind",
-                format!("unknown excitation kind `{other}` (sweep, 3211, doublet, pulse, sine)"),
+                format!(
+                    "unknown excitation kind `{other}` (sweep, multisine, 3211, doublet, pulse, sine){}",
+                    crate::tomlutil::hint(
+                        other,
+                        ["sweep", "multisine", "3211", "doublet", "pulse", "sine"]
+                    )
+                ),
             ));
         }
     };

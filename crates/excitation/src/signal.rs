@@ -368,9 +368,25 @@ impl Excitation {
                 check_positive(kind, "duration_s", duration_s)?;
                 ("duration_s", duration_s)
             }
-            Excitation::Multisine { duration_s, .. } => {
-                if let Some(Err(e)) = self.multisine_design() {
-                    return Err(e);
+            Excitation::Multisine {
+                low_rad_s,
+                high_rad_s,
+                duration_s,
+                ..
+            } => {
+                // The checks of the design, without designing (validation stays cheap).
+                check_positive(kind, "low_rad_s", low_rad_s)?;
+                check_positive(kind, "high_rad_s", high_rad_s)?;
+                check_positive(kind, "duration_s", duration_s)?;
+                let w0 = 2.0 * PI / duration_s;
+                if !(high_rad_s > low_rad_s) || (high_rad_s / w0).floor() < (low_rad_s / w0).ceil()
+                {
+                    return Err(ExcitationError::InvalidField {
+                        kind,
+                        field: "high_rad_s",
+                        value: high_rad_s,
+                        reason: "the band must be increasing and hold a harmonic of 1/duration_s",
+                    });
                 }
                 ("duration_s", duration_s)
             }

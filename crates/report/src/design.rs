@@ -292,6 +292,12 @@ fn describe(ex: &excitation::Excitation) -> String {
             duration_s,
             ..
         } => format!("{omega_rad_s:.3} rad/s over {duration_s:.0} s"),
+        E::Multisine {
+            low_rad_s,
+            high_rad_s,
+            duration_s,
+            ..
+        } => format!("{low_rad_s:.2} .. {high_rad_s:.2} rad/s over {duration_s:.0} s"),
     }
 }
 

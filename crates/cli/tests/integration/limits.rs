@@ -155,6 +155,73 @@ fn a_short_period_window_below_one_second_is_an_input_error_naming_the_key() {
 }
 
 #[test]
+fn bad_multisine_excitations_are_input_errors_naming_file_and_key() {
+    let d = tempfile::tempdir().unwrap();
+    for (excitation, key, says) in [
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [2.0, 0.2], duration_s = 5.0 }",
+            "band_rad_s",
+            "positive and increasing",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [-0.2, 2.0], duration_s = 5.0 }",
+            "band_rad_s",
+            "positive and increasing",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 0.3], duration_s = 5.0 }",
+            "band_rad_s",
+            "no harmonic",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 20.0], duration_s = 500.0 }",
+            "band_rad_s",
+            "at most 200",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 95.0, band_rad_s = [0.2, 2.0], duration_s = 5.0 }",
+            "amplitude_deg",
+            "not a physical",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0], duration_s = -5.0 }",
+            "duration_s",
+            "duration_s",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0] }",
+            "duration_s",
+            "needs `duration_s`",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, duration_s = 5.0 }",
+            "band_rad_s",
+            "needs `band_rad_s",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0], duration_s = 5.0, spectrum = \"flta\" }",
+            "spectrum",
+            "did you mean `flat`",
+        ),
+        (
+            "{ kind = \"multisin\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0], duration_s = 5.0 }",
+            "kind",
+            "did you mean `multisine`",
+        ),
+    ] {
+        Campaign::bundled("limits")
+            .case("c", 5.0, excitation.into())
+            .write_in(d.path());
+        let o = run_in(d.path(), &["trim", "campaign.toml"]);
+        let line = one_error_line(&o);
+        assert!(
+            line.contains("campaign.toml") && line.contains(key) && line.contains(says),
+            "{excitation}: {line}"
+        );
+    }
+}
+
+#[test]
 fn excitation_keys_that_do_not_apply_to_the_kind_are_input_errors_naming_them() {
     let d = tempfile::tempdir().unwrap();
     for (excitation, key) in [
@@ -168,6 +235,18 @@ fn excitation_keys_that_do_not_apply_to_the_kind_are_input_errors_naming_them() 
         (
             "{ kind = \"sweep\", amplitude_deg = 3.0, start_rad_s = 2.0, end_rad_s = 0.5, duration_s = 4.0, step_s = 1.0 }",
             "step_s",
+        ),
+        (
+            "{ kind = \"sweep\", amplitude_deg = 3.0, start_rad_s = 2.0, end_rad_s = 0.5, duration_s = 4.0, band_rad_s = [0.1, 1.0] }",
+            "band_rad_s",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0], duration_s = 5.0, start_rad_s = 2.0 }",
+            "start_rad_s",
+        ),
+        (
+            "{ kind = \"multisine\", amplitude_deg = 3.0, band_rad_s = [0.2, 2.0], duration_s = 5.0, schedule = \"log\" }",
+            "schedule",
         ),
     ] {
         Campaign::bundled("limits")

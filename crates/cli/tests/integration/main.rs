@@ -16,6 +16,7 @@ mod limits;
 mod mat_files;
 mod methods;
 mod model_files;
+mod multisine;
 mod outputs;
 mod pipeline;
 mod scale;
