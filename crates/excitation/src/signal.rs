@@ -379,8 +379,7 @@ impl Excitation {
                 check_positive(kind, "high_rad_s", high_rad_s)?;
                 check_positive(kind, "duration_s", duration_s)?;
                 let w0 = 2.0 * PI / duration_s;
-                if !(high_rad_s > low_rad_s) || (high_rad_s / w0).floor() < (low_rad_s / w0).ceil()
-                {
+                if high_rad_s <= low_rad_s || (high_rad_s / w0).floor() < (low_rad_s / w0).ceil() {
                     return Err(ExcitationError::InvalidField {
                         kind,
                         field: "high_rad_s",
