@@ -406,16 +406,7 @@ pub(crate) fn read_capped(path: &Path, file: &str) -> Result<Vec<u8>, IdentError
         .read_to_end(&mut bytes)
         .map_err(cannot)?;
     if bytes.len() as u64 > MAX_CSV_BYTES {
-        return Err(IdentError::data(
-            file,
-            None,
-            None,
-            None,
-            format!(
-                "the file is larger than {} MiB (the limit for a flight record)",
-                MAX_CSV_BYTES >> 20
-            ),
-        ));
+        return Err(too_large(file));
     }
     Ok(bytes)
 }
@@ -514,6 +505,7 @@ pub(crate) fn assemble(
     columns: &[ColumnSpec],
     vals: Vec<Vec<f64>>,
     what: &str,
+    lines: Option<&[u64]>,
 ) -> Result<Manoeuvre, IdentError> {
     if t.len() < MIN_SAMPLES {
         return Err(IdentError::data(
@@ -524,7 +516,7 @@ pub(crate) fn assemble(
             format!("{} {what}; at least {MIN_SAMPLES} are needed", t.len()),
         ));
     }
-    check_airspeed(file, columns, &vals, None)?;
+    check_airspeed(file, columns, &vals, lines)?;
     let mut signals = BTreeMap::new();
     let mut named = BTreeMap::new();
     for (c, v) in columns.iter().zip(vals) {
@@ -540,6 +532,20 @@ pub(crate) fn assemble(
     let mut m = Manoeuvre::new(file, t, signals)?;
     m.named = named;
     Ok(m)
+}
+
+/// The error of a flight record above [`MAX_CSV_BYTES`] (CSV or MAT-file).
+pub(crate) fn too_large(source: &str) -> IdentError {
+    IdentError::data(
+        source,
+        None,
+        None,
+        None,
+        format!(
+            "the file is larger than {} MiB (the limit for a flight record)",
+            MAX_CSV_BYTES >> 20
+        ),
+    )
 }
 
 /// Airspeed is a magnitude: a negative one is a negated column (or a signed velocity
@@ -714,8 +720,7 @@ pub fn read_csv_bytes(
     check_time(&t).map_err(|(i, m)| {
         IdentError::data(file, Some(time_column), Some(i + 1), Some(lines[i]), m)
     })?;
-    check_airspeed(file, columns, &vals, Some(&lines))?;
-    assemble(file, t, columns, vals, "data rows")
+    assemble(file, t, columns, vals, "data rows", Some(&lines))
 }
 
 /// The manoeuvres with the derived signals of a model added (`[data.derived]`: `alpha =

@@ -466,16 +466,7 @@ pub fn read_mat_bytes(
     columns: &[ColumnSpec],
 ) -> Result<crate::Manoeuvre, IdentError> {
     if bytes.len() as u64 > MAX_CSV_BYTES {
-        return Err(IdentError::data(
-            source,
-            None,
-            None,
-            None,
-            format!(
-                "the file is larger than {} MiB (the limit for a flight record)",
-                MAX_CSV_BYTES >> 20
-            ),
-        ));
+        return Err(crate::data::too_large(source));
     }
     check_columns(source, columns)?;
     let contents = read_mat_contents(source, bytes)?;
@@ -509,7 +500,7 @@ pub fn read_mat_bytes(
             m,
         )
     })?;
-    assemble(source, t, columns, vals, "samples")
+    assemble(source, t, columns, vals, "samples", None)
 }
 
 /// `data(:,3)` for a matrix column, `alpha` for a vector (MATLAB's notation).

@@ -7,32 +7,13 @@
 use crate::support;
 
 use std::path::Path;
-use std::process::{Command, Output};
-use support::{doublet, files, repo_text, sweep, Campaign, BIN, IDENT};
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .unwrap()
-}
+use std::process::Output;
+use support::{doublet, files, repo_text, run_in, sweep, Campaign, IDENT};
 
 /// Exit `code`, nothing on stdout, exactly one line on stderr, no panic; returns it.
 #[track_caller]
 fn one_error_line(o: &Output, code: i32) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(code), "status {:?}: {err}", o.status);
-    assert!(
-        o.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert_eq!(err.lines().count(), 1, "not one line: {err}");
-    assert_eq!(err.matches("aeroid: error").count(), 1, "said twice: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
+    support::error_line(o, code)
 }
 
 /// Exit 0, no error; returns stdout.

@@ -5,31 +5,13 @@
 use crate::support;
 
 use std::path::Path;
-use std::process::{Command, Output};
-use support::{sweep, Campaign, BIN, IDENT};
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .unwrap()
-}
+use std::process::Output;
+use support::{run_in, sweep, Campaign, IDENT};
 
 /// Exit 2, nothing on stdout, exactly one line on stderr; returns it.
 #[track_caller]
 fn one_error_line(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "status {:?}: {err}", o.status);
-    assert!(
-        o.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert_eq!(err.lines().count(), 1, "not one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
+    support::error_line(o, 2)
 }
 
 fn short(dir: &Path) {

@@ -5,25 +5,13 @@
 use crate::support;
 
 use std::path::Path;
-use std::process::{Command, Output};
-use support::{files, sweep, Campaign, BIN};
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .unwrap()
-}
+use std::process::Output;
+use support::{files, run_in, sweep, Campaign};
 
 /// Exit 2, one line on stderr; returns it.
 #[track_caller]
 fn refused(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "status {:?}: {err}", o.status);
-    assert_eq!(err.lines().count(), 1, "not one line: {err}");
-    err
+    support::error_line(o, 2)
 }
 
 fn short() -> Campaign {

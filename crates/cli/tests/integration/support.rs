@@ -204,6 +204,36 @@ pub fn good_csv(n: usize) -> String {
 
 /// Asserts that `o` exited successfully, showing its stderr otherwise.
 #[track_caller]
+/// Runs the binary with `args` in `dir`, without backtraces.
+pub fn run_in(dir: &Path, args: &[&str]) -> Output {
+    std::process::Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .unwrap()
+}
+
+/// Exit `code`, nothing on stdout, exactly one line on stderr said once, no panic; returns
+/// that line.
+#[track_caller]
+pub fn error_line(o: &Output, code: i32) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(code), "status {:?}: {err}", o.status);
+    assert!(
+        o.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(err.lines().count(), 1, "not one line: {err}");
+    assert!(
+        err.matches("aeroid: error").count() <= 1,
+        "said twice: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
 pub fn assert_success(o: &Output) {
     assert!(
         o.status.success(),

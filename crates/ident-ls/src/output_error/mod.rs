@@ -376,12 +376,9 @@ pub fn output_error(
             format_eigenvalues(&eigenvalues),
             coupling.describe()
         ));
-    } else if let Some(ls) = start.ls.as_ref() {
-        let ls_eig = model_eigenvalues(
-            &coupled.model,
-            &start.ls_theta(&coupled).unwrap_or_default(),
-        );
-        if !ls.parameters.is_empty() && unstable(&ls_eig) && !eigenvalues.is_empty() {
+    } else if let Some(ls_theta) = start.ls_theta(&coupled) {
+        let ls_eig = model_eigenvalues(&coupled.model, &ls_theta);
+        if unstable(&ls_eig) && !eigenvalues.is_empty() {
             warnings.push(format!(
                 "output error: the equation-error model is unstable (eigenvalues {}) but the output-error model is stable (eigenvalues {}): for an airframe flown under feedback a stable output-error model can be a wrong local minimum; check it with stabilise = \"decoupling\" or \"feedback\"",
                 format_eigenvalues(&ls_eig),
