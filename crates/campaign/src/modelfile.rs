@@ -46,6 +46,8 @@ pub struct EquationFile {
     pub f_to_enter: Option<f64>,
     /// Stepwise: partial F to remove (default 4).
     pub f_to_remove: Option<f64>,
+    /// `pse` (default: terms whose removal lowers PSE leave the selected model) or `none`.
+    pub prune: Option<String>,
 }
 
 /// A regressor as written: `"alpha^2"` or `{ expr = "alpha^2", name = "alpha2" }`.
@@ -426,6 +428,15 @@ pub fn read_model(
         // Structure determination: candidates and how to choose among them.
         match (&e.select, e.candidates.is_empty()) {
             (None, true) => {
+                if e.prune.is_some() {
+                    return Err(err(
+                        "prune",
+                        format!(
+                            "equation `{}`: prune needs `candidates` and `select`",
+                            e.name
+                        ),
+                    ));
+                }
                 if e.f_to_enter.is_some() || e.f_to_remove.is_some() {
                     return Err(err(
                         "f_to_enter",
@@ -474,6 +485,19 @@ pub fn read_model(
                         ));
                     }
                 };
+                let prune = match e.prune.as_deref() {
+                    None | Some("pse") => ident_ls::structure::Prune::Pse,
+                    Some("none") => ident_ls::structure::Prune::None,
+                    Some(other) => {
+                        return Err(err(
+                            "prune",
+                            format!(
+                                "equation `{}`: prune `{other}`: expected \"pse\" or \"none\"",
+                                e.name
+                            ),
+                        ));
+                    }
+                };
                 let exprs = ident_ls::structure::expand_candidates(&e.candidates)
                     .map_err(|x| err("candidates", format!("equation `{}`: {x}", e.name)))?;
                 let mut cands = Vec::new();
@@ -499,6 +523,7 @@ pub fn read_model(
                     equation: e.name.clone(),
                     candidates: cands,
                     selection,
+                    prune,
                 });
             }
         }

@@ -364,6 +364,7 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
                     match p.action {
                         ident_ls::structure::StepAction::Added => "+".to_string(),
                         ident_ls::structure::StepAction::Removed => "-".to_string(),
+                        ident_ls::structure::StepAction::Pruned => "- (PSE)".to_string(),
                     },
                     p.label.clone(),
                     format!("{:.2}", p.partial_f),

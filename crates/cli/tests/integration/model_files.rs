@@ -262,6 +262,20 @@ fn an_expression_naming_an_unknown_signal_is_an_input_error_naming_key_and_name(
             format!("{W_FORM_FILE}\n[differentiation]\nheld = [\"stick\"]\n"),
             vec!["differentiation.held", "unknown signal `stick`"],
         ),
+        (
+            W_FORM_FILE.replace(
+                "fixed = { elevator = -2.0 }",
+                "fixed = { elevator = -2.0 }\ncandidates = [\"w^3\"]\nselect = \"stepwise\"\nprune = \"aic\"",
+            ),
+            vec!["equation.prune", "`aic`", "\"pse\" or \"none\""],
+        ),
+        (
+            W_FORM_FILE.replace(
+                "fixed = { elevator = -2.0 }",
+                "fixed = { elevator = -2.0 }\nprune = \"none\"",
+            ),
+            vec!["equation.prune", "needs `candidates`"],
+        ),
     ];
     for (text, needles) in cases {
         std::fs::write(&ident, &text).unwrap();
@@ -380,7 +394,8 @@ fn stepwise_regression_in_a_file_chooses_the_pitch_terms_and_reports_its_steps()
     // nearly `de + 0.3 q`, and stepwise then takes `pilot` in place of `de` (tried: selected
     // 0, w, pilot, q, w^2, w^3, w*q), the closed-loop collinearity that docs/methods.md
     // describes. With SIDPAC's F-to-enter of 4 on a differentiated, noisy qdot, small
-    // spurious terms may enter besides the true ones; the test asserts the true ones.
+    // spurious terms enter (`w^3`, `w*q`, partial F 14 and less); the pruning by PSE (the
+    // default) removes them again, so exactly the true terms are selected.
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("w-form.csv"), w_form_csv()).unwrap();
     let ident = dir.path().join("IDENT.toml");
@@ -400,10 +415,11 @@ fn stepwise_regression_in_a_file_chooses_the_pitch_terms_and_reports_its_steps()
         .map(|s| s.as_str().unwrap())
         .collect();
     eprintln!("selected: {selected:?}\n{:#}", m["structure"]);
-    for want in ["0", "w", "q", "de", "w^2"] {
-        assert!(selected.contains(&want), "{want} not in {selected:?}");
-    }
-    assert!(m["structure"].as_array().unwrap().len() >= 3);
+    let mut sorted = selected.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, ["0", "de", "q", "w", "w^2"], "{selected:?}");
+    let steps = m["structure"].as_array().unwrap();
+    assert!(steps.iter().any(|s| s["action"] == "pruned"), "{steps:?}");
     assert_eq!(m["structure"][0]["action"], "added");
     // The chosen model's parameters come out as usual; the text report has the step table.
     assert!(v["parameters"]["M_q"]["estimate"].as_f64().unwrap() < 0.0);

@@ -23,6 +23,13 @@
 //!   regressors by solving the least-squares problem on the chosen original columns by QR
 //!   ([`StructureResult::fit`]), which is the retransformation done without the triangular
 //!   back-mapping.
+//! * **Pruning by PSE** ([`Prune::Pse`], the default of both): the model either procedure
+//!   ends at loses, one at a time, every candidate term whose removal lowers PSE (a term
+//!   stays only while its partial F exceeds `sigma_max^2 / s^2`, about `1 / (1 - R^2)`; see
+//!   `prune.rs`). Stepwise regression's F test at SIDPAC's 4 lets each of `k` irrelevant
+//!   candidates in with a chance of about 5 %, and an ordered function that explained much
+//!   when it entered can be made redundant by later ones; both leave here. [`Prune::None`]
+//!   gives the procedures as SIDPAC runs them.
 //!
 //! ## Statistics of every step ([`Step`])
 //!
@@ -57,6 +64,7 @@
 mod candidates;
 mod fit;
 mod orthogonal;
+mod prune;
 mod spec;
 mod stepwise;
 
@@ -105,6 +113,21 @@ impl Selection {
     }
 }
 
+/// What is done with the model a procedure ends at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum Prune {
+    /// Backward elimination while a removal lowers PSE (the default).
+    #[default]
+    Pse,
+    /// Nothing: the procedure's model as it ends.
+    None,
+}
+
 /// What a step did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(
@@ -115,8 +138,10 @@ impl Selection {
 pub enum StepAction {
     /// A term entered the model.
     Added,
-    /// A term left the model.
+    /// A term left the model (its partial F fell below `f_to_remove`).
     Removed,
+    /// A term left the model because its removal lowers PSE ([`Prune::Pse`]).
+    Pruned,
 }
 
 /// One step of a selection, with the statistics of the model after it.
@@ -162,7 +187,8 @@ pub struct StructureResult {
 
 /// Selects regressors: `always` = column indices always in the model (e.g. the bias),
 /// `candidates` = the pool, of `h` (`N x p`, all columns, `labels[j]` names column `j`), output
-/// `z`. See the module documentation for the procedures and statistics.
+/// `z`; `prune` what is done with the model the procedure ends at. See the module
+/// documentation for the procedures and statistics.
 ///
 /// # Errors
 /// [`IdentError::Spec`]: sizes that do not match, no candidates, an index out of range,
@@ -172,7 +198,7 @@ pub struct StructureResult {
 ///
 /// ```
 /// use ident_ls::faer::Mat;
-/// use ident_ls::structure::{select, Selection};
+/// use ident_ls::structure::{select, Prune, Selection};
 ///
 /// // z = 1 + 2 x1 + noise; candidates x1, x2, x3 (independent signals).
 /// let n = 300;
@@ -186,13 +212,13 @@ pub struct StructureResult {
 /// let z: Vec<f64> = (0..n).map(|i| 1.0 + 2.0 * h[(i, 1)] + 0.05 * noise()).collect();
 /// let labels: Vec<String> = ["bias", "x1", "x2", "x3"].map(String::from).into();
 ///
-/// let r = select(h.as_ref(), &z, &labels, &[0], &[1, 2, 3], &Selection::stepwise())?;
+/// let r = select(h.as_ref(), &z, &labels, &[0], &[1, 2, 3], &Selection::stepwise(), Prune::Pse)?;
 /// assert_eq!(r.selected_labels, ["bias", "x1"]);
 /// assert_eq!(r.steps[0].label, "x1");
 /// let fit = r.fit.unwrap();
 /// assert!((fit.theta[1] - 2.0).abs() < 0.01);
 ///
-/// let r = select(h.as_ref(), &z, &labels, &[0], &[1, 2, 3], &Selection::Orthogonal)?;
+/// let r = select(h.as_ref(), &z, &labels, &[0], &[1, 2, 3], &Selection::Orthogonal, Prune::Pse)?;
 /// assert_eq!(r.selected, [0, 1]);
 /// # Ok::<(), ident_ls::IdentError>(())
 /// ```
@@ -203,6 +229,7 @@ pub fn select(
     always: &[usize],
     candidates: &[usize],
     how: &Selection,
+    prune: Prune,
 ) -> Result<StructureResult, IdentError> {
     check(h, z, labels, always, candidates)?;
     let cols: Vec<Vec<f64>> = (0..h.ncols())
@@ -211,13 +238,16 @@ pub fn select(
     let data = fit::Data::new(cols, z);
     let ctx = Context::new(&data, labels, always, candidates);
     let mut warnings = ctx.pair_warnings();
-    let (entered, steps) = match *how {
+    let (mut entered, mut steps) = match *how {
         Selection::Stepwise {
             f_to_enter,
             f_to_remove,
         } => stepwise::run(&ctx, f_to_enter, f_to_remove, &mut warnings)?,
         Selection::Orthogonal => orthogonal::run(&ctx, &mut warnings)?,
     };
+    if prune == Prune::Pse {
+        prune::run(&ctx, &mut entered, &mut steps)?;
+    }
     let selected: Vec<usize> = always.iter().chain(&entered).copied().collect();
     let selected_labels: Vec<String> = selected.iter().map(|&j| labels[j].clone()).collect();
     let fit = if selected.is_empty() {

@@ -4,7 +4,7 @@
 //! the spec that comes back holds the chosen regressors, so every method then estimates the
 //! chosen model.
 
-use super::{select, Selection, Step};
+use super::{select, Prune, Selection, Step};
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
 use crate::model::{build_regression, EquationSpec, EstimationSpec, Regressor};
@@ -19,6 +19,8 @@ pub struct StructureSpec {
     pub candidates: Vec<Regressor>,
     /// Stepwise or orthogonal.
     pub selection: Selection,
+    /// Pruning by PSE of the model the procedure ends at (default) or none.
+    pub prune: Prune,
 }
 
 /// What the determination chose for one equation.
@@ -81,6 +83,7 @@ pub fn determine(
             &always,
             &candidates,
             &s.selection,
+            s.prune,
         )
         .map_err(|e| match e {
             IdentError::Spec(m) => IdentError::Spec(format!("equation `{}`: {m}", eq.name)),

@@ -3,7 +3,7 @@
 //! warnings, determinism, PRESS and PSE against direct computations, argument errors.
 
 use ident_ls::faer::Mat;
-use ident_ls::structure::{expand_candidates, select, Selection, Step, StepAction};
+use ident_ls::structure::{expand_candidates, select, Prune, Selection, Step, StepAction};
 use ident_ls::{least_squares, IdentError};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -67,9 +67,9 @@ fn known_structure(seed: u64) -> Problem {
     Problem { h, z, labels }
 }
 
-fn run(p: &Problem, how: &Selection) -> ident_ls::structure::StructureResult {
+fn run(p: &Problem, how: &Selection, prune: Prune) -> ident_ls::structure::StructureResult {
     let candidates: Vec<usize> = (1..p.labels.len()).collect();
-    select(p.h.as_ref(), &p.z, &p.labels, &[0], &candidates, how).unwrap()
+    select(p.h.as_ref(), &p.z, &p.labels, &[0], &candidates, how, prune).unwrap()
 }
 
 fn sorted(labels: &[String]) -> Vec<String> {
@@ -80,53 +80,34 @@ fn sorted(labels: &[String]) -> Vec<String> {
 
 const TRUE_TERMS: [&str; 4] = ["alpha", "alpha^2", "bias", "de"];
 
-/// Checks a selection on the known structure: every true term selected (the bias first), and
-/// at most one spurious term, whose partial F in the final model (`(theta / se)^2`) is small
-/// (below 15: chi-square(1) exceeds that with probability 1e-4). Returns the spurious labels.
-fn check_known_structure(seed: u64, r: &ident_ls::structure::StructureResult) -> Vec<String> {
+/// Checks a selection on the known structure: exactly the true terms (the bias first), with
+/// their coefficients.
+fn check_known_structure(seed: u64, r: &ident_ls::structure::StructureResult) {
     assert_eq!(r.selected[0], 0, "seed {seed}: the bias first");
-    for t in TRUE_TERMS {
-        assert!(
-            r.selected_labels.iter().any(|l| l == t),
-            "seed {seed}: `{t}` not selected: {:?}",
-            r.selected_labels
-        );
-    }
+    assert_eq!(
+        sorted(&r.selected_labels),
+        TRUE_TERMS,
+        "seed {seed}: {:?}",
+        r.selected_labels
+    );
     let fit = r.fit.as_ref().unwrap();
-    let spurious: Vec<String> = r
-        .selected_labels
-        .iter()
-        .filter(|l| !TRUE_TERMS.contains(&l.as_str()))
-        .cloned()
-        .collect();
-    assert!(spurious.len() <= 1, "seed {seed}: {spurious:?}");
-    for l in &spurious {
-        let k = fit.index(l).unwrap();
-        let f = (fit.theta[k] / fit.std_error[k]).powi(2);
-        eprintln!("seed {seed}: spurious `{l}`, partial F in the final model {f:.2}");
-        assert!(f < 15.0, "seed {seed}: spurious `{l}` with partial F {f}");
-    }
     let coef = |name: &str| fit.theta[fit.index(name).unwrap()];
     assert!((coef("de") + 1.2).abs() < 0.02, "seed {seed}");
-    if spurious.is_empty() {
-        assert!((coef("alpha") + 0.8).abs() < 0.05, "seed {seed}");
-        assert!((coef("alpha^2") - 3.0).abs() < 0.2, "seed {seed}");
-    }
-    spurious
+    assert!((coef("alpha") + 0.8).abs() < 0.05, "seed {seed}");
+    assert!((coef("alpha^2") - 3.0).abs() < 0.2, "seed {seed}");
 }
 
-/// Seeds 1, 2, 3, chosen up front. The hinge `max(alpha - 0.15, 0)` imitates the curvature of
-/// `-0.8 alpha + 3 alpha^2` (minimum at 0.133) well, so it can enter early (it is the second
-/// term in every stepwise run and every orthogonal ordering) and stay in with a small partial
-/// F: at most one such spurious term is expected, not an exact structure for every seed.
-const SEEDS: [u64; 3] = [1, 2, 3];
+/// Seeds 1 to 20, chosen up front. The hinge `max(alpha - 0.15, 0)` imitates the curvature of
+/// `-0.8 alpha + 3 alpha^2` (minimum at 0.133) well, so it enters second in every stepwise run
+/// and every orthogonal ordering; once `alpha` and `alpha^2` are in, its partial F is small
+/// and the pruning by PSE removes it.
+const SEEDS: std::ops::RangeInclusive<u64> = 1..=20;
 
 #[test]
-fn stepwise_selects_the_known_structure_with_at_most_one_small_f_spurious_term() {
-    let mut exact = 0;
+fn stepwise_selects_exactly_the_known_structure() {
     for seed in SEEDS {
         let p = known_structure(seed);
-        let r = run(&p, &Selection::stepwise());
+        let r = run(&p, &Selection::stepwise(), Prune::Pse);
         eprintln!(
             "seed {seed}: stepwise {:?}, steps {:?}",
             r.selected_labels,
@@ -135,49 +116,103 @@ fn stepwise_selects_the_known_structure_with_at_most_one_small_f_spurious_term()
                 .map(|s| (s.action, s.label.as_str(), s.partial_f))
                 .collect::<Vec<_>>()
         );
-        if check_known_structure(seed, &r).is_empty() {
-            exact += 1;
-        }
+        check_known_structure(seed, &r);
+        assert_eq!(r.steps[1].label, "max(alpha - 0.15, 0)", "seed {seed}");
     }
-    eprintln!(
-        "stepwise: exact structure for {exact} of {} seeds",
-        SEEDS.len()
-    );
 }
 
 #[test]
-fn orthogonal_functions_select_the_known_structure_with_at_most_one_small_f_spurious_term() {
-    let mut exact = 0;
+fn orthogonal_functions_select_exactly_the_known_structure() {
     for seed in SEEDS {
         let p = known_structure(seed);
-        let r = run(&p, &Selection::Orthogonal);
+        let r = run(&p, &Selection::Orthogonal, Prune::Pse);
         eprintln!(
-            "seed {seed}: orthogonal {:?}, order {:?}, PSE {:?}",
+            "seed {seed}: orthogonal {:?}, steps {:?}, PSE {:?}",
             r.selected_labels,
-            r.steps.iter().map(|s| s.label.as_str()).collect::<Vec<_>>(),
+            r.steps
+                .iter()
+                .map(|s| (s.action, s.label.as_str()))
+                .collect::<Vec<_>>(),
             r.steps.iter().map(|s| s.pse).collect::<Vec<_>>()
         );
-        eprintln!("seed {seed}: warnings {:#?}", r.warnings);
-        if check_known_structure(seed, &r).is_empty() {
-            exact += 1;
+        check_known_structure(seed, &r);
+        // The ordered functions, then the pruning.
+        let ordered: Vec<&Step> = r
+            .steps
+            .iter()
+            .take_while(|s| s.action == StepAction::Added)
+            .collect();
+        let pruned = &r.steps[ordered.len()..];
+        assert!(pruned.iter().all(|s| s.action == StepAction::Pruned));
+        // The order chosen before pruning is the minimum of PSE over the ordered functions,
+        // and every pruning step lowers PSE further.
+        let k = r.selected.len() - 1 + pruned.len();
+        let min = ordered.iter().map(|s| s.pse).fold(f64::INFINITY, f64::min);
+        assert_eq!(ordered[k - 1].pse, min, "seed {seed}");
+        let mut last = min;
+        for s in pruned {
+            assert!(s.pse < last, "seed {seed}: {s:?}");
+            last = s.pse;
         }
-        assert!(r.steps.iter().all(|s| s.action == StepAction::Added));
-        // The chosen order is the minimum of PSE.
-        let k = r.selected.len() - 1;
-        let min = r.steps.iter().map(|s| s.pse).fold(f64::INFINITY, f64::min);
-        assert_eq!(r.steps[k - 1].pse, min, "seed {seed}");
         // Every candidate is ordered unless excluded as collinear (with a warning).
         let excluded = r
             .warnings
             .iter()
             .filter(|w| w.contains("not selected"))
             .count();
-        assert_eq!(r.steps.len() + excluded, 7, "seed {seed}: {:?}", r.warnings);
+        assert_eq!(ordered.len() + excluded, 7, "seed {seed}: {:?}", r.warnings);
     }
-    eprintln!(
-        "orthogonal: exact structure for {exact} of {} seeds",
-        SEEDS.len()
-    );
+}
+
+#[test]
+fn without_pruning_the_early_hinge_stays_in_the_orthogonal_model() {
+    // SIDPAC's procedure as it is (prune = "none"): the hinge ordered second stays in the
+    // order of minimum PSE for every seed; with pruning it never does (above).
+    for seed in SEEDS {
+        let p = known_structure(seed);
+        let r = run(&p, &Selection::Orthogonal, Prune::None);
+        assert!(
+            r.selected_labels
+                .iter()
+                .any(|l| l == "max(alpha - 0.15, 0)"),
+            "seed {seed}: {:?}",
+            r.selected_labels
+        );
+        assert!(r.steps.iter().all(|s| s.action == StepAction::Added));
+    }
+}
+
+#[test]
+fn pruning_removes_exactly_the_terms_whose_partial_f_is_below_sigma_max2_over_s2() {
+    // Removing term j changes PSE by (F_j s^2 - sigma_max^2) / N: each pruned term's partial
+    // F (reported in its step, against the model before its removal) is below
+    // sigma_max^2 / s^2 of that model, and every term kept is above it in the final model.
+    for seed in SEEDS {
+        let p = known_structure(seed);
+        let n = p.z.len() as f64;
+        let mean = p.z.iter().sum::<f64>() / n;
+        let sigma_max2 = p.z.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        for how in [Selection::stepwise(), Selection::Orthogonal] {
+            let r = run(&p, &how, Prune::Pse);
+            let mut before_s2 = None;
+            for s in &r.steps {
+                if s.action == StepAction::Pruned {
+                    let s2: f64 = before_s2.unwrap();
+                    assert!(s.partial_f < sigma_max2 / s2, "seed {seed}: {s:?}");
+                }
+                before_s2 = Some(s.s2);
+            }
+            let fit = r.fit.as_ref().unwrap();
+            let s2 = r.steps.last().unwrap().s2;
+            for (k, l) in fit.names.iter().enumerate() {
+                if l == "bias" {
+                    continue;
+                }
+                let f = (fit.theta[k] / fit.std_error[k]).powi(2);
+                assert!(f > sigma_max2 / s2, "seed {seed}: `{l}` F {f}");
+            }
+        }
+    }
 }
 
 #[test]
@@ -238,7 +273,16 @@ fn strongly_correlated_candidates_give_warnings_naming_both() {
         .map(String::from)
         .into();
     for how in [Selection::stepwise(), Selection::Orthogonal] {
-        let r = select(h.as_ref(), &z, &labels, &[0], &[1, 2, 3, 4], &how).unwrap();
+        let r = select(
+            h.as_ref(),
+            &z,
+            &labels,
+            &[0],
+            &[1, 2, 3, 4],
+            &how,
+            Prune::Pse,
+        )
+        .unwrap();
         eprintln!("{how:?}: {:?}\n{:#?}", r.selected_labels, r.warnings);
         let pair = |a: &str, b: &str| {
             r.warnings.iter().any(|w| {
@@ -288,8 +332,8 @@ fn bits(steps: &[Step]) -> Vec<(String, [u64; 5], Vec<String>)> {
 fn steps_are_bitwise_identical_across_runs() {
     let p = known_structure(2);
     for how in [Selection::stepwise(), Selection::Orthogonal] {
-        let a = run(&p, &how);
-        let b = run(&p, &how);
+        let a = run(&p, &how, Prune::Pse);
+        let b = run(&p, &how, Prune::Pse);
         assert_eq!(a, b);
         assert_eq!(bits(&a.steps), bits(&b.steps));
         assert!(!a.steps.is_empty());
@@ -323,6 +367,7 @@ fn press_and_pse_match_direct_leave_one_out_computation() {
         &[0],
         &[1, 2, 3],
         &Selection::Orthogonal,
+        Prune::Pse,
     )
     .unwrap();
     assert_eq!(r.steps.len(), 3);
@@ -374,6 +419,7 @@ fn press_and_pse_match_direct_leave_one_out_computation() {
         &[0],
         &[1, 2, 3],
         &Selection::stepwise(),
+        Prune::Pse,
     )
     .unwrap();
     for step in &s.steps {
@@ -400,31 +446,40 @@ fn argument_errors_are_spec_errors() {
         other => panic!("{what}: {other:?}"),
     };
     spec(
-        select(h.as_ref(), &z[..5], &labels, &[0], &[1], &how),
+        select(h.as_ref(), &z[..5], &labels, &[0], &[1], &how, Prune::Pse),
         "5 outputs",
     );
     spec(
-        select(h.as_ref(), &z, &labels[..2], &[0], &[1], &how),
+        select(h.as_ref(), &z, &labels[..2], &[0], &[1], &how, Prune::Pse),
         "2 labels",
     );
     spec(
-        select(h.as_ref(), &z, &labels, &[0], &[], &how),
+        select(h.as_ref(), &z, &labels, &[0], &[], &how, Prune::Pse),
         "no candidate",
     );
     spec(
-        select(h.as_ref(), &z, &labels, &[0], &[1, 3], &how),
+        select(h.as_ref(), &z, &labels, &[0], &[1, 3], &how, Prune::Pse),
         "index 3 out of range",
     );
     spec(
-        select(h.as_ref(), &z, &labels, &[0], &[0, 1], &how),
+        select(h.as_ref(), &z, &labels, &[0], &[0, 1], &how, Prune::Pse),
         "(`bias`) is both",
     );
     spec(
-        select(h.as_ref(), &z, &labels, &[], &[1, 1], &how),
+        select(h.as_ref(), &z, &labels, &[], &[1, 1], &how, Prune::Pse),
         "listed twice",
     );
     let tiny = Mat::<f64>::from_fn(2, 3, |i, j| (i + j) as f64);
-    let err = select(tiny.as_ref(), &[0.0, 1.0], &labels, &[0, 1], &[2], &how).unwrap_err();
+    let err = select(
+        tiny.as_ref(),
+        &[0.0, 1.0],
+        &labels,
+        &[0, 1],
+        &[2],
+        &how,
+        Prune::Pse,
+    )
+    .unwrap_err();
     assert!(matches!(err, IdentError::TooFewSamples { .. }), "{err:?}");
 }
 
@@ -437,7 +492,7 @@ fn stepwise_terminates_without_cycling_when_removal_is_stricter_than_entry() {
         f_to_enter: 4.0,
         f_to_remove: 1e12,
     };
-    let r = run(&p, &how);
+    let r = run(&p, &how, Prune::Pse);
     assert_eq!(r.selected, [0]);
     assert!(r.steps.len() <= 2 * 7, "{}", r.steps.len());
     assert!(r.steps.chunks(2).all(|c| c.len() == 2
@@ -459,7 +514,7 @@ fn collinear_always_in_columns_are_an_error_naming_them() {
     let labels: Vec<String> = ["x", "two_x", "c"].map(String::from).into();
     let z: Vec<f64> = (0..n).map(|i| h[(i, 2)] + x[i]).collect();
     for how in [Selection::stepwise(), Selection::Orthogonal] {
-        match select(h.as_ref(), &z, &labels, &[0, 1], &[2], &how) {
+        match select(h.as_ref(), &z, &labels, &[0, 1], &[2], &how, Prune::Pse) {
             Err(IdentError::Collinear { regressors, .. }) => {
                 assert_eq!(regressors, ["x", "two_x"])
             }
@@ -472,7 +527,7 @@ fn collinear_always_in_columns_are_an_error_naming_them() {
 #[test]
 fn step_actions_serialize_as_added_and_removed() {
     let p = known_structure(1);
-    let r = run(&p, &Selection::stepwise());
+    let r = run(&p, &Selection::stepwise(), Prune::Pse);
     let text = toml::to_string(&r.steps[0]).unwrap();
     assert!(text.contains("action = \"added\""), "{text}");
     let removed = r
