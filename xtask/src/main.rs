@@ -4,6 +4,10 @@
 //! `cargo xtask table1 [--seeds N] [--json] [--method M] [--write] [--aircraft rss]` runs
 //! `configs/campaigns/table1.toml` (or `table1-rss.toml`, the statically unstable variant), prints our Table 1 beside the paper's and evaluates the
 //! paper's five conclusions on our numbers (root-mean-square relative error over the seeds).
+//!
+//! `cargo xtask structure [--seeds N] [--json] [--write]` runs
+//! `configs/campaigns/large-amplitude.toml` with and without its structure search
+//! (`campaign::structure_study`) and writes docs/large-amplitude.md with `--write`.
 
 use anyhow::Context;
 use campaign::paper::load as load_paper;
@@ -47,6 +51,73 @@ enum Cmd {
         #[arg(long, default_value = "research-airliner")]
         aircraft: String,
     },
+    /// Structure determination at large amplitude: the selected terms and the linear model
+    /// beside the selected one (configs/campaigns/large-amplitude.toml).
+    Structure {
+        /// Noise seeds per case.
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+        /// Print JSON instead of Markdown.
+        #[arg(long)]
+        json: bool,
+        /// Rewrite docs/large-amplitude.md (only for the default campaign, with noise);
+        /// without it nothing under docs/ is touched.
+        #[arg(long)]
+        write: bool,
+        /// Another campaign with candidates (a path from the workspace root).
+        #[arg(long, default_value = "configs/campaigns/large-amplitude.toml")]
+        campaign: String,
+        /// Fly without sensor noise (what the structure does, separated from the noise).
+        #[arg(long)]
+        noise_free: bool,
+    },
+}
+
+const STRUCTURE_CAMPAIGN: &str = "configs/campaigns/large-amplitude.toml";
+
+fn structure(
+    seeds: u64,
+    json: bool,
+    write: bool,
+    file: &str,
+    noise_free: bool,
+) -> anyhow::Result<()> {
+    if write && (file != STRUCTURE_CAMPAIGN || noise_free) {
+        anyhow::bail!(
+            "--write writes docs/large-amplitude.md from the default campaign with its noise only"
+        );
+    }
+    let root = workspace_root();
+    let mut plan = load_campaign(&root.join(file))?;
+    if noise_free {
+        plan.noise.std.iter_mut().for_each(|s| *s = 0.0);
+        plan.noise_columns.clear();
+    }
+    let study = campaign::structure_study::structure_study(&plan, seeds)?;
+    let mut command = "cargo xtask structure".to_string();
+    if seeds != 10 {
+        command.push_str(&format!(" --seeds {seeds}"));
+    }
+    if file != STRUCTURE_CAMPAIGN {
+        command.push_str(&format!(" --campaign {file}"));
+    }
+    if noise_free {
+        command.push_str(" --noise-free");
+    }
+    if write {
+        command.push_str(" --write");
+    }
+    let md = report::structure_study::markdown(&study, &command);
+    if write {
+        std::fs::write(root.join("docs/large-amplitude.md"), &md)
+            .context("writing docs/large-amplitude.md")?;
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&study)?);
+    } else {
+        print!("{md}");
+    }
+    Ok(())
 }
 
 /// The campaign file and the doc stem of `--aircraft`.
@@ -113,6 +184,19 @@ fn methods_all(seeds: u64, write: bool) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::Structure {
+            seeds,
+            json,
+            write,
+            campaign,
+            noise_free,
+        } => match structure(seeds, json, write, &campaign, noise_free) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("xtask: error: {e:#}");
+                ExitCode::from(2)
+            }
+        },
         Cmd::Table1 {
             seeds,
             write,

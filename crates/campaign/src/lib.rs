@@ -46,6 +46,7 @@ pub mod paper;
 pub mod pipeline;
 mod plan;
 pub mod run;
+pub mod structure_study;
 pub mod table1;
 mod tomlutil;
 pub mod validate;

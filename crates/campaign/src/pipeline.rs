@@ -115,7 +115,12 @@ pub struct ParameterReport {
     pub std_error_colored: f64,
     /// The linearisation's value (none for biases).
     pub reference: Option<f64>,
-    /// `100 (estimate - reference) / reference`.
+    /// The identified model's tangent at the reference, when expression terms of its
+    /// equation contribute (`M_alpha + 2 M_alpha^2 alpha0`; `Estimates::tangent_parameters`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tangent: Option<f64>,
+    /// `100 (value - reference) / reference`, the value being the tangent where there is
+    /// one, else the estimate.
     pub relative_error_pct: Option<f64>,
 }
 
@@ -242,6 +247,7 @@ pub fn reference_condition(plan: &Plan, r: &Reference) -> ReferenceCondition {
         mean_chord_m: Some(plan.aircraft.geometry.mean_chord_m),
         qbar_pa: Some(t.evaluation.qbar_pa),
         mass: plan.identification.aircraft,
+        elevator_rad: Some(t.elevator_rad),
     }
 }
 
@@ -403,11 +409,15 @@ pub fn fly_and_identify(
             return Ok(out);
         }
     };
+    let rc = reference_condition(plan, r);
+    let tangents = est.tangent_parameters(&rc);
     for p in &est.parameters {
         let reference = r.derivatives.get(&p.name);
+        let tangent = tangents.get(&p.name).copied();
+        let value = tangent.unwrap_or(p.estimate);
         let rel = reference
             .filter(|v| *v != 0.0)
-            .map(|v| 100.0 * (p.estimate - v) / v);
+            .map(|v| 100.0 * (value - v) / v);
         out.parameters.insert(
             p.name.clone(),
             ParameterReport {
@@ -415,12 +425,12 @@ pub fn fly_and_identify(
                 std_error: p.std_error,
                 std_error_colored: p.std_error_colored,
                 reference,
+                tangent,
                 relative_error_pct: rel,
             },
         );
     }
     out.warnings.extend(est.warnings.iter().cloned());
-    let rc = reference_condition(plan, r);
     match est.to_linear_model_with_notes(&rc) {
         Ok((model, notes)) => {
             out.warnings.extend(notes);

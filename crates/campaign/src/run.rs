@@ -117,6 +117,10 @@ pub struct EquationSummary {
     pub condition_number: f64,
     /// Largest variance-inflation factor.
     pub max_vif: f64,
+    /// The regressors chosen by structure determination, in order of entry (empty when the
+    /// equation has no candidates).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub selected: Vec<String>,
 }
 
 /// The whole report.
@@ -157,6 +161,12 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
                             residual_rms: q.residual_rms,
                             condition_number: q.condition_number,
                             max_vif: q.max_vif,
+                            selected: e
+                                .structure
+                                .iter()
+                                .find(|st| st.equation == q.name)
+                                .map(|st| st.selected.clone())
+                                .unwrap_or_default(),
                         },
                     )
                 })

@@ -76,7 +76,7 @@ pub fn validate_against_record(
     )?)
 }
 
-/// The reference condition of a record: its first sample (alpha, theta, az, axk), the
+/// The reference condition of a record: its first sample (alpha, theta, az, axk, elevator), the
 /// reference airspeed `v0`, and the identification file's geometry.
 fn reference_condition_of(m: &Manoeuvre, v0: f64, loaded: &LoadedIdent) -> ReferenceCondition {
     let first = |s: Signal, d: f64| m.signal(s).and_then(|x| x.first().copied()).unwrap_or(d);
@@ -91,5 +91,6 @@ fn reference_condition_of(m: &Manoeuvre, v0: f64, loaded: &LoadedIdent) -> Refer
         mean_chord_m: loaded.spec.aircraft.map(|a| a.mean_chord_m),
         qbar_pa: None,
         mass: loaded.spec.aircraft,
+        elevator_rad: m.signal(Signal::Elevator).and_then(|x| x.first().copied()),
     }
 }

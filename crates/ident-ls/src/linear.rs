@@ -24,6 +24,77 @@ pub struct ReferenceCondition {
     pub qbar_pa: Option<f64>,
     /// Mass and geometry (for the coefficient forms).
     pub mass: Option<MassGeometry>,
+    /// Elevator deflection at the reference, rad (for expression terms in the elevator);
+    /// `None` leaves such terms out, with a note.
+    pub elevator_rad: Option<f64>,
+}
+
+/// The partial derivatives of expression `expr` with respect to `[V, alpha, q, theta]` and
+/// the elevator at the reference values `x0` (`[V0, alpha0, 0, theta0, de0]`), by central
+/// differences with steps `1e-6 max(1, |x|)` (truncation `h^2 f''' / 6`, below 1e-12 of the
+/// derivative for the polynomial and spline terms of a model; at the knot of a spline
+/// `max(x - k, 0)` it gives the mean of the two slopes). `Err` names what stops it: a signal
+/// that is not a state or the elevator, the elevator without its reference value, or a
+/// derivative operator.
+fn linearise_expr(
+    expr: &crate::expr::Expr,
+    x0: [Option<f64>; NX + 1],
+) -> Result<([f64; NX], f64), String> {
+    use crate::units::Signal;
+    if expr.uses_deriv() {
+        return Err("it differentiates a signal".into());
+    }
+    const SLOTS: [Signal; NX + 1] = [
+        Signal::Airspeed,
+        Signal::Alpha,
+        Signal::Q,
+        Signal::Theta,
+        Signal::Elevator,
+    ];
+    for name in expr.names() {
+        match SLOTS
+            .iter()
+            .position(|s| Signal::parse(name).ok() == Some(*s))
+        {
+            None => return Err(format!("`{name}` is not one of its states or inputs")),
+            Some(k) if x0[k].is_none() => {
+                return Err(format!("the reference value of `{name}` is not known"))
+            }
+            Some(_) => {}
+        }
+    }
+    let program = expr
+        .compile(|name| {
+            SLOTS
+                .iter()
+                .position(|s| Signal::parse(name).ok() == Some(*s))
+        })
+        .map_err(|e| e.to_string())?;
+    let base: Vec<f64> = x0.iter().map(|v| v.unwrap_or(0.0)).collect();
+    let used: Vec<bool> = SLOTS
+        .iter()
+        .map(|s| {
+            expr.names()
+                .iter()
+                .any(|n| Signal::parse(n).ok() == Some(*s))
+        })
+        .collect();
+    let mut grad = [0.0; NX + 1];
+    for k in 0..=NX {
+        if !used[k] {
+            continue;
+        }
+        let h = 1e-6 * base[k].abs().max(1.0);
+        let mut up = base.clone();
+        let mut down = base.clone();
+        up[k] += h;
+        down[k] -= h;
+        grad[k] = (program.eval_scalar(&up) - program.eval_scalar(&down)) / (2.0 * h);
+    }
+    if grad.iter().any(|g| !g.is_finite()) {
+        return Err("its derivative at the reference is not finite".into());
+    }
+    Ok(([grad[0], grad[1], grad[2], grad[3]], grad[4]))
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -34,6 +105,65 @@ enum Row {
 }
 
 impl Estimates {
+    /// The tangent of each equation at `reference`, by the names of its state and input
+    /// parameters (`M_alpha`, `Z_de`, ...): the parameter plus the partial derivatives of the
+    /// equation's expression regressors there times their parameters (`M_alpha + 2 M_alpha^2
+    /// alpha0` for `alpha^2`), in the equation's own units. Only equations with an expression
+    /// term that can be linearised appear (for the others the parameters are the tangent).
+    /// This is what the assembled linear model uses and what compares with a linearisation.
+    ///
+    /// The standard errors stay those of the parameters: the tangent's would need the
+    /// parameters' covariance, and a term selected by structure determination is correlated
+    /// with the linear one it bends.
+    pub fn tangent_parameters(
+        &self,
+        reference: &ReferenceCondition,
+    ) -> std::collections::BTreeMap<String, f64> {
+        let x0 = [
+            Some(reference.airspeed_mps),
+            Some(reference.alpha_rad),
+            Some(0.0),
+            Some(reference.flight_path_rad + reference.alpha_rad),
+            reference.elevator_rad,
+        ];
+        let slots = [
+            Regressor::Airspeed,
+            Regressor::Alpha,
+            Regressor::Q,
+            Regressor::Theta,
+            Regressor::Elevator,
+        ];
+        let mut out = std::collections::BTreeMap::new();
+        for eq in &self.equations {
+            let mut grad = [0.0; NX + 1];
+            let mut any = false;
+            for term in &eq.terms {
+                let Regressor::Expr(e) = term else { continue };
+                let Some(p) = self.get(&format!("{}_{}", eq.name, e.label)) else {
+                    continue;
+                };
+                if let Ok((dr, du)) = linearise_expr(&e.expr, x0) {
+                    for j in 0..NX {
+                        grad[j] += p.estimate * dr[j];
+                    }
+                    grad[NX] += p.estimate * du;
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            for (k, slot) in slots.iter().enumerate() {
+                let name = format!("{}_{}", eq.name, slot.short_name());
+                let own = self.get(&name).map(|p| p.estimate);
+                if own.is_some() || grad[k] != 0.0 {
+                    out.insert(name, own.unwrap_or(0.0) + grad[k]);
+                }
+            }
+        }
+        out
+    }
+
     /// Assembles the identified linear model (see [`Estimates::to_linear_model_with_notes`]).
     pub fn to_linear_model(
         &self,
@@ -54,6 +184,11 @@ impl Estimates {
     ///   `qbar S / (m V0)` and treated as `az/V0`.
     /// * Row q from the M equation: `qdot` as is; `Cm` dimensionalised by `qbar S c / Iyy`.
     /// * `qhat` coefficients become per-q coefficients times `c / (2 V0)`.
+    /// * An expression regressor (`alpha^2`, `alpha*elevator`, `max(alpha - 0.15, 0)`) enters
+    ///   by its partial derivatives at the reference (`V0`, `alpha0`, `q = 0`,
+    ///   `theta0 = gamma0 + alpha0`, `elevator_rad`) times its parameter: the model is the
+    ///   tangent of the identified one at the reference. An expression in other signals, in
+    ///   the elevator without `elevator_rad`, or with a derivative is left out, with a note.
     /// * Row theta `[0, 0, 1, 0]`. A missing equation or regressor gives zero derivatives
     ///   there (the alpha row keeps its kinematic and gravity terms) and a note.
     /// * `C`, `D`: identity rows for V, alpha, q, theta; `axk` from the X equation; `az` from
@@ -172,12 +307,29 @@ impl Estimates {
                     Regressor::Bias | Regressor::Expr(_) => {}
                 }
             }
+            let x0 = [
+                Some(v0),
+                Some(alpha0),
+                Some(0.0),
+                Some(gam + alpha0),
+                reference.elevator_rad,
+            ];
             for term in &eq.terms {
                 if let Regressor::Expr(e) = term {
-                    notes.push(format!(
-                        "{}_{} left out of the linear model: regressor `{}` is not one of its states or inputs",
-                        eq.name, e.label, e.expr
-                    ));
+                    let name = format!("{}_{}", eq.name, e.label);
+                    let Some(p) = self.get(&name) else { continue };
+                    match linearise_expr(&e.expr, x0) {
+                        Ok((dr, du)) => {
+                            for j in 0..NX {
+                                r[j] += p.estimate * scale * dr[j];
+                            }
+                            b += p.estimate * scale * du;
+                        }
+                        Err(why) => notes.push(format!(
+                            "{name} left out of the linear model: in regressor `{}`, {why}",
+                            e.expr
+                        )),
+                    }
                 }
             }
             Ok((r, b))

@@ -38,6 +38,7 @@ pub mod identify;
 pub mod plot;
 pub mod run;
 mod spectra;
+pub mod structure_study;
 pub mod table1;
 pub mod trim;
 pub mod validate;

@@ -20,5 +20,6 @@ mod multisine;
 mod outputs;
 mod pipeline;
 mod scale;
+mod structure_study;
 mod support;
 mod validate_cmd;

@@ -156,6 +156,7 @@ fn reference(t: &aero_model::Trim) -> ReferenceCondition {
         mean_chord_m: None,
         qbar_pa: None,
         mass: None,
+        elevator_rad: Some(t.elevator_rad),
     }
 }
 
@@ -411,4 +412,91 @@ fn stacked_manoeuvres_and_missing_signal_errors() {
         msg.contains("`second`") && msg.contains("elevator") && msg.contains("`M`"),
         "{msg}"
     );
+}
+
+#[test]
+fn expression_terms_enter_the_linear_model_as_their_tangent_at_the_reference() {
+    // qdot = m_a alpha + m_a2 alpha^2 + m_ade alpha*de + m_h max(alpha - k, 0) + m_q q
+    //        + m_de de + m_0, exactly, over the states of a simulated record; the assembled
+    // model's M row is the tangent at (alpha0, de0).
+    let (t, lin) = airliner();
+    let du = elevator(3000, 0.02, 0.7);
+    let mut rec = simulate(&lin, t.elevator_rad, &du);
+    let (m_a, m_a2, m_ade, m_h, m_q, m_de, m_0) = (-1.1, -0.6, 2.5, -0.4, -0.9, -1.7, 0.03);
+    let (alpha0, de0) = (t.state.alpha_rad, t.elevator_rad);
+    let knot = alpha0 - 0.01;
+    let m = &rec.manoeuvre;
+    let (a, q, de) = (
+        m.signal(Signal::Alpha).unwrap().to_vec(),
+        m.signal(Signal::Q).unwrap().to_vec(),
+        m.signal(Signal::Elevator).unwrap().to_vec(),
+    );
+    let qdot: Vec<f64> = (0..a.len())
+        .map(|i| {
+            m_a * a[i]
+                + m_a2 * a[i] * a[i]
+                + m_ade * a[i] * de[i]
+                + m_h * (a[i] - knot).max(0.0)
+                + m_q * q[i]
+                + m_de * de[i]
+                + m_0
+        })
+        .collect();
+    rec.manoeuvre.insert("qdot", qdot).unwrap();
+    let hinge = format!("max(alpha - {knot}, 0)");
+    let regs: Vec<Regressor> = [
+        "alpha",
+        "alpha^2",
+        "alpha*elevator",
+        &hinge,
+        "q",
+        "elevator",
+        "bias",
+    ]
+    .iter()
+    .map(|s| Regressor::parse(s).unwrap())
+    .collect();
+    let spec = EstimationSpec {
+        equations: vec![eq("M", OutputKind::Qdot, &regs)],
+        airspeed_ref_mps: Some(68.0),
+        ..Default::default()
+    };
+    let est = estimate(std::slice::from_ref(&rec.manoeuvre), &spec).unwrap();
+    let (model, notes) = est.to_linear_model_with_notes(&reference(&t)).unwrap();
+    assert!(
+        notes
+            .iter()
+            .all(|n| !n.starts_with("M_") || n.contains("not estimated")),
+        "{notes:?}"
+    );
+    let want_a = m_a + 2.0 * m_a2 * alpha0 + m_ade * de0 + m_h;
+    let want_b = m_de + m_ade * alpha0;
+    assert!(
+        rel_close(model.a[2][1], want_a, 1e-7),
+        "{} vs {want_a}",
+        model.a[2][1]
+    );
+    assert!(
+        rel_close(model.b[2], want_b, 1e-7),
+        "{} vs {want_b}",
+        model.b[2]
+    );
+    assert!(rel_close(model.a[2][2], m_q, 1e-7));
+
+    // Without the reference elevator the elevator terms cannot be linearised: left out, with
+    // a note naming the parameter.
+    let mut r = reference(&t);
+    r.elevator_rad = None;
+    let (model, notes) = est.to_linear_model_with_notes(&r).unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("M_alpha*elevator") && n.contains("reference value of `elevator`")),
+        "{notes:?}"
+    );
+    assert!(rel_close(
+        model.a[2][1],
+        m_a + 2.0 * m_a2 * alpha0 + m_h,
+        1e-7
+    ));
 }
