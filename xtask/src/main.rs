@@ -44,10 +44,13 @@ enum Cmd {
         /// `research-airliner` (default, `configs/campaigns/table1.toml`) or `rss` (the
         /// statically unstable variant, `configs/campaigns/table1-rss.toml`, written to
         /// docs/table1-rss.md).
-        #[arg(long, default_value = "research-airliner")]
+        #[arg(long, default_value = DEFAULT_AIRCRAFT)]
         aircraft: String,
     },
 }
+
+/// The `--aircraft` of `configs/campaigns/table1.toml`.
+const DEFAULT_AIRCRAFT: &str = "research-airliner";
 
 /// The campaign file and the doc stem of `--aircraft`.
 fn campaign_of(aircraft: &str) -> anyhow::Result<(&'static str, &'static str)> {
@@ -75,7 +78,13 @@ fn table1(
     let paper = load_paper(&root.join("configs/paper/tables.toml"))?;
     let (out, report) = reproduce(&plan, &paper, seeds, method)?;
     let failures = failures(&report);
-    let md = report::table1::markdown(&out, &report.reference, &failures);
+    // The command that regenerates the page names the flags it was given.
+    let command = report::table1::generated_by(
+        seeds,
+        method.map(|m| m.name()),
+        (aircraft != DEFAULT_AIRCRAFT).then_some(aircraft),
+    );
+    let md = report::table1::markdown(&out, &report.reference, &failures, &command);
     if write {
         let name = if out.method == plan.method {
             format!("{stem}.md")
