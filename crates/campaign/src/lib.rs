@@ -56,9 +56,9 @@ pub use ident::LoadedIdent;
 pub use method::Method;
 pub use pipeline::{CaseOutcome, ExcitationReport, ParameterReport, Reference, TrimSummary};
 pub use plan::{
-    default_equations, load_campaign, load_tolerances, CasePlan, Plan, ValidationPlan,
-    BYTES_PER_SAMPLE, MAX_CASE_MEMORY_BYTES, MAX_SAMPLES_PER_CASE, MIN_SHORT_PERIOD_WINDOW_S,
-    NOISE_COLUMNS,
+    check_case_id, default_case_id, default_equations, load_campaign, load_tolerances, CasePlan,
+    Plan, ValidationPlan, BYTES_PER_SAMPLE, MAX_CASE_ID_CHARS, MAX_CASE_MEMORY_BYTES,
+    MAX_SAMPLES_PER_CASE, MIN_SHORT_PERIOD_WINDOW_S, NOISE_COLUMNS,
 };
 pub use run::{run_plan, CaseSummary, EquationSummary, Report, RunObserver, RunOptions, Silent};
 pub use tomlutil::{fmt_value, MAX_TOML_BYTES};

@@ -147,6 +147,8 @@ pub struct ExcitationReport {
 /// The outcome of one case and seed.
 #[derive(Debug, Clone)]
 pub struct CaseOutcome {
+    /// Case id.
+    pub id: String,
     /// Case name.
     pub name: String,
     /// Noise seed.
@@ -327,6 +329,7 @@ pub fn fly_and_identify(
             // case, not the end of the campaign.
             let empty = aero_model::FlightRecord::default();
             return Ok(CaseOutcome {
+                id: case.id.clone(),
                 name: case.name.clone(),
                 seed,
                 excitation: excitation_report(case),
@@ -361,6 +364,7 @@ pub fn fly_and_identify(
         ));
     }
     let mut out = CaseOutcome {
+        id: case.id.clone(),
         name: case.name.clone(),
         seed,
         excitation: excitation_report(case),

@@ -97,6 +97,8 @@ struct ValidationFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct CaseFile {
+    #[serde(default)]
+    id: Option<String>,
     name: String,
     record_s: f64,
     excitation: ExcitationFile,
@@ -130,7 +132,10 @@ pub const MAX_MULTISINE_HARMONICS: usize = 200;
 /// One case of a campaign, validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CasePlan {
-    /// Case name.
+    /// The case's short id (`row01`, ... by default, or the file's `id`): `--case`, the
+    /// case's directory under `run --out`, the reports' key.
+    pub id: String,
+    /// Case name (the title in reports and plots).
     pub name: String,
     /// Record length, s.
     pub record_s: f64,
@@ -185,17 +190,57 @@ impl Plan {
     pub fn dt_s(&self) -> f64 {
         1.0 / self.sample_rate_hz
     }
-    /// Finds a case by name.
-    pub fn case(&self, name: &str) -> Result<&CasePlan> {
-        self.cases.iter().find(|c| c.name == name).ok_or_else(|| {
-            let names: Vec<&str> = self.cases.iter().map(|c| c.name.as_str()).collect();
-            input(format!(
-                "{}: no case named `{name}` (cases: {})",
-                self.path.display(),
-                names.join(", ")
-            ))
-        })
+    /// Finds a case by id (or, as before ids, by its full name); on a miss, an input error
+    /// listing the ids with a did-you-mean.
+    pub fn case(&self, key: &str) -> Result<&CasePlan> {
+        self.cases
+            .iter()
+            .find(|c| c.id == key)
+            .or_else(|| self.cases.iter().find(|c| c.name == key))
+            .ok_or_else(|| {
+                let ids: Vec<&str> = self.cases.iter().map(|c| c.id.as_str()).collect();
+                input(format!(
+                    "{}: no case `{key}` (case ids: {}){}",
+                    self.path.display(),
+                    ids.join(", "),
+                    crate::tomlutil::hint(key, ids.iter().copied())
+                ))
+            })
     }
+}
+
+/// The longest case id (`id = "..."` of a `[[case]]`).
+pub const MAX_CASE_ID_CHARS: usize = 32;
+
+/// The default id of the case at `index` (0-based) of `count` cases: `row01`, `row02`, ...,
+/// zero-padded to the digits of `count` (at least two: `row001` from 100 cases on).
+pub fn default_case_id(index: usize, count: usize) -> String {
+    let width = count.to_string().len().max(2);
+    format!("row{:0width$}", index + 1)
+}
+
+/// Checks a case id written in a campaign file: non-empty, at most [`MAX_CASE_ID_CHARS`]
+/// characters of ASCII letters, digits, `_` and `-` (it names a directory under `run --out`).
+pub fn check_case_id(id: &str) -> std::result::Result<(), String> {
+    if id.is_empty() {
+        return Err("the id is empty".into());
+    }
+    let n = id.chars().count();
+    if n > MAX_CASE_ID_CHARS {
+        return Err(format!(
+            "the id is {n} characters long (at most {MAX_CASE_ID_CHARS})"
+        ));
+    }
+    if let Some(c) = id
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+    {
+        return Err(format!(
+            "id `{}` has the character {c:?}: only ASCII letters, digits, `_` and `-`",
+            id.escape_debug()
+        ));
+    }
+    Ok(())
 }
 
 /// The CSV column names of the flight record, the channel, the unit factor (SI per column
@@ -762,7 +807,8 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
     }
     let mut cases = Vec::with_capacity(f.case.len());
     let mut names = std::collections::BTreeSet::new();
-    let mut slugs = BTreeMap::new();
+    // id -> (index, name) of the case that has it.
+    let mut ids: BTreeMap<String, (usize, String)> = BTreeMap::new();
     for (ci, c) in f.case.iter().enumerate() {
         // An error at `case.<key>` of this (the ci-th) case.
         let err = |key: &str, msg: String| key_error_nth(path, &text, "case", ci, key, msg);
@@ -770,26 +816,32 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
         if !names.insert(c.name.clone()) {
             return Err(err("name", format!("case `{}` is given twice", c.name)));
         }
-        // Cases are written to directories named after them: two names must not share one.
-        let slug = crate::run::slug(&c.name, 0, 1);
-        if !c.name.chars().any(|ch| ch.is_ascii_alphanumeric()) {
+        let id = match &c.id {
+            Some(id) => {
+                check_case_id(id).map_err(|m| err("id", format!("case `{}`: {m}", c.name)))?;
+                id.clone()
+            }
+            None => default_case_id(ci, f.case.len()),
+        };
+        if let Some((other, other_name)) = ids.get(&id) {
+            let (key, how) = if c.id.is_some() {
+                ("id", "")
+            } else {
+                (
+                    "name",
+                    "; it is this case's default id: give the case an `id`",
+                )
+            };
             return Err(err(
-                "name",
+                key,
                 format!(
-                    "case `{}`: the name needs a letter or digit (it names the case's output directory)",
-                    c.name
+                    "case `{}`: id `{id}` is already the id of case {} (`{other_name}`){how}",
+                    c.name,
+                    other + 1
                 ),
             ));
         }
-        if let Some(other) = slugs.insert(slug.clone(), c.name.clone()) {
-            return Err(err(
-                "name",
-                format!(
-                    "cases `{other}` and `{}` would share the output directory `{slug}`",
-                    c.name
-                ),
-            ));
-        }
+        ids.insert(id.clone(), (ci, c.name.clone()));
         if !(c.record_s.is_finite() && c.record_s > 0.0 && c.record_s <= 3600.0) {
             return Err(err(
                 "record_s",
@@ -834,6 +886,7 @@ pub fn load_campaign(path: &Path) -> Result<Plan> {
             ));
         }
         cases.push(CasePlan {
+            id,
             name: c.name.clone(),
             record_s: c.record_s,
             samples,

@@ -80,6 +80,8 @@ impl RunObserver for Silent {}
 /// campaign runs in bounded memory).
 #[derive(Debug, Clone, Serialize)]
 pub struct CaseSummary {
+    /// Case id (`row01`, ... or the campaign file's `id`).
+    pub id: String,
     /// Case name.
     pub name: String,
     /// Noise seed.
@@ -164,6 +166,7 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
         })
         .unwrap_or_default();
     CaseSummary {
+        id: o.id.clone(),
         name: o.name.clone(),
         seed: o.seed,
         method: o.method,
@@ -189,36 +192,17 @@ enum Slot {
     Held(Box<CaseOutcome>, usize),
 }
 
-/// A file-system-safe directory name for a case: ASCII letters, digits, `.` and `-` kept,
-/// every other run of characters one `_`. The name is always a single plain component
-/// inside the output directory: a name of dots only (`.`, `..`) or an empty one becomes
-/// `case`, and one that would collide with the run's own report files (`report.json`,
-/// `report.md`) gets `_case` appended.
-pub fn slug(name: &str, seed: u64, seeds: u64) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    while s.contains("__") {
-        s = s.replace("__", "_");
-    }
-    let mut s = s.trim_matches('_').to_string();
-    if s.chars().all(|c| c == '.') {
-        s = "case".to_string();
-    }
+/// The directory of a case's files under `run --out`: its id, with `_seed<N>` appended when
+/// the run has more than one seed. Ids are ASCII letters, digits, `_` and `-`
+/// ([`crate::check_case_id`]), so the name is one plain component that never collides with
+/// the run's own [`REPORT_FILES`]; and since every directory of a run gets the suffix or
+/// none does, and the seed is digits only, two (id, seed) pairs never share a directory.
+pub fn case_dir(id: &str, seed: u64, seeds: u64) -> String {
     if seeds > 1 {
-        s = format!("{s}_seed{seed}");
+        format!("{id}_seed{seed}")
+    } else {
+        id.to_string()
     }
-    if REPORT_FILES.contains(&s.as_str()) {
-        s.push_str("_case");
-    }
-    s
 }
 
 /// The files a run writes at the top of its output directory, beside the case directories.
@@ -390,7 +374,7 @@ pub fn run_plan(
 
 #[cfg(test)]
 mod tests {
-    use super::slug;
+    use super::case_dir;
 
     #[test]
     fn seed_counts_beyond_the_limits_are_input_errors_naming_seeds_before_any_work() {
@@ -426,30 +410,16 @@ mod tests {
     }
 
     #[test]
-    fn a_case_directory_is_one_plain_component_that_never_escapes_the_output() {
-        for (name, want) in [
-            ("..", "case"),
-            (".", "case"),
-            ("", "case"),
-            ("/ /", "case"),
-            ("../../etc", ".._.._etc"),
-            ("report.json", "report.json_case"),
-            ("report.md", "report.md_case"),
-            (
-                "row01 2.75-0.15 rad/s, 20 deg",
-                "row01_2.75-0.15_rad_s_20_deg",
-            ),
-        ] {
-            let s = slug(name, 1, 1);
-            assert_eq!(s, want, "{name:?}");
-            let p = std::path::Path::new(&s);
-            assert_eq!(p.components().count(), 1, "{s}");
-            assert!(matches!(
-                p.components().next(),
-                Some(std::path::Component::Normal(_))
-            ));
+    fn a_case_directory_is_the_id_with_the_seed_only_when_the_run_has_several() {
+        assert_eq!(case_dir("row01", 1, 1), "row01");
+        assert_eq!(case_dir("row01", 2, 3), "row01_seed2");
+        // Ids that look like a directory of another case and seed stay distinct.
+        let pairs = [("a", 11), ("a_seed1", 1), ("a", 1), ("a_seed11", 1)];
+        let dirs: std::collections::BTreeSet<String> =
+            pairs.iter().map(|(id, s)| case_dir(id, *s, 2)).collect();
+        assert_eq!(dirs.len(), pairs.len(), "{dirs:?}");
+        for (id, s) in pairs {
+            assert!(!super::REPORT_FILES.contains(&case_dir(id, s, 1).as_str()));
         }
-        assert_eq!(slug("..", 4, 3), "case_seed4");
-        assert_eq!(slug("row01", 2, 3), "row01_seed2");
     }
 }

@@ -16,6 +16,8 @@ use std::path::Path;
 /// The validation of one campaign case.
 #[derive(Debug, Clone)]
 pub struct CaseValidation {
+    /// The case's id.
+    pub id: String,
     /// The case's name.
     pub case: String,
     /// The noise seed it flew with.
@@ -40,12 +42,16 @@ pub fn validate_campaign_case(plan: &Plan, case: &str) -> Result<CaseValidation>
     })?;
     let o = run_case(plan, &r, &c, plan.noise.seed, plan.method, true)?;
     if let Some(e) = &o.error {
-        return Err(failed(format!("case `{}`: {e}", c.name)));
+        return Err(failed(format!("case `{}` ({}): {e}", c.id, c.name)));
     }
-    let validation = o
-        .validation
-        .ok_or_else(|| failed(format!("case `{}`: no validation result", c.name)))?;
+    let validation = o.validation.ok_or_else(|| {
+        failed(format!(
+            "case `{}` ({}): no validation result",
+            c.id, c.name
+        ))
+    })?;
     Ok(CaseValidation {
+        id: c.id,
         case: c.name,
         seed: o.seed,
         validation,

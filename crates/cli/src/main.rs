@@ -43,7 +43,7 @@ enum Command {
     Simulate {
         /// Campaign TOML file.
         campaign: PathBuf,
-        /// Case name.
+        /// Case id (`row01`, ... or the campaign's `id = "..."`), or its full name.
         #[arg(long)]
         case: String,
         /// Output CSV file.
@@ -75,6 +75,13 @@ enum Command {
         /// Identification method (default: the campaign's, `ls` unless it says otherwise).
         #[arg(long, value_enum)]
         method: Option<MethodArg>,
+        /// Flight record per case under --out: `csv` (default, record.csv at sensor
+        /// precision, 6 significant digits) or `none`.
+        #[arg(long, value_enum, value_name = "FORMAT")]
+        records: Option<RecordsArg>,
+        /// Plots per case under --out: `svg` (default) or `none`.
+        #[arg(long, value_enum, value_name = "FORMAT")]
+        plots: Option<PlotsArg>,
     },
     /// Design the excitation (Section 4 of the paper): signal type, sweep band, amplitude, duration.
     Design {
@@ -91,7 +98,7 @@ enum Command {
     Validate {
         /// Campaign TOML file (with --case), or an identification TOML file (with --against).
         file: PathBuf,
-        /// Case of the campaign to identify and validate.
+        /// Case of the campaign to identify and validate: its id (`row01`, ...) or full name.
         #[arg(long)]
         case: Option<String>,
         /// Measured flight record (CSV) to validate the identified model against.
@@ -171,6 +178,24 @@ enum MethodArg {
     FilterError,
 }
 
+/// `run --records` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum RecordsArg {
+    /// No flight record.
+    None,
+    /// record.csv per case.
+    Csv,
+}
+
+/// `run --plots` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PlotsArg {
+    /// No plot.
+    None,
+    /// validation.svg, time_histories.svg and spectra.svg per case.
+    Svg,
+}
+
 impl From<MethodArg> for Method {
     fn from(m: MethodArg) -> Method {
         match m {
@@ -200,14 +225,31 @@ fn run(cli: Cli) -> anyhow::Result<String> {
             seeds,
             quiet,
             method,
+            records,
+            plots,
         } => {
             use std::io::IsTerminal;
+            if out.is_none() && (records.is_some() || plots.is_some()) {
+                return Err(input_error(
+                    "--records and --plots choose what run writes under --out DIR: give --out",
+                ));
+            }
             let opts = commands::run::Options {
                 out,
                 json,
                 seeds,
                 quiet: quiet || !std::io::stderr().is_terminal(),
                 method: method.map(Method::from),
+                files: report::run::CaseFileOptions {
+                    records: match records {
+                        Some(RecordsArg::None) => report::run::RecordFormat::None,
+                        Some(RecordsArg::Csv) | None => report::run::RecordFormat::Csv,
+                    },
+                    plots: match plots {
+                        Some(PlotsArg::None) => report::run::PlotFormat::None,
+                        Some(PlotsArg::Svg) | None => report::run::PlotFormat::Svg,
+                    },
+                },
             };
             commands::run::run(&campaign, &opts)
         }
@@ -240,7 +282,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
                 no_fail,
             ),
             _ => Err(input_error(
-                "validate needs either --case NAME (campaign) or --against FLIGHT.csv (identification file)",
+                "validate needs either --case ID (campaign) or --against FLIGHT.csv (identification file)",
             )),
         },
         Command::Compat { ident, json } => commands::compat::run(&ident, json),

@@ -32,6 +32,8 @@ fn cell(s: Option<Stats>, n: usize) -> String {
 
 /// One row of the comparison table, rendered by [`render_text`] and [`render_markdown`].
 struct TableRow<'a> {
+    /// Case id.
+    id: &'a str,
     /// Case name.
     name: &'a str,
     /// Per Table 1 parameter: ours (over the seeds) and the paper's (`-` when not one of its rows).
@@ -69,6 +71,7 @@ fn table_rows<'a>(
                 .filter_map(|c| c.validation.as_ref().map(|v| v.passed))
                 .collect();
             TableRow {
+                id: &cs[0].id,
                 name,
                 cells,
                 passed: validated.iter().filter(|b| **b).count(),
@@ -125,15 +128,22 @@ pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
         }
     );
     let w = if seeds > 1 { 12 } else { 7 };
-    let mut head = format!("{:<44}", "case");
+    let rows = table_rows(&groups, paper);
+    let idw = rows
+        .iter()
+        .map(|r| r.id.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(5);
+    let mut head = format!("{:<idw$} {:<44}", "id", "case");
     for p in TABLE1_PARAMS {
         let _ = write!(head, " {:>w$} {:>6}", p, "paper", w = w);
     }
     let _ = write!(head, "  {:>9}", "CCAR-60");
     let _ = writeln!(s, "{head}");
     let _ = writeln!(s, "{}", "-".repeat(head.len()));
-    for row in table_rows(&groups, paper) {
-        let mut line = format!("{:<44}", truncate(row.name, 44));
+    for row in rows {
+        let mut line = format!("{:<idw$} {:<44}", row.id, truncate(row.name, 44));
         for (ours, theirs) in &row.cells {
             let _ = write!(line, " {:>w$} {:>6}", ours, theirs, w = w);
         }
@@ -170,14 +180,14 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
     let groups = group(report);
     let _ = writeln!(s, "# aeroid report: campaign `{}`\n", report.campaign);
     let _ = writeln!(s, "Control law `{}`. Relative errors of the identified derivatives against the linearisation of the research airplane at trim, in % (ours: mean ± std over the seeds; paper: Zhao et al. 2013, Table 1).\n", report.law);
-    let _ = write!(s, "| case |");
+    let _ = write!(s, "| id | case |");
     for p in TABLE1_PARAMS {
         let _ = write!(s, " {p} | paper |");
     }
     let _ = writeln!(s, " CCAR-60 |");
-    let _ = writeln!(s, "|---|{}---|", "---|---|".repeat(TABLE1_PARAMS.len()));
+    let _ = writeln!(s, "|---|---|{}---|", "---|---|".repeat(TABLE1_PARAMS.len()));
     for row in table_rows(&groups, paper) {
-        let _ = write!(s, "| {} |", row.name);
+        let _ = write!(s, "| {} | {} |", row.id, row.name);
         for (ours, theirs) in &row.cells {
             let _ = write!(s, " {ours} | {theirs} |");
         }
@@ -185,7 +195,7 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
     }
     let _ = writeln!(s, "\nReference values: {}\n", reference_values(report));
     for c in &report.cases {
-        let _ = writeln!(s, "## {} (seed {})\n", c.name, c.seed);
+        let _ = writeln!(s, "## {}: {} (seed {})\n", c.id, c.name, c.seed);
         let _ = writeln!(s, "{}", identification_markdown(c));
         if let Some(v) = &c.validation {
             let _ = writeln!(
@@ -247,39 +257,76 @@ pub fn identification_markdown(c: &CaseSummary) -> String {
     s
 }
 
-/// One case's files under `slug/`: the flight record, the identification table, the
+/// The records a run writes per case (`run --records`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RecordFormat {
+    /// No record.
+    None,
+    /// `record.csv` at sensor precision ([`crate::csv::Precision::Sensor`]).
+    #[default]
+    Csv,
+}
+
+/// The plots a run writes per case (`run --plots`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlotFormat {
+    /// No plot.
+    None,
+    /// `validation.svg` (when validated), `time_histories.svg`, `spectra.svg`.
+    #[default]
+    Svg,
+}
+
+/// What [`case_files`] renders besides the tables (default: the record and the plots).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CaseFileOptions {
+    /// The flight record.
+    pub records: RecordFormat,
+    /// The figures.
+    pub plots: PlotFormat,
+}
+
+/// One case's files under `dir/` (the case's directory, [`campaign::run::case_dir`]): the
+/// flight record (unless `opts.records` is `None`), the identification table, the
 /// validation table and its figure (when the case was validated), the time histories and
-/// the spectra, in the order they are to be written.
+/// the spectra (figures unless `opts.plots` is `None`), in the order they are to be written.
 pub fn case_files(
-    slug: &str,
+    dir: &str,
     o: &CaseOutcome,
     summary: &CaseSummary,
     r: &Reference,
+    opts: &CaseFileOptions,
 ) -> Result<Vec<OutputFile>, ReportError> {
-    let d = Path::new(slug);
-    let mut files = vec![
-        OutputFile::new(
+    let d = Path::new(dir);
+    let plots = opts.plots == PlotFormat::Svg;
+    let mut files = Vec::new();
+    if opts.records == RecordFormat::Csv {
+        files.push(OutputFile::new(
             d.join("record.csv"),
-            crate::csv::to_csv(&o.run.measured, false),
-        ),
-        OutputFile::new(
-            d.join("identification.md"),
-            identification_markdown(summary),
-        ),
-    ];
+            crate::csv::to_csv(&o.run.measured, false, crate::csv::Precision::Sensor),
+        ));
+    }
+    files.push(OutputFile::new(
+        d.join("identification.md"),
+        identification_markdown(summary),
+    ));
     if let Some(v) = &o.validation {
         files.push(OutputFile::new(
             d.join("validation.md"),
             v.render_markdown(),
         ));
-        files.extend(validation_figure(&d.join("validation.svg"), &o.name, v)?);
+        if plots {
+            files.extend(validation_figure(&d.join("validation.svg"), &o.name, v)?);
+        }
     }
-    files.push(time_history_figure(&d.join("time_histories.svg"), o, r)?);
-    files.extend(crate::spectra::spectra_figure(
-        &d.join("spectra.svg"),
-        o,
-        r,
-    )?);
+    if plots {
+        files.push(time_history_figure(&d.join("time_histories.svg"), o, r)?);
+        files.extend(crate::spectra::spectra_figure(
+            &d.join("spectra.svg"),
+            o,
+            r,
+        )?);
+    }
     Ok(files)
 }
 

@@ -11,18 +11,21 @@ pub fn case(v: &CaseValidation, json: bool) -> Result<String, ReportError> {
     if json {
         #[derive(serde::Serialize)]
         struct Out<'a> {
+            id: &'a str,
             case: &'a str,
             seed: u64,
             validation: &'a Validation,
         }
         return crate::json_text(&Out {
+            id: &v.id,
             case: &v.case,
             seed: v.seed,
             validation: &v.validation,
         });
     }
     Ok(format!(
-        "case {} (seed {}), tolerances {}\n{}",
+        "case {}: {} (seed {}), tolerances {}\n{}",
+        v.id,
         v.case,
         v.seed,
         v.validation.tolerances,

@@ -1,13 +1,14 @@
-//! `aeroid run CAMPAIGN [--out DIR] [--json] [--seeds N] [--quiet] [--method M]`: every case
-//! (and seed) through the whole method, in parallel; with `--out DIR` each case's files, then
-//! `report.md` and `report.json`, into a staging directory beside DIR that replaces DIR when
-//! the run is complete ([`crate::fsio::Staging`]): DIR holds the whole previous run or the
-//! whole new one.
+//! `aeroid run CAMPAIGN [--out DIR [--records none|csv] [--plots none|svg]] [--json]
+//! [--seeds N] [--quiet] [--method M]`: every case (and seed) through the whole method, in
+//! parallel; with `--out DIR` each case's files (in a directory named by the case's id,
+//! [`campaign::run::case_dir`]), then `report.md` and `report.json`, into a staging
+//! directory beside DIR that replaces DIR when the run is complete
+//! ([`crate::fsio::Staging`]): DIR holds the whole previous run or the whole new one.
 
 use super::{campaign_inputs, canonical, write_files};
 use crate::error::input_error;
 use crate::fsio::{resolve_out, write_atomic, Staging};
-use campaign::run::slug;
+use campaign::run::case_dir;
 use campaign::{
     run_plan, CampaignError, CaseOutcome, CaseSummary, Method, Plan, Reference, RunObserver,
     RunOptions,
@@ -30,6 +31,8 @@ pub struct Options {
     pub quiet: bool,
     /// Identification method (overrides the campaign's).
     pub method: Option<Method>,
+    /// The records and plots written per case under `out`.
+    pub files: report::run::CaseFileOptions,
 }
 
 /// Writes each finished case's files under `--out` and moves the progress bar.
@@ -38,6 +41,7 @@ struct CaseWriter<'a> {
     out: Option<&'a Path>,
     seeds: u64,
     quiet: bool,
+    files: report::run::CaseFileOptions,
     bar: OnceLock<ProgressBar>,
 }
 
@@ -81,8 +85,8 @@ impl RunObserver for CaseWriter<'_> {
     ) -> campaign::Result<()> {
         if let Some(dir) = self.out {
             let case = &self.plan.cases[index];
-            let name = slug(&case.name, outcome.seed, self.seeds);
-            let files = report::run::case_files(&name, outcome, summary, reference)
+            let name = case_dir(&case.id, outcome.seed, self.seeds);
+            let files = report::run::case_files(&name, outcome, summary, reference, &self.files)
                 .map_err(|e| CampaignError::Failed(e.to_string()))?;
             crate::fsio::create_dir_all(&dir.join(&name)).map_err(as_campaign_error)?;
             write_files(dir, &files).map_err(as_campaign_error)?;
@@ -108,13 +112,15 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
         out: staging.as_ref().map(Staging::path),
         seeds: opts.seeds,
         quiet: opts.quiet,
+        files: opts.files,
         bar: OnceLock::new(),
     };
     let run_opts = RunOptions {
         seeds: opts.seeds,
         method: opts.method,
         validate: true,
-        keep_traces: opts.out.is_some(),
+        // The validation overlays are kept only for the plots.
+        keep_traces: opts.out.is_some() && opts.files.plots == report::run::PlotFormat::Svg,
     };
     let result = run_plan(&plan, &run_opts, &writer);
     if let Some(b) = writer.bar() {

@@ -1,5 +1,6 @@
-//! `aeroid simulate CAMPAIGN --case NAME --out FILE.csv [--truth] [--seed N]`: the virtual
-//! flight-test record of one case as CSV.
+//! `aeroid simulate CAMPAIGN --case ID --out FILE.csv [--truth] [--seed N]`: the virtual
+//! flight-test record of one case as CSV (measured: at sensor precision, 6 significant
+//! digits; `--truth`: every digit).
 
 use super::{campaign_inputs, canonical};
 use crate::error::input_error;
@@ -16,7 +17,10 @@ pub fn run(
     seed: Option<u64>,
 ) -> anyhow::Result<String> {
     let plan = campaign::load_campaign(path)?;
-    let name = plan.case(case)?.name.clone();
+    let (id, name) = {
+        let c = plan.case(case)?;
+        (c.id.clone(), c.name.clone())
+    };
     // A symbolic link is written through (its target replaced, the link kept).
     let target = resolve_out(out)?;
     if let Ok(m) = std::fs::metadata(&target) {
@@ -45,9 +49,17 @@ pub fn run(
         )));
     }
     let rec = campaign::pipeline::simulate_case(&plan, case, seed, truth)?;
-    write_atomic(&target, report::csv::to_csv(&rec, truth).as_bytes())?;
+    let precision = if truth {
+        report::csv::Precision::Full
+    } else {
+        report::csv::Precision::Sensor
+    };
+    write_atomic(
+        &target,
+        report::csv::to_csv(&rec, truth, precision).as_bytes(),
+    )?;
     Ok(format!(
-        "wrote {} ({} samples, case `{name}`{})\n",
+        "wrote {} ({} samples, case {id} `{name}`{})\n",
         out.display(),
         rec.len(),
         if truth { ", truth" } else { "" }

@@ -270,26 +270,35 @@ fn campaign_file_errors() {
         &f.bad_run(),
         &["campaign.toml:28", "`short` is given twice"],
     );
-    f.write("campaign.toml", &with_second("short?", 5.0));
-    names(&f.bad_run(), &["campaign.toml:28", "output directory"]);
+    // Names are titles: `short?`, `???` and `..` are names like any other (they named the
+    // case directories once, and were refused); the directories are the ids.
+    for (text, dirs) in [
+        (with_second("short?", 5.0), &["row01", "row02"][..]),
+        (
+            campaign().replace("name = \"short\"", "name = \"???\""),
+            &["row01"][..],
+        ),
+        (
+            campaign().replace("name = \"short\"", "name = \"..\""),
+            &["row01"][..],
+        ),
+    ] {
+        let _ = std::fs::remove_dir_all(f.path("out"));
+        f.write("campaign.toml", &text);
+        assert_success(&f.run(&["run", "campaign.toml", "--out", "out", "--quiet"]));
+        let mut got: Vec<String> = std::fs::read_dir(f.path("out"))
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| e.path().is_dir())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        got.sort();
+        assert_eq!(got, dirs);
+    }
+    let _ = std::fs::remove_dir_all(f.path("out"));
     // Errors in the second case point at the second case's line.
     f.write("campaign.toml", &with_second("second", 0.0));
     names(&f.bad_run(), &["campaign.toml:29", "second"]);
-    // A case name that makes no directory.
-    f.write(
-        "campaign.toml",
-        &campaign().replace("name = \"short\"", "name = \"???\""),
-    );
-    names(&f.bad_run(), &["campaign.toml:23", "case.name"]);
-    // Nor may it climb out of --out: `..` is refused the same way.
-    f.write(
-        "campaign.toml",
-        &campaign().replace("name = \"short\"", "name = \"..\""),
-    );
-    names(
-        &f.bad_run(),
-        &["campaign.toml:23", "case.name", "letter or digit"],
-    );
     // Empty file, whitespace only, binary garbage, a TOML syntax error, no cases.
     for (text, want) in [
         ("", "empty"),

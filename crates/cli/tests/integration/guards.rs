@@ -373,11 +373,11 @@ fn a_departure_past_the_stall_is_the_case_diagnosis_not_a_result() {
         "{e}"
     );
     assert!(error("gentle").is_null(), "{report}");
-    // The run's output is whole: both cases' records are there.
+    // The run's output is whole: both cases' records are there (in their ids' directories).
     for f in [
         "out/report.md",
-        "out/pullup/record.csv",
-        "out/gentle/record.csv",
+        "out/row01/record.csv",
+        "out/row02/record.csv",
     ] {
         assert!(d.path().join(f).is_file(), "{f} missing");
     }
@@ -387,7 +387,7 @@ fn a_departure_past_the_stall_is_the_case_diagnosis_not_a_result() {
         1,
     );
     assert!(
-        line.contains("case `pullup`: virtual flight test: departure"),
+        line.contains("case `row01` (pullup): virtual flight test: departure"),
         "{line}"
     );
     let after: Vec<_> = files(d.path())

@@ -284,7 +284,7 @@ fn signals_at_any_point_leave_the_previous_output_or_the_new_one_whole() {
         );
         let report = std::fs::read(out.join("report.json")).unwrap();
         serde_json::from_slice::<serde_json::Value>(&report).unwrap();
-        assert!(out.join("report.md").is_file() && out.join("doublet").is_dir());
+        assert!(out.join("report.md").is_file() && out.join("row01").is_dir());
         assert!(
             matches!(status.code(), Some(0) | Some(130) | Some(143)),
             "trial {trial}: {status:?}"

@@ -2,6 +2,7 @@
 //! binary (ripgrep's pattern): one link instead of one per file.
 
 mod bad_input;
+mod case_ids;
 mod compat_cmd;
 mod completions_man;
 mod configs;

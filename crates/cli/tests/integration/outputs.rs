@@ -216,7 +216,7 @@ fn a_completed_run_replaces_the_previous_output_whole_and_leaves_no_lock() {
     assert!(!out.join("stale.txt").exists());
     let report = std::fs::read_to_string(out.join("report.json")).unwrap();
     assert!(!report.contains("previous"), "{report:.200}");
-    assert!(out.join("report.md").is_file() && out.join("short").is_dir());
+    assert!(out.join("report.md").is_file() && out.join("row01").is_dir());
     assert_eq!(names(d.path()), ["campaign.toml", "out"]);
 }
 
