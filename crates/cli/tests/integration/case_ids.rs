@@ -455,3 +455,44 @@ proptest! {
         prop_assert!(significant_digits(&s) <= 6, "{}", s);
     }
 }
+
+#[test]
+fn table1_records_at_sensor_precision_are_under_half_the_bytes_of_every_digit() {
+    // `run --out` on the bundled Table 1 campaign; each record.csv is the record that
+    // `simulate` flies for the case (the same bytes), and every digit of it would take
+    // more than twice the room.
+    let d = tempfile::tempdir().unwrap();
+    let path = support::repo().join("configs/campaigns/table1.toml");
+    let o = run_in(
+        d.path(),
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            "out",
+            "--plots",
+            "none",
+        ],
+    );
+    assert_success(&o);
+    let plan = campaign::load_campaign(&path).unwrap();
+    let (mut sensor, mut full) = (0, 0);
+    for c in &plan.cases {
+        let written = std::fs::read(d.path().join("out").join(&c.id).join("record.csv")).unwrap();
+        let rec = campaign::pipeline::simulate_case(&plan, &c.id, None, false).unwrap();
+        let six = report::csv::to_csv(&rec, false, report::csv::Precision::Sensor);
+        assert!(
+            written == six.as_bytes(),
+            "{}: run and simulate differ",
+            c.id
+        );
+        sensor += written.len();
+        full += report::csv::to_csv(&rec, false, report::csv::Precision::Full).len();
+    }
+    eprintln!(
+        "table1 record.csv: {sensor} bytes at 6 significant digits, {full} bytes with every digit ({:.1} %)",
+        100.0 * sensor as f64 / full as f64
+    );
+    assert!(2 * sensor < full, "{sensor} vs {full}");
+}
