@@ -60,7 +60,8 @@ enum Command {
     Run {
         /// Campaign TOML file.
         campaign: PathBuf,
-        /// Output directory for report.json, report.md and per-case records and plots.
+        /// Output directory for report.json, report.md and one directory per case, named by
+        /// its id (`row01`, ...; `row01_seed2` with several seeds): its tables, record and plots.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Print the report as JSON.
