@@ -152,6 +152,8 @@ pub struct ExcitationReport {
 /// The outcome of one case and seed.
 #[derive(Debug, Clone)]
 pub struct CaseOutcome {
+    /// Case id.
+    pub id: String,
     /// Case name.
     pub name: String,
     /// Noise seed.
@@ -333,6 +335,7 @@ pub fn fly_and_identify(
             // case, not the end of the campaign.
             let empty = aero_model::FlightRecord::default();
             return Ok(CaseOutcome {
+                id: case.id.clone(),
                 name: case.name.clone(),
                 seed,
                 excitation: excitation_report(case),
@@ -367,6 +370,7 @@ pub fn fly_and_identify(
         ));
     }
     let mut out = CaseOutcome {
+        id: case.id.clone(),
         name: case.name.clone(),
         seed,
         excitation: excitation_report(case),
