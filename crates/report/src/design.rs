@@ -138,6 +138,35 @@ pub fn render(design: &Design, json: bool) -> String {
             );
         }
     }
+    if let Some(b) = &d.closed_loop_band {
+        let _ = writeln!(
+            s,
+            "  closed loop ({}): short period {:.2} rad/s (damping {:.2}), eq. 14 gives omega_high in {:.2} .. {:.2} rad/s: sweep {:.2} -> {:.2} rad/s{}",
+            d.law,
+            b.short_period_rad_s,
+            b.short_period_damping,
+            b.omega_high_range_rad_s[0],
+            b.omega_high_range_rad_s[1],
+            b.start_rad_s,
+            b.end_rad_s,
+            if b.short_period_above_paper_band {
+                " (the closed-loop short period lies above the paper's band)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(c) = &d.identification_choice {
+        let paper = c
+            .paper_sweep_worst_pct
+            .map(|p| format!("; the paper's sweep {p:.2} %"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "  for identification: {} ({}), lowest predicted worst error {:.2} % ({}){paper}",
+            c.kind, c.description, c.worst_predicted_relative_std_error_pct, c.worst_parameter
+        );
+    }
     let a = &d.amplitude_search;
     let limited = if a.rate_limited_steps + a.position_limited_steps == 0 {
         "actuator never rate- or position-limited".to_string()
@@ -198,7 +227,7 @@ pub fn render(design: &Design, json: bool) -> String {
         let header: Vec<String> = names.iter().map(|n| format!("{n:>8}")).collect();
         let _ = writeln!(
             s,
-            "  {:<10} {:>8}  {}  shape",
+            "  {:<13} {:>8}  {}  shape",
             "input",
             "amp deg",
             header.join(" ")
@@ -210,7 +239,7 @@ pub fn render(design: &Design, json: bool) -> String {
                 .collect();
             let _ = writeln!(
                 s,
-                "  {:<10} {:>8.2}  {}  {}{}",
+                "  {:<13} {:>8.2}  {}  {}{}",
                 c.kind,
                 c.amplitude_deg,
                 cells.join(" "),

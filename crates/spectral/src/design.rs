@@ -233,6 +233,52 @@ impl Recommended {
     }
 }
 
+/// The band of eq. 14 applied to the closed loop (beyond the paper): the short period the
+/// elevator module actually excites is the closed loop's, which a high-gain law moves away
+/// from the bare airframe's.
+///
+/// `omega_high` lies in `[omega_sp_cl, min(3 omega_sp_cl, upper)]` at the same relative
+/// position as the paper's (`DesignOptions::high_position`), `upper` being eq. 13 of the
+/// airframe (the aerodynamic terms' fall does not depend on the law); `omega_low` is the
+/// closed loop's slowest oscillatory mode (its phugoid), or the airframe's `omega_p` when the
+/// closed loop has none below its short period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct ClosedLoopBand {
+    /// Closed-loop short-period frequency, rad/s.
+    pub short_period_rad_s: f64,
+    /// Closed-loop short-period damping ratio.
+    pub short_period_damping: f64,
+    /// Closed-loop phugoid frequency (the slowest oscillatory mode), rad/s, if any.
+    pub phugoid_rad_s: Option<f64>,
+    /// `[omega_sp_cl, min(3 omega_sp_cl, upper)]`, rad/s.
+    pub omega_high_range_rad_s: [f64; 2],
+    /// The sweep's start (high) frequency, rad/s.
+    pub start_rad_s: f64,
+    /// The sweep's end (low) frequency, rad/s.
+    pub end_rad_s: f64,
+    /// Whether the closed-loop short period lies above the paper's sweep start: the paper's
+    /// band then misses the mode the elevator excites.
+    pub short_period_above_paper_band: bool,
+}
+
+/// The input the design recommends for identification: the candidate of lowest predicted
+/// worst relative standard error at the design's alpha excursion.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct IdentificationChoice {
+    /// The candidate's kind (`Candidate::kind`).
+    pub kind: &'static str,
+    /// Its shape.
+    pub description: String,
+    /// Its worst predicted relative standard error, %.
+    pub worst_predicted_relative_std_error_pct: f64,
+    /// The derivative it belongs to.
+    pub worst_parameter: String,
+    /// The same for the paper's designed sweep, for comparison.
+    pub paper_sweep_worst_pct: Option<f64>,
+}
+
 /// Step 4: the amplitude search.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -347,8 +393,12 @@ pub struct Design {
     pub omega_high_range_rad_s: [f64; 2],
     /// The comparison band, rad/s.
     pub band_rad_s: [f64; 2],
-    /// The recommended sweep.
+    /// The recommended sweep (the paper's rule, from the bare airframe).
     pub recommended: Recommended,
+    /// Eq. 14 applied to the closed loop under the campaign's law.
+    pub closed_loop_band: Option<ClosedLoopBand>,
+    /// The candidate of lowest predicted error (`None` without candidates).
+    pub identification_choice: Option<IdentificationChoice>,
     /// How the amplitude was found.
     pub amplitude_search: AmplitudeSearch,
     /// Candidates ranked per law (law by law, best first).
@@ -676,9 +726,31 @@ pub fn design(
     let (ranking, runs, band) = rank_signals(
         trim, law, options, &modes, &range, duration_s, &sized, &mut notes,
     )?;
+    let cl_band = closed_loop_band(&lin, law, &modes, &range, options, &mut notes);
     let candidates = predicted_accuracy(
-        &lin, law, options, &modes, &range, duration_s, record_s, &mut notes,
+        &lin,
+        law,
+        options,
+        &modes,
+        &range,
+        cl_band.as_ref(),
+        duration_s,
+        record_s,
+        &mut notes,
     )?;
+    let identification_choice = candidates.first().map(|best| {
+        let (w, p) = worst_bound(best);
+        IdentificationChoice {
+            kind: best.kind,
+            description: best.description.clone(),
+            worst_predicted_relative_std_error_pct: w,
+            worst_parameter: p,
+            paper_sweep_worst_pct: candidates
+                .iter()
+                .find(|c| c.kind == "sweep")
+                .map(|c| worst_bound(c).0),
+        }
+    });
 
     Ok(Design {
         law: law.name(),
@@ -694,6 +766,8 @@ pub fn design(
         omega_high_range_rad_s: range.range,
         band_rad_s: band,
         recommended: sized.recommended,
+        closed_loop_band: cl_band,
+        identification_choice,
         amplitude_search: sized.search,
         signal_ranking: ranking,
         candidates,
@@ -715,6 +789,7 @@ fn predicted_accuracy(
     options: &DesignOptions,
     modes: &DesignModes,
     range: &FrequencyRange,
+    cl_band: Option<&ClosedLoopBand>,
     duration_s: f64,
     record_s: f64,
     notes: &mut Vec<String>,
@@ -740,40 +815,71 @@ fn predicted_accuracy(
         sweep.sample(1.0 / dt, n),
         None,
     ));
-    match excitation::multisine::Multisine::design(
-        lo,
-        hi,
-        duration_s,
-        1.0,
-        1,
-        &excitation::multisine::Spectrum::Flat,
-    ) {
-        Ok(mut ms) => {
-            let m = ms.remove(0);
-            let lead_n = (lead / dt).round() as usize;
-            let body = (duration_s / dt).round() as usize;
-            let x: Vec<f64> = (0..n)
-                .map(|i| {
-                    if i >= lead_n && i < lead_n + body {
-                        m.value_at((i - lead_n) as f64 * dt)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
+    let multisine =
+        |lo: f64, hi: f64, notes: &mut Vec<String>| match excitation::multisine::Multisine::design(
+            lo,
+            hi,
+            duration_s,
+            1.0,
+            1,
+            &excitation::multisine::Spectrum::Flat,
+        ) {
+            Ok(mut ms) => {
+                let m = ms.remove(0);
+                let lead_n = (lead / dt).round() as usize;
+                let body = (duration_s / dt).round() as usize;
+                let x: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if i >= lead_n && i < lead_n + body {
+                            m.value_at((i - lead_n) as f64 * dt)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                Some((
+                    format!(
+                        "{} harmonics of 1/{duration_s:.0} s over {lo:.2}-{hi:.2} rad/s",
+                        m.harmonics.len()
+                    ),
+                    x,
+                    Some(m.relative_peak_factor()),
+                ))
+            }
+            Err(e) => {
+                notes.push(format!(
+                    "predicted accuracy: no multisine over {lo:.2}-{hi:.2} rad/s ({e})"
+                ));
+                None
+            }
+        };
+    if let Some((d, x, pf)) = multisine(lo, hi, notes) {
+        inputs.push(("multisine", d, x, pf));
+    }
+    if let Some(b) = cl_band {
+        let (chi, clo) = (b.start_rad_s, b.end_rad_s);
+        let sweep = Excitation::Sweep {
+            amplitude: 1.0,
+            start_s: lead,
+            start_rad_s: chi,
+            end_rad_s: clo,
+            duration_s,
+            schedule: Schedule::Linear,
+        };
+        inputs.push((
+            "fbw-sweep",
+            format!("{chi:.2} -> {clo:.2} rad/s over {duration_s:.0} s (the closed-loop band)"),
+            sweep.sample(1.0 / dt, n),
+            None,
+        ));
+        if let Some((d, x, pf)) = multisine(clo, chi, notes) {
             inputs.push((
-                "multisine",
-                format!(
-                    "{} harmonics of 1/{duration_s:.0} s over {lo:.2}-{hi:.2} rad/s",
-                    m.harmonics.len()
-                ),
+                "fbw-multisine",
+                format!("{d} (the closed-loop band)"),
                 x,
-                Some(m.relative_peak_factor()),
+                pf,
             ));
         }
-        Err(e) => notes.push(format!(
-            "predicted accuracy: no multisine over the band ({e})"
-        )),
     }
     for (kind, levels) in [("3211", &LEVELS_3211[..]), ("doublet", &DOUBLET[..])] {
         let step = round_step(multistep_peak(levels) / w_sp);
@@ -828,14 +934,86 @@ fn predicted_accuracy(
             Err(e) => notes.push(format!("predicted accuracy: the {kind}: {e}")),
         }
     }
-    let worst = |c: &Candidate| {
-        c.predicted_relative_std_error_pct
-            .values()
-            .copied()
-            .fold(0.0f64, f64::max)
-    };
-    out.sort_by(|a, b| worst(a).total_cmp(&worst(b)));
+    out.sort_by(|a, b| worst_bound(a).0.total_cmp(&worst_bound(b).0));
     Ok(out)
+}
+
+/// The largest predicted relative standard error of a candidate, %, and its derivative.
+fn worst_bound(c: &Candidate) -> (f64, String) {
+    c.predicted_relative_std_error_pct
+        .iter()
+        .fold((0.0f64, String::new()), |(w, p), (n, v)| {
+            if *v > w {
+                (*v, n.clone())
+            } else {
+                (w, p)
+            }
+        })
+}
+
+/// Eq. 14 on the closed loop ([`ClosedLoopBand`]); `None` (with a note) when the closed loop
+/// has no oscillatory short period or the band is empty.
+fn closed_loop_band(
+    lin: &LinearModel,
+    law: &ControlLaw,
+    modes: &DesignModes,
+    range: &FrequencyRange,
+    options: &DesignOptions,
+    notes: &mut Vec<String>,
+) -> Option<ClosedLoopBand> {
+    let cl = fcs_law::ClosedLoopLinear::new(lin, law, 0.05);
+    let Some(sp) = cl.short_period() else {
+        notes.push(format!(
+            "closed-loop band: the closed loop under the {} law has no oscillatory short period below 10 rad/s; only the paper's band is designed",
+            law.name()
+        ));
+        return None;
+    };
+    let w_sp = sp.omega_rad_s;
+    let phugoid = cl
+        .eigenvalues()
+        .iter()
+        .filter(|z| z.1 > 1e-9)
+        .map(|z| z.0.hypot(z.1))
+        .filter(|w| *w < 0.9 * w_sp)
+        .min_by(f64::total_cmp);
+    let top = match range.table.upper {
+        Some(u) => (3.0 * w_sp).min(u),
+        None => 3.0 * w_sp,
+    };
+    let band = if top < w_sp {
+        [w_sp, w_sp]
+    } else {
+        [w_sp, top]
+    };
+    let start_rad_s =
+        ((band[0] + options.high_position * (band[1] - band[0])) * 100.0).floor() / 100.0;
+    let low = phugoid.unwrap_or(modes.phugoid.omega_rad_s);
+    let end_rad_s = ((low * 100.0).round() / 100.0).max(0.01);
+    if end_rad_s >= start_rad_s {
+        notes.push(format!(
+            "closed-loop band: omega_low {end_rad_s:.2} rad/s is not below omega_high {start_rad_s:.2} rad/s; only the paper's band is designed"
+        ));
+        return None;
+    }
+    let above = w_sp > range.start_rad_s;
+    if above {
+        notes.push(format!(
+            "closed-loop band: under the {} law the short period is at {w_sp:.2} rad/s, above the paper's sweep start {:.2} rad/s (from the bare airframe's {:.2} rad/s): the paper's band misses the mode the elevator excites",
+            law.name(),
+            range.start_rad_s,
+            modes.short_period.omega_rad_s
+        ));
+    }
+    Some(ClosedLoopBand {
+        short_period_rad_s: w_sp,
+        short_period_damping: sp.damping,
+        phugoid_rad_s: phugoid,
+        omega_high_range_rad_s: band,
+        start_rad_s,
+        end_rad_s,
+        short_period_above_paper_band: above,
+    })
 }
 
 /// The open-loop short-period and phugoid modes of `lin`, with notes when a mode is not

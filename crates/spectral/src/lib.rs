@@ -55,8 +55,9 @@ pub use compare::{
 };
 pub use complex::Complex64;
 pub use design::{
-    design, multistep_peak, AmplitudeSearch, CandidateRun, Design, DesignCurves, DesignModes,
-    DesignOptions, Eq10Reading, OmegaHighTable, RankEntry, Recommended, TermOmegaHigh,
+    design, multistep_peak, AmplitudeSearch, Candidate, CandidateRun, ClosedLoopBand, Design,
+    DesignCurves, DesignModes, DesignOptions, Eq10Reading, IdentificationChoice, OmegaHighTable,
+    RankEntry, Recommended, TermOmegaHigh,
 };
 pub use error::SpectralError;
 /// Signal energy `dt sum x_k^2` (the left side of Parseval), from the excitation crate.

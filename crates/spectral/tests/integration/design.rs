@@ -297,3 +297,57 @@ fn other_campaign_laws_work_and_bad_options_are_rejected() {
     };
     assert!(design(t, &ControlLaw::OpenLoop, &bad).is_err());
 }
+
+#[test]
+fn the_closed_loop_band_follows_the_short_period_the_law_makes() {
+    let d = fbw_design();
+    let lin = linearise(airliner()).unwrap();
+    let law = ControlLaw::Fbw(FbwGains::default());
+    let cl = fcs_law::ClosedLoopLinear::new(&lin, &law, 0.05);
+    let sp = cl.short_period().unwrap();
+    let b = d.closed_loop_band.unwrap();
+    assert_eq!(b.short_period_rad_s, sp.omega_rad_s);
+    // Eq. 14 on the closed loop: the range starts at its short period, the sweep inside it
+    // (rounded down to 0.01 rad/s), ending at a slow mode well below.
+    assert_eq!(b.omega_high_range_rad_s[0], sp.omega_rad_s);
+    assert!(b.start_rad_s <= b.omega_high_range_rad_s[1]);
+    assert!(b.start_rad_s > b.omega_high_range_rad_s[0] - 0.01);
+    assert!(b.end_rad_s < 0.5 * b.start_rad_s);
+    // The FBW law moves the short period above the paper's band, and the design says so.
+    assert!(sp.omega_rad_s > d.recommended.start_rad_s);
+    assert!(b.short_period_above_paper_band);
+    assert!(
+        d.notes.iter().any(|n| n.contains("misses the mode")),
+        "{:?}",
+        d.notes
+    );
+    // Both closed-loop inputs are candidates, and the choice is the one of lowest bound.
+    let kinds: Vec<&str> = d.candidates.iter().map(|c| c.kind).collect();
+    assert!(
+        kinds.contains(&"fbw-sweep") && kinds.contains(&"fbw-multisine"),
+        "{kinds:?}"
+    );
+    let worst = |c: &spectral::Candidate| {
+        c.predicted_relative_std_error_pct
+            .values()
+            .copied()
+            .fold(0.0f64, f64::max)
+    };
+    let best = d.candidates.iter().map(worst).fold(f64::INFINITY, f64::min);
+    let choice = d.identification_choice.as_ref().unwrap();
+    assert_eq!(choice.worst_predicted_relative_std_error_pct, best);
+    let paper = d.candidates.iter().find(|c| c.kind == "sweep").unwrap();
+    assert_eq!(choice.paper_sweep_worst_pct, Some(worst(paper)));
+
+    // Without a law the closed loop is the airframe behind the actuator: its short period
+    // stays near the bare one and inside the paper's band.
+    let open = design(airliner(), &ControlLaw::OpenLoop, &DesignOptions::default()).unwrap();
+    let ob = open.closed_loop_band.unwrap();
+    let bare = d.modes.short_period.omega_rad_s;
+    assert!(
+        (ob.short_period_rad_s - bare).abs() < 0.05 * bare,
+        "{} vs {bare}",
+        ob.short_period_rad_s
+    );
+    assert!(!ob.short_period_above_paper_band);
+}
