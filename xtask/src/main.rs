@@ -240,7 +240,7 @@ fn main() -> ExitCode {
         {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => {
-                eprintln!("xtask: a required conclusion (1, 3, 4 or 5) does not hold in our model (see above)");
+                eprintln!("xtask: a required conclusion (1-fbw, 2, 3, 4 or 5) does not hold in our model (see above)");
                 ExitCode::from(1)
             }
             Err(e) => {

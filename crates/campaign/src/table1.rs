@@ -69,17 +69,26 @@ pub fn param_stats(cases: &[&CaseSummary], param: &str) -> Option<Stats> {
 pub struct RowJson {
     /// The case (row) name.
     pub name: String,
-    /// The paper's relative error per parameter, %.
+    /// `fbw-sweep` or `multisine` for the rows beyond the paper's twelve
+    /// ([`reproduce`]); absent for the paper's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub extra: Option<&'static str>,
+    /// The paper's relative error per parameter, % (empty for the extra rows).
     pub paper_pct: BTreeMap<String, f64>,
     /// Ours over the seeds, %.
     pub ours_pct: BTreeMap<String, Stats>,
+    /// The predicted standard deviation of the relative error, %: the Cramér-Rao bound of
+    /// the linear closed loop for this row's input and the campaign's alpha and q noise
+    /// (`spectral::accuracy::predict`), beside `ours_pct[..].std`, the Monte Carlo scatter.
+    pub predicted_std_pct: BTreeMap<String, f64>,
 }
 
 /// One of the paper's conclusions, evaluated on our numbers.
 #[derive(Debug, Clone, Serialize)]
 pub struct Conclusion {
-    /// 1 to 5, as numbered in [`STATEMENTS`].
-    pub id: u32,
+    /// `1` to `5` as numbered in [`STATEMENTS`], and `1-fbw`, conclusion 1 restated for the
+    /// closed-loop band ([`statement`]).
+    pub id: String,
     /// Whether it holds in our model.
     pub holds: bool,
     /// Whether `cargo xtask table1` requires it (exit status 1 when a required one fails).
@@ -136,18 +145,18 @@ pub fn conclusions(rows: &[RowJson]) -> Vec<Conclusion> {
     // (1) inside the designed band accurate, outside worse: rows 1 and 12 against row 2
     let holds1 = w(2).0 < w(1).0 && w(2).0 < w(12).0;
     out.push(Conclusion {
-        id: 1,
+        id: "1".into(),
         holds: holds1,
-        required: true,
+        required: false,
         evidence: format!("{}; {}; {}", fmt(2), fmt(1), fmt(12)),
     });
     // (2) high-to-low better than low-to-high, Z_de above all: row 10 against 11
     let zde = |i: usize| r(i).get("Z_de").map(|s| s.rms).unwrap_or(f64::NAN);
     let holds2 = w(10).0 < w(11).0 && zde(10) < zde(11);
     out.push(Conclusion {
-        id: 2,
+        id: "2".into(),
         holds: holds2,
-        required: false,
+        required: true,
         evidence: format!(
             "{}; {}; Z_de RMS row 10 {:.2} % vs row 11 {:.2} %",
             fmt(10),
@@ -158,26 +167,56 @@ pub fn conclusions(rows: &[RowJson]) -> Vec<Conclusion> {
     });
     // (3) larger amplitude better: row 2 (20 deg) against row 9 (5 deg)
     out.push(Conclusion {
-        id: 3,
+        id: "3".into(),
         holds: w(2).0 < w(9).0,
         required: true,
         evidence: format!("{}; {}", fmt(2), fmt(9)),
     });
     // (4) a sweep shorter than ~3 s worse: row 5 (1 s) against row 6 (3 s)
     out.push(Conclusion {
-        id: 4,
+        id: "4".into(),
         holds: w(6).0 < w(5).0,
         required: true,
         evidence: format!("{}; {}", fmt(6), fmt(5)),
     });
     // (5) a record shorter than the phugoid period worse: row 8 (6 s) against row 7 (11 s)
     out.push(Conclusion {
-        id: 5,
+        id: "5".into(),
         holds: w(7).0 < w(8).0,
         required: true,
         evidence: format!("{}; {}", fmt(7), fmt(8)),
     });
+    // (1-fbw) the sweep over the closed-loop band at least as good as the better of rows 1
+    // and 2, within 10 %
+    if let Some(k) = rows.iter().position(|r| r.extra == Some("fbw-sweep")) {
+        let (v, p) = worst(&rows[k].ours_pct);
+        let better = w(1).0.min(w(2).0);
+        out.push(Conclusion {
+            id: "1-fbw".into(),
+            holds: v <= 1.1 * better,
+            required: true,
+            evidence: format!(
+                "closed-loop-band sweep worst RMS {v:.2} % ({p}); 1.1 x the better of rows 1 and 2: {:.2} %; {}; {}",
+                1.1 * better,
+                fmt(1),
+                fmt(2)
+            ),
+        });
+    }
     out
+}
+
+/// The statement of conclusion `id` (`1` to `5`, `1-fbw`).
+pub fn statement(id: &str) -> &'static str {
+    match id {
+        "1-fbw" => "conclusion 1 with the band from the closed loop: the sweep over the closed-loop band (eq. 14 on the closed-loop short period) is at least as accurate as the better of rows 1 and 2, within 10 %",
+        _ => id
+            .parse::<usize>()
+            .ok()
+            .and_then(|i| STATEMENTS.get(i.wrapping_sub(1)))
+            .copied()
+            .unwrap_or("unknown conclusion"),
+    }
 }
 
 /// The paper's conclusions, as [`Conclusion::id`] numbers them (index `id - 1`).
@@ -210,27 +249,51 @@ pub fn reproduce(
         validate: false,
         keep_traces: false,
     };
-    let (report, _) = run_plan(plan, &opts, &Silent)?;
-    let groups = group(&report);
+    let (report, reference) = run_plan(plan, &opts, &Silent)?;
+    let dt = plan.dt_s();
+    let noise = [
+        plan.noise.std[aero_model::Channel::Alpha as usize],
+        plan.noise.std[aero_model::Channel::Q as usize],
+    ];
+    let predicted = |c: &crate::plan::CasePlan| -> BTreeMap<String, f64> {
+        let mut u = vec![0.0; c.samples];
+        c.excitation.sample_into(plan.sample_rate_hz, &mut u);
+        spectral::accuracy::predict(&reference.linear, &plan.law, 0.05, &u, dt, noise)
+            .map(|p| p.relative_std_error_pct.into_iter().collect())
+            .unwrap_or_default()
+    };
     let mut rows = Vec::new();
-    for (i, (name, cs)) in groups.iter().enumerate() {
+    for (i, (name, cs)) in group(&report).iter().enumerate() {
         let pr = &paper.table1.row[i];
         let paper_pct = TABLE1_PARAMS
             .iter()
             .zip(&pr.relative_error_pct)
             .map(|(p, v)| (p.to_string(), *v))
             .collect();
-        let mut ours = BTreeMap::new();
-        for p in TABLE1_PARAMS {
-            if let Some(s) = param_stats(cs, p) {
-                ours.insert(p.to_string(), s);
-            }
-        }
         rows.push(RowJson {
             name: name.to_string(),
+            extra: None,
             paper_pct,
-            ours_pct: ours,
+            ours_pct: ours(cs),
+            predicted_std_pct: predicted(&plan.cases[i]),
         });
+    }
+    // Beyond the paper: the closed-loop-band sweep and a multisine over that band, at row
+    // 2's loaded amplitude, duration and record.
+    if let Some(extra) = extra_plan(plan)? {
+        let (ext, _) = run_plan(&extra, &opts, &Silent)?;
+        for ((name, cs), (case, kind)) in group(&ext)
+            .iter()
+            .zip(extra.cases.iter().zip(["fbw-sweep", "multisine"]))
+        {
+            rows.push(RowJson {
+                name: name.to_string(),
+                extra: Some(kind),
+                paper_pct: BTreeMap::new(),
+                ours_pct: ours(cs),
+                predicted_std_pct: predicted(case),
+            });
+        }
     }
     let conclusions = conclusions(&rows);
     let table = Table1Json {
@@ -241,6 +304,75 @@ pub fn reproduce(
         conclusions,
     };
     Ok((table, report))
+}
+
+/// Relative-error statistics of the Table 1 parameters over the seeds of a case.
+fn ours(cs: &[&CaseSummary]) -> BTreeMap<String, Stats> {
+    let mut out = BTreeMap::new();
+    for p in TABLE1_PARAMS {
+        if let Some(s) = param_stats(cs, p) {
+            out.insert(p.to_string(), s);
+        }
+    }
+    out
+}
+
+/// The campaign with the two extra cases instead of the paper's: a sweep over the band the
+/// design finds for the closed loop (`spectral::Design::closed_loop_band`) and a multisine
+/// over the same band, both at row 2's loaded amplitude over row 2's duration and record.
+/// `None` when the design finds no closed-loop band.
+pub fn extra_plan(plan: &Plan) -> Result<Option<Plan>> {
+    let design = crate::pipeline::design(plan)?;
+    let Some(band) = design.closed_loop_band else {
+        return Ok(None);
+    };
+    let row2 = &plan.cases[1];
+    let (amplitude, duration_s) = match row2.excitation {
+        excitation::Excitation::Sweep {
+            amplitude,
+            duration_s,
+            ..
+        } => (amplitude, duration_s),
+        _ => return Ok(None),
+    };
+    let (hi, lo) = (band.start_rad_s, band.end_rad_s);
+    let mut extra = plan.clone();
+    extra.cases = vec![
+        crate::plan::CasePlan {
+            id: "fbw-sweep".into(),
+            name: format!(
+                "closed-loop band sweep {hi:.2}-{lo:.2} rad/s, {:.0} deg",
+                amplitude.to_degrees()
+            ),
+            record_s: row2.record_s,
+            samples: row2.samples,
+            excitation: excitation::Excitation::Sweep {
+                amplitude,
+                start_s: 0.0,
+                start_rad_s: hi,
+                end_rad_s: lo,
+                duration_s,
+                schedule: excitation::Schedule::Linear,
+            },
+        },
+        crate::plan::CasePlan {
+            id: "multisine".into(),
+            name: format!(
+                "closed-loop band multisine {lo:.2}-{hi:.2} rad/s, {:.0} deg peak",
+                amplitude.to_degrees()
+            ),
+            record_s: row2.record_s,
+            samples: row2.samples,
+            excitation: excitation::Excitation::Multisine {
+                amplitude,
+                start_s: 0.0,
+                low_rad_s: lo,
+                high_rad_s: hi,
+                duration_s,
+            },
+        },
+    ];
+    Ok(Some(extra))
 }
 
 /// The cases whose identification or model assembly failed, as `NAME seed N: diagnosis`.

@@ -2,7 +2,7 @@
 //! every identification method side by side (`--methods all`).
 
 use campaign::paper::{Paper, TABLE1_PARAMS};
-use campaign::table1::{coverage, group, param_stats, Table1Json, IN_BAND_ROWS, STATEMENTS};
+use campaign::table1::{coverage, group, param_stats, statement, Table1Json, IN_BAND_ROWS};
 use campaign::{CaseSummary, Method, Plan, Report};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -29,7 +29,11 @@ pub fn text(t: &Table1Json) -> String {
                 .get(p)
                 .map(|v| format!("{:+.1}±{:.1} [{:.1}]", v.mean, v.std, v.rms))
                 .unwrap_or_else(|| "-".into());
-            let _ = write!(line, " {:>20} {:>+6.1}", o, r.paper_pct[p]);
+            let paper = r
+                .paper_pct
+                .get(p)
+                .map_or_else(|| "-".into(), |v| format!("{v:+.1}"));
+            let _ = write!(line, " {:>20} {:>6}", o, paper);
         }
         let _ = writeln!(s, "{line}");
     }
@@ -39,7 +43,7 @@ pub fn text(t: &Table1Json) -> String {
             s,
             "  ({}) {}: {}\n      {}",
             c.id,
-            STATEMENTS[c.id as usize - 1],
+            statement(&c.id),
             if c.holds { "HOLDS" } else { "DOES NOT HOLD" },
             c.evidence
         );
@@ -93,7 +97,34 @@ pub fn markdown(
                 .get(p)
                 .map(|v| format!("{:+.1} ± {:.1} [{:.1}]", v.mean, v.std, v.rms))
                 .unwrap_or_else(|| "-".into());
-            let _ = write!(s, " {} | {:+.1} |", o, r.paper_pct[p]);
+            let paper = r
+                .paper_pct
+                .get(p)
+                .map_or_else(|| "-".into(), |v| format!("{v:+.1}"));
+            let _ = write!(s, " {} | {} |", o, paper);
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "\nThe last two rows are beyond the paper (issue 15): a sweep over the band that eq. 14 gives for the closed loop's short period, and an optimised multisine over the same band, both at row 2's 20 deg, 50 s sweep in a 50 s record (`campaign::table1::extra_plan`, from `spectral::design`).\n");
+    let _ = writeln!(s, "### Predicted and Monte Carlo scatter\n");
+    let _ = writeln!(s, "Standard deviation of the relative error, %: predicted by the Cramér-Rao bound of the linear closed loop for the row's input and the campaign's alpha and q noise (output error on alpha and q), then the scatter over the seeds of our estimates, and their ratio (Monte Carlo / predicted). The bound is for output error; the rows are identified by the campaign's method, so a ratio above 1 is that method's loss of efficiency (equation error differentiates q) as well as bias-free scatter; bias is not scatter and is in the table above.\n");
+    let _ = write!(s, "| row |");
+    for p in TABLE1_PARAMS {
+        let _ = write!(s, " {p} predicted | MC | ratio |");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---:|---:|---:|".repeat(TABLE1_PARAMS.len()));
+    for r in &t.rows {
+        let _ = write!(s, "| {} |", r.name);
+        for p in TABLE1_PARAMS {
+            match (r.predicted_std_pct.get(p), r.ours_pct.get(p)) {
+                (Some(pr), Some(o)) => {
+                    let _ = write!(s, " {pr:.2} | {:.2} | {:.1} |", o.std, o.std / pr);
+                }
+                _ => {
+                    let _ = write!(s, " - | - | - |");
+                }
+            }
         }
         let _ = writeln!(s);
     }
@@ -108,7 +139,7 @@ pub fn markdown(
             s,
             "{}. {}: **{}**. {}",
             c.id,
-            STATEMENTS[c.id as usize - 1],
+            statement(&c.id),
             if c.holds { "holds" } else { "does not hold" },
             c.evidence
         );

@@ -23,4 +23,5 @@ mod pipeline;
 mod scale;
 mod structure_study;
 mod support;
+mod table1_extra;
 mod validate_cmd;

@@ -1,0 +1,86 @@
+//! The rows beyond the paper's twelve (`campaign::table1::extra_plan`) and conclusion 1-fbw.
+
+use crate::support;
+use campaign::table1::{conclusions, extra_plan, statement, RowJson, Stats};
+use std::collections::BTreeMap;
+
+#[test]
+fn the_extra_rows_fly_the_closed_loop_band_at_row_2s_amplitude() {
+    let plan =
+        campaign::load_campaign(&support::repo().join("configs/campaigns/table1.toml")).unwrap();
+    let design = campaign::pipeline::design(&plan).unwrap();
+    let band = design.closed_loop_band.unwrap();
+    let extra = extra_plan(&plan).unwrap().unwrap();
+    assert_eq!(extra.cases.len(), 2);
+    let excitation::Excitation::Sweep { amplitude: a2, .. } = plan.cases[1].excitation else {
+        panic!("row 2 is a sweep")
+    };
+    match extra.cases[0].excitation {
+        excitation::Excitation::Sweep {
+            amplitude,
+            start_rad_s,
+            end_rad_s,
+            ..
+        } => {
+            assert_eq!(amplitude, a2);
+            assert_eq!((start_rad_s, end_rad_s), (band.start_rad_s, band.end_rad_s));
+        }
+        e => panic!("{e:?}"),
+    }
+    match extra.cases[1].excitation {
+        excitation::Excitation::Multisine {
+            amplitude,
+            low_rad_s,
+            high_rad_s,
+            ..
+        } => {
+            assert_eq!(amplitude, a2);
+            assert_eq!((low_rad_s, high_rad_s), (band.end_rad_s, band.start_rad_s));
+        }
+        e => panic!("{e:?}"),
+    }
+    assert_eq!(extra.cases[0].samples, plan.cases[1].samples);
+}
+
+fn row(worst: f64, extra: Option<&'static str>) -> RowJson {
+    let s = |v: f64| Stats {
+        mean: v,
+        std: 0.0,
+        rms: v,
+    };
+    RowJson {
+        name: "r".into(),
+        extra,
+        paper_pct: BTreeMap::new(),
+        ours_pct: [
+            ("M_alpha".to_string(), s(worst)),
+            ("Z_alpha".to_string(), s(0.1)),
+        ]
+        .into_iter()
+        .collect(),
+        predicted_std_pct: BTreeMap::new(),
+    }
+}
+
+#[test]
+fn conclusion_1_fbw_holds_within_ten_percent_of_the_better_of_rows_1_and_2() {
+    for (fbw, holds) in [(5.4, true), (5.6, false)] {
+        // Rows 1 and 2 at 5 % and 8 %: the limit is 5.5 %.
+        let mut rows: Vec<RowJson> = (1..=12)
+            .map(|i| row(if i == 1 { 5.0 } else { 8.0 }, None))
+            .collect();
+        rows.push(row(fbw, Some("fbw-sweep")));
+        let c = conclusions(&rows);
+        let f = c.iter().find(|c| c.id == "1-fbw").unwrap();
+        assert_eq!(f.holds, holds, "{}", f.evidence);
+        assert!(f.required);
+        // The paper's conclusion 1 is reported, no longer required; 2 now is.
+        assert!(!c.iter().find(|c| c.id == "1").unwrap().required);
+        assert!(c.iter().find(|c| c.id == "2").unwrap().required);
+    }
+    // Without the extra row there is no 1-fbw.
+    let rows: Vec<RowJson> = (1..=12).map(|_| row(1.0, None)).collect();
+    assert!(conclusions(&rows).iter().all(|c| c.id != "1-fbw"));
+    assert!(statement("1-fbw").contains("closed-loop band"));
+    assert!(statement("3").contains("amplitude"));
+}
