@@ -4,6 +4,15 @@
 //! segments (manoeuvres): no lag crosses a boundary. These are the kernels under the
 //! coloured-residual standard errors of every estimator (Morelli 1999); they are public so
 //! that they can be tested and used alone.
+//!
+//! Their multi-output forms serve output error (Morelli & Klein 1997, applied to the whitened
+//! output sensitivities): the residual cross-covariances `C(l)[i][j] = sum_t e_i[t] e_j[t+l]`
+//! of several channels ([`lagged_cross_products`]), and the quadratic forms
+//! `M[a][b] = sum_i sum_j sum_t sum_s g_(i,a)[t] K_ij(s - t) g_(j,b)[s]` with the matrix
+//! kernel `K(d) = C(d)` for `d >= 0` and `K(d) = C(-d)'` for `d < 0` ([`cross_quadratic_forms`]).
+//! The kernel is not symmetric in `d`, so its transform is complex:
+//! `M[a][b] = (1/n) sum_f Re(sum_ij K_ij(f) G_(i,a)(f) conj(G_(j,b)(f)))` over the full
+//! spectrum of a circular layout on `n >= len + L` points.
 
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -168,4 +177,261 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
         }
     }
     mid
+}
+
+/// Cross lag products of several channels (each of the segments' total length):
+/// `out[l][i * nx + j] = sum over segments of sum_t ch_i[t] ch_j[t + l]`, l = 0..=cap
+/// (unnormalised; `nx = channels.len()`). Lags shorter than the direct limit in every segment
+/// are summed directly; otherwise each segment goes through one forward transform per channel
+/// and one inverse transform per channel pair (`conj(E_i) E_j` holds `C_ij` at the positive
+/// lags and `C_ji` at the negative ones).
+pub fn lagged_cross_products(
+    channels: &[Vec<f64>],
+    segments: &[usize],
+    cap: usize,
+) -> Vec<Vec<f64>> {
+    let nx = channels.len();
+    let mut out = vec![vec![0.0; nx * nx]; cap + 1];
+    let mut start = 0;
+    for &len in segments {
+        let range = start..start + len;
+        start += len;
+        let kmax = cap.min(len.saturating_sub(1));
+        if len == 0 {
+            continue;
+        }
+        if kmax < DIRECT_MAX_LAG {
+            for (l, c) in out.iter_mut().enumerate().take(kmax + 1) {
+                for t in 0..len - l {
+                    for i in 0..nx {
+                        let a = channels[i][range.start + t];
+                        for j in 0..nx {
+                            c[i * nx + j] += a * channels[j][range.start + t + l];
+                        }
+                    }
+                }
+            }
+            continue;
+        }
+        let n = fft_len(len + kmax + 1);
+        let fwd = forward_plan(n);
+        let inv = inverse_plan(n);
+        let mut buf = vec![0.0; n];
+        let mut scratch = fwd.make_scratch_vec();
+        let bins = n / 2 + 1;
+        let mut spectra = vec![Complex::new(0.0, 0.0); nx * bins];
+        let mut failed = false;
+        for (i, spec) in spectra.chunks_exact_mut(bins).enumerate() {
+            buf[..len].copy_from_slice(&channels[i][range.clone()]);
+            buf[len..].iter_mut().for_each(|v| *v = 0.0);
+            failed |= fwd
+                .process_with_scratch(&mut buf, spec, &mut scratch)
+                .is_err();
+        }
+        if failed {
+            continue;
+        }
+        let mut prod = inv.make_input_vec();
+        let mut r = inv.make_output_vec();
+        let mut iscratch = inv.make_scratch_vec();
+        let scale = 1.0 / n as f64;
+        for i in 0..nx {
+            for j in i..nx {
+                let (ei, ej) = (
+                    &spectra[i * bins..(i + 1) * bins],
+                    &spectra[j * bins..(j + 1) * bins],
+                );
+                for f in 0..bins {
+                    prod[f] = ei[f].conj() * ej[f];
+                }
+                // the DC and Nyquist bins of a real signal's product are real
+                prod[0].im = 0.0;
+                prod[bins - 1].im = 0.0;
+                if inv
+                    .process_with_scratch(&mut prod, &mut r, &mut iscratch)
+                    .is_err()
+                {
+                    continue;
+                }
+                for (l, c) in out.iter_mut().enumerate().take(kmax + 1) {
+                    c[i * nx + j] += r[l] * scale;
+                    if j != i {
+                        // sum_t e_i[t] e_j[t - l] = sum_t e_j[t] e_i[t + l]
+                        c[j * nx + i] += r[(n - l) % n] * scale;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The multi-output quadratic forms of the module documentation:
+/// `M[a][b] = sum_i sum_j sum_t sum_s g[i * np + a][t] K_ij(s - t) g[j * np + b][s]` within
+/// each segment, `K(d)[i][j] = kernel[d][i * nx + j]` for `0 <= d <= L` and
+/// `K(-d) = K(d)'`, zero beyond `L = kernel.len() - 1`. `cols` holds `nx * np` columns (channel
+/// `i`'s sensitivity to parameter `a` at index `i * np + a`), each of the segments' total
+/// length; `kernel[d]` is `nx x nx` row-major. Returned row-major, `np x np`, symmetrised.
+///
+/// Kernels shorter than the direct limit are summed directly (per sample `t`:
+/// `h_t = sum_l K(l) g_(t+l) + K(l)' g_(t-l)`, then `M += g_t' h_t`); longer ones by
+/// `nx * np + nx * nx` forward transforms per segment and a sum over the bins.
+pub fn cross_quadratic_forms(
+    cols: &[Vec<f64>],
+    nx: usize,
+    np: usize,
+    kernel: &[Vec<f64>],
+    segments: &[usize],
+) -> Vec<f64> {
+    let mut mid = vec![0.0; np * np];
+    if kernel.is_empty() {
+        return mid;
+    }
+    let l = kernel.len() - 1;
+    let mut start = 0;
+    for &len in segments {
+        let s0 = start;
+        start += len;
+        if len == 0 {
+            continue;
+        }
+        let lk = l.min(len - 1);
+        if lk < FORMS_DIRECT_MAX_LAG {
+            cross_forms_direct(cols, nx, np, &kernel[..=lk], s0, len, &mut mid);
+            continue;
+        }
+        let n = fft_len(len + lk);
+        let fwd = forward_plan(n);
+        let bins = n / 2 + 1;
+        let mut buf = vec![0.0; n];
+        let mut scratch = fwd.make_scratch_vec();
+        let mut failed = false;
+        // K_ij laid out circularly: d at index d, -d at index n - d.
+        let mut kern = vec![Complex::new(0.0, 0.0); nx * nx * bins];
+        for i in 0..nx {
+            for j in 0..nx {
+                buf.iter_mut().for_each(|v| *v = 0.0);
+                buf[0] = kernel[0][i * nx + j];
+                for d in 1..=lk {
+                    buf[d] = kernel[d][i * nx + j];
+                    buf[n - d] = kernel[d][j * nx + i];
+                }
+                let spec = &mut kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
+                failed |= fwd
+                    .process_with_scratch(&mut buf, spec, &mut scratch)
+                    .is_err();
+            }
+        }
+        let mut spectra = vec![Complex::new(0.0, 0.0); nx * np * bins];
+        for (c, spec) in spectra.chunks_exact_mut(bins).enumerate() {
+            buf[..len].copy_from_slice(&cols[c][s0..s0 + len]);
+            buf[len..].iter_mut().for_each(|v| *v = 0.0);
+            failed |= fwd
+                .process_with_scratch(&mut buf, spec, &mut scratch)
+                .is_err();
+        }
+        if failed {
+            continue;
+        }
+        // Bins 0 and n/2 appear once in the full spectrum, the others twice (conjugate pairs,
+        // whose terms are complex conjugates of each other).
+        let scale = 1.0 / n as f64;
+        let mut q = vec![Complex::new(0.0, 0.0); nx * np];
+        let mut acc = vec![0.0; np * np];
+        for f in 0..bins {
+            let w = if f == 0 || 2 * f == n { 1.0 } else { 2.0 };
+            // q[i][b] = sum_j K_ij(f) conj(G_(j,b)(f))
+            for i in 0..nx {
+                for b in 0..np {
+                    let mut z = Complex::new(0.0, 0.0);
+                    for j in 0..nx {
+                        z +=
+                            kern[(i * nx + j) * bins + f] * spectra[(j * np + b) * bins + f].conj();
+                    }
+                    q[i * np + b] = z;
+                }
+            }
+            // M[a][b] += w Re(sum_i G_(i,a)(f) q[i][b]), upper triangle
+            for a in 0..np {
+                for b in a..np {
+                    let mut re = 0.0;
+                    for i in 0..nx {
+                        let g = spectra[(i * np + a) * bins + f];
+                        let z = q[i * np + b];
+                        re += g.re * z.re - g.im * z.im;
+                    }
+                    acc[a * np + b] += w * re;
+                }
+            }
+        }
+        for a in 0..np {
+            for b in a..np {
+                let v = acc[a * np + b] * scale;
+                mid[a * np + b] += v;
+                if b != a {
+                    mid[b * np + a] += v;
+                }
+            }
+        }
+    }
+    for a in 0..np {
+        for b in a + 1..np {
+            let m = 0.5 * (mid[a * np + b] + mid[b * np + a]);
+            mid[a * np + b] = m;
+            mid[b * np + a] = m;
+        }
+    }
+    mid
+}
+
+/// The direct form of [`cross_quadratic_forms`] on one segment (samples `s0..s0 + len`).
+fn cross_forms_direct(
+    cols: &[Vec<f64>],
+    nx: usize,
+    np: usize,
+    kernel: &[Vec<f64>],
+    s0: usize,
+    len: usize,
+    mid: &mut [f64],
+) {
+    let mut hrow = vec![0.0; nx * np];
+    for t in 0..len {
+        hrow.iter_mut().for_each(|v| *v = 0.0);
+        for (l, c) in kernel.iter().enumerate() {
+            for (sign, ok) in [(1i64, t + l < len), (-1, l > 0 && t >= l)] {
+                if !ok {
+                    continue;
+                }
+                let k = (s0 as i64 + t as i64 + sign * l as i64) as usize;
+                for i in 0..nx {
+                    for j in 0..nx {
+                        // K(l)[i][j] for +l, K(l)'[i][j] = K(l)[j][i] for -l.
+                        let cij = if sign > 0 {
+                            c[i * nx + j]
+                        } else {
+                            c[j * nx + i]
+                        };
+                        if cij == 0.0 {
+                            continue;
+                        }
+                        for p in 0..np {
+                            hrow[i * np + p] += cij * cols[j * np + p][k];
+                        }
+                    }
+                }
+            }
+        }
+        let k = s0 + t;
+        for i in 0..nx {
+            for a in 0..np {
+                let g = cols[i * np + a][k];
+                if g == 0.0 {
+                    continue;
+                }
+                for b in 0..np {
+                    mid[a * np + b] += g * hrow[i * np + b];
+                }
+            }
+        }
+    }
 }

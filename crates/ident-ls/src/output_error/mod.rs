@@ -43,7 +43,9 @@
 //! `Cov = M^-1 [sum_i sum_j S_i' R^-1 Ree(j - i) R^-1 S_j] M^-1` with
 //! `Ree(k) = (1/N) sum_t e_t e_(t+k)'` the residual auto/cross-covariance, pairs within one
 //! record only and the lag sum truncated as in [`crate::solve`] (the largest lag any output
-//! channel needs). On white residuals both agree.
+//! channel needs). On white residuals both agree. The lag sums are the multi-output kernels of
+//! [`crate::lagsum`] (`Ree` and the quadratic forms by FFT beyond a few lags, O(N log N) in
+//! place of O(N L)).
 //!
 //! The returned [`Estimates`] has the same parameters (names, order) as equation error, its
 //! [`EquationFit`]s describe the output fit (R^2 and RMS of each state output; the condition

@@ -131,6 +131,8 @@ impl Solver<'_> {
 /// `sum_i sum_j g_i' C(j - i) g_j` within records, `g_k` the whitened sensitivities of sample
 /// k (`nx x np`, rows `k*nx..` of `jm`) and `C(l) = (1/N) sum_t eps_t eps_(t+l)'` of the
 /// whitened residuals; the lag limit as in [`crate::solve`] (largest over the channels).
+/// The lag sums are [`crate::lagsum::lagged_cross_products`] and
+/// [`crate::lagsum::cross_quadratic_forms`] (by FFT beyond a few lags).
 pub(super) fn colored_middle(
     jm: &Mat<f64>,
     eps: &[f64],
@@ -139,89 +141,28 @@ pub(super) fn colored_middle(
     np: usize,
 ) -> (Mat<f64>, usize) {
     let nt: usize = segs.iter().sum();
+    let channels: Vec<Vec<f64>> = (0..nx)
+        .map(|c| (0..nt).map(|k| eps[k * nx + c]).collect())
+        .collect();
     let mut lag = 0;
-    for c in 0..nx {
-        let ch: Vec<f64> = (0..nt).map(|k| eps[k * nx + c]).collect();
-        let (_, l, _) = residual_autocovariance(&ch, segs, nt as f64);
+    for ch in &channels {
+        let (_, l, _) = residual_autocovariance(ch, segs, nt as f64);
         lag = lag.max(l);
     }
     // C(l), l = 0..=lag: nx x nx, within segments.
-    let mut cl = vec![vec![0.0; nx * nx]; lag + 1];
-    let mut start = 0;
-    for &len in segs {
-        for (l, c) in cl.iter_mut().enumerate() {
-            if l >= len {
-                break;
-            }
-            for t in 0..len - l {
-                let a = &eps[(start + t) * nx..(start + t + 1) * nx];
-                let b = &eps[(start + t + l) * nx..(start + t + l + 1) * nx];
-                for i in 0..nx {
-                    for j in 0..nx {
-                        c[i * nx + j] += a[i] * b[j];
-                    }
-                }
-            }
-        }
-        start += len;
-    }
+    let mut cl = crate::lagsum::lagged_cross_products(&channels, segs, lag);
     for c in cl.iter_mut() {
         for v in c.iter_mut() {
             *v /= nt as f64;
         }
     }
-    // h_i = sum_l C(l) g_(i+l) (C(-l) = C(l)'), mid = sum_i g_i' h_i.
-    let mut mid = Mat::<f64>::zeros(np, np);
-    let mut hrow = vec![0.0; nx * np];
-    let mut start = 0;
-    for &len in segs {
-        for t in 0..len {
-            hrow.iter_mut().for_each(|v| *v = 0.0);
-            for (l, c) in cl.iter().enumerate() {
-                for (sign, ok) in [(1i64, t + l < len), (-1, l > 0 && t >= l)] {
-                    if !ok {
-                        continue;
-                    }
-                    let k = (start as i64 + t as i64 + sign * l as i64) as usize;
-                    for i in 0..nx {
-                        for j in 0..nx {
-                            // C(l)[i][j] for +l, C(l)'[i][j] = C(l)[j][i] for -l.
-                            let cij = if sign > 0 {
-                                c[i * nx + j]
-                            } else {
-                                c[j * nx + i]
-                            };
-                            if cij == 0.0 {
-                                continue;
-                            }
-                            for p in 0..np {
-                                hrow[i * np + p] += cij * jm[(k * nx + j, p)];
-                            }
-                        }
-                    }
-                }
-            }
-            let k = start + t;
-            for i in 0..nx {
-                for a in 0..np {
-                    let g = jm[(k * nx + i, a)];
-                    if g == 0.0 {
-                        continue;
-                    }
-                    for b in 0..np {
-                        mid[(a, b)] += g * hrow[i * np + b];
-                    }
-                }
-            }
-        }
-        start += len;
-    }
-    for a in 0..np {
-        for b in a + 1..np {
-            let m = 0.5 * (mid[(a, b)] + mid[(b, a)]);
-            mid[(a, b)] = m;
-            mid[(b, a)] = m;
-        }
-    }
-    (mid, lag)
+    // Column i * np + a: channel i's whitened sensitivity to parameter a.
+    let cols: Vec<Vec<f64>> = (0..nx * np)
+        .map(|c| {
+            let (i, a) = (c / np, c % np);
+            (0..nt).map(|k| jm[(k * nx + i, a)]).collect()
+        })
+        .collect();
+    let m = crate::lagsum::cross_quadratic_forms(&cols, nx, np, &cl, segs);
+    (Mat::<f64>::from_fn(np, np, |a, b| m[a * np + b]), lag)
 }

@@ -1,7 +1,9 @@
 //! The FFT lag sums of the coloured-residual correction against direct and brute-force sums
 //! (moved from the library's unit tests).
 
-use ident_ls::lagsum::{lagged_products, quadratic_forms};
+use ident_ls::lagsum::{
+    cross_quadratic_forms, lagged_cross_products, lagged_products, quadratic_forms,
+};
 
 fn series(n: usize, seed: u64) -> Vec<f64> {
     let mut x = seed
@@ -75,6 +77,85 @@ fn quadratic_forms_equal_the_brute_force_sums_long_and_short_kernels() {
             assert!(
                 (f - b).abs() < 1e-9 * (1.0 + b.abs()),
                 "{lags} lags, entry {i}: {f} vs {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn fft_cross_products_equal_the_direct_sums() {
+    let ch: Vec<Vec<f64>> = (0..3).map(|j| series(2000, 30 + j)).collect();
+    let segs = [700, 1300];
+    for cap in [10, 47, 48, 300, 699] {
+        let fast = lagged_cross_products(&ch, &segs, cap);
+        assert_eq!(fast.len(), cap + 1);
+        for k in [0, 1, cap / 2, cap] {
+            for i in 0..3 {
+                for j in 0..3 {
+                    let mut direct = 0.0;
+                    let mut s = 0;
+                    for &len in &segs {
+                        for t in 0..len.saturating_sub(k) {
+                            direct += ch[i][s + t] * ch[j][s + t + k];
+                        }
+                        s += len;
+                    }
+                    let f = fast[k][i * 3 + j];
+                    assert!(
+                        (f - direct).abs() < 1e-9 * (1.0 + direct.abs()),
+                        "cap {cap}, lag {k}, [{i}][{j}]: {f} vs {direct}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn cross_quadratic_forms_equal_the_brute_force_sums() {
+    let (nx, np) = (2, 3);
+    let cols: Vec<Vec<f64>> = (0..nx * np).map(|j| series(800, 50 + j as u64)).collect();
+    let segs = [300, 500];
+    for lags in [1, 5, 12, 13, 60, 299, 450] {
+        // an asymmetric matrix kernel, K(d)[0][1] != K(d)[1][0], with K(0) symmetric (as a
+        // cross-covariance at lag 0 is)
+        let kernel: Vec<Vec<f64>> = (0..lags)
+            .map(|k| {
+                let e = (-(k as f64) / 30.0).exp();
+                let lower = if k == 0 { 0.7 * e } else { -0.2 * e };
+                vec![e, 0.7 * e * (0.1 * k as f64).cos(), lower, 0.5 * e]
+            })
+            .collect();
+        let fast = cross_quadratic_forms(&cols, nx, np, &kernel, &segs);
+        let l = lags - 1;
+        let mut slow = vec![0.0; np * np];
+        let mut s0 = 0;
+        for &len in &segs {
+            for t in 0..len {
+                for u in t.saturating_sub(l)..(t + l + 1).min(len) {
+                    for i in 0..nx {
+                        for j in 0..nx {
+                            let kij = if u >= t {
+                                kernel[u - t][i * nx + j]
+                            } else {
+                                kernel[t - u][j * nx + i]
+                            };
+                            for a in 0..np {
+                                for b in 0..np {
+                                    slow[a * np + b] +=
+                                        cols[i * np + a][s0 + t] * kij * cols[j * np + b][s0 + u];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            s0 += len;
+        }
+        for (e, (f, b)) in fast.iter().zip(&slow).enumerate() {
+            assert!(
+                (f - b).abs() < 1e-9 * (1.0 + b.abs()),
+                "{lags} lags, entry {e}: {f} vs {b}"
             );
         }
     }

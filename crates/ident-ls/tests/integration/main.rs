@@ -15,6 +15,7 @@ mod methods_iv;
 mod methods_output_error;
 mod nonlinear;
 mod open_model;
+mod output_error_colored;
 mod quality;
 mod structure;
 mod support;
