@@ -34,6 +34,14 @@ fn bench(c: &mut Criterion) {
     c.bench_function("phugoid_fit_400_samples", |b| {
         b.iter(|| fit_damped_sinusoid(std::hint::black_box(&t), &v).unwrap())
     });
+    // A response without a cycle (two real modes), on the same grid: rejected by the fit.
+    let flat: Vec<f64> = t
+        .iter()
+        .map(|&x| 0.8 * (-(x - t[0]) / 20.0).exp() - 0.5 * (-(x - t[0]) / 65.0).exp())
+        .collect();
+    c.bench_function("no_oscillation_fit_400_samples", |b| {
+        b.iter(|| fit_damped_sinusoid(std::hint::black_box(&t), &flat).unwrap_err())
+    });
     c.bench_function("validate_one_model_against_airframe_responses", |b| {
         b.iter(|| {
             validate_against_responses(

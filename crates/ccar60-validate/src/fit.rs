@@ -13,8 +13,10 @@
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). An iteration whose frequency keeps falling below a tenth of a cycle per record
-//! for fifteen steps stops: the response does not oscillate.
+//! frequency). The iteration stops when the step or the gain is negligible, or when the
+//! frequency has stayed below a tenth of a cycle per record, without climbing back to twice
+//! its lowest value, for fifteen accepted steps: the response does not oscillate (a small rise
+//! below that floor does not restart the count; see `DRIFT_PATIENCE`).
 //!
 //! Standard errors of the nonlinear parameters come from the projected Jacobian at the optimum
 //! (`s^2 (J^T J)^-1` through the inverse of its `R` factor), propagated linearly to the period,
@@ -35,13 +37,28 @@ pub const MIN_SIGNAL_TO_RESIDUAL: f64 = 3.0;
 /// drifting out of the oscillations: a response that does not oscillate drives `omega` towards
 /// zero and would use every iteration.
 const DRIFT_OMEGA_T: f64 = 0.1 * 2.0 * std::f64::consts::PI * MIN_CYCLES;
-/// Consecutive drifting iterations (below the floor and still falling) after which the
-/// iteration stops. Not one: on a heavily damped oscillation the path can dip below the floor,
-/// even fall for several steps, and climb back to the true frequency. On 3000 random noisy
-/// records a patience of 5 lost two fits the central-difference solver made, 10 none; 15 is
-/// kept for margin. (The start grid on every k-th sample needs at least 100 samples: with
-/// 50 it picked the wrong basin on 24 of them.)
+/// Consecutive drifting iterations after which the iteration stops: an accepted step counts
+/// when `omega T` is below the floor and below [`DRIFT_CLIMB`] times the lowest `omega T`
+/// since the path last stood above the floor. So a step that raises `omega` a little while it
+/// stays low (the jitter of a path drifting to zero) does not restart the count, and a
+/// response without a cycle costs at most this many iterations once it has reached the
+/// floor; a climb back by that factor (a heavily damped oscillation whose path dips below the
+/// floor, even falls for several steps, and recovers) does. Before issue 19 only consecutive
+/// *falling* steps counted, so jitter reset the count and such a fit ran to the 200-iteration
+/// cap; counting every step below the floor instead lost fits. The unit test
+/// `drift_rule_keeps_every_fit_of_the_old_rule` checks on 1200 random records (half of them
+/// without a cycle) that the rule loses no fit of the old one and changes none. (The start
+/// grid on every k-th sample needs at least 100 samples: with 50 it picked the wrong basin
+/// on 24 of 3000 random records.)
 const DRIFT_PATIENCE: usize = 15;
+/// A climb to this factor above the lowest `omega T` since the path went below the floor
+/// counts as recovering (restarts the count of [`DRIFT_PATIENCE`]); smaller rises are jitter.
+const DRIFT_CLIMB: f64 = 2.0;
+#[cfg(test)]
+thread_local! {
+    /// Iterations of the last fit on this thread (for the tests of the stop rule).
+    static LAST_ITERATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
 /// Largest `|sigma| T` accepted (keeps `e^{sigma tau}` representable and the basis well scaled).
 const MAX_SIGMA_T: f64 = 60.0;
 /// Smallest `|R_ii|` of the column-normalised basis before it is called rank deficient.
@@ -577,6 +594,23 @@ fn check_series(t_s: &[f64], y: &[f64]) -> Result<(), ValidationError> {
 /// less than [`MIN_CYCLES`] cycle of the fitted frequency, or its oscillatory part is not
 /// clearly above the residual.
 pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, ValidationError> {
+    fit_with(t_s, y, DriftRule::SinceAboveFloor)
+}
+
+/// When a path below the drift floor counts as having left the oscillations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DriftRule {
+    /// [`DRIFT_PATIENCE`] accepted steps below the floor since it last stood above it.
+    SinceAboveFloor,
+    /// The rule before issue 19: that many consecutive steps below the floor and falling
+    /// (kept to test that the new rule loses no fit of the old one).
+    #[cfg(test)]
+    ConsecutiveFalling,
+}
+
+fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, ValidationError> {
+    #[cfg(test)]
+    LAST_ITERATIONS.set(0);
     check_series(t_s, y)?;
     let m = y.len();
     if m < MIN_SAMPLES {
@@ -641,6 +675,8 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
     let mut lambda: f64 = 1e-3;
     let mut iterations = 0;
     let mut drifting = 0;
+    // the lowest `omega T` since the path last stood above the floor
+    let mut low = f64::INFINITY;
     for it in 0..200 {
         iterations = it + 1;
         let jac = problem.jacobian(&sol);
@@ -680,12 +716,19 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
         let gain = sol.cost - s.cost;
         let small_step = step[0].abs() < 1e-12 * (1.0 + u[0].abs())
             && step[1].abs() < 1e-12 * (1.0 + u[1].abs());
-        // Drifting: below the floor and still falling (a path that dips and recovers resets).
-        drifting = if trial[1] < DRIFT_OMEGA_T && trial[1] < u[1] {
-            drifting + 1
-        } else {
-            0
+        // Drifting: below the floor and not climbing back (see DRIFT_PATIENCE).
+        if trial[1] >= DRIFT_OMEGA_T {
+            low = f64::INFINITY;
+        }
+        let counts = match rule {
+            DriftRule::SinceAboveFloor => {
+                low = low.min(trial[1]);
+                trial[1] < DRIFT_OMEGA_T && trial[1] < DRIFT_CLIMB * low
+            }
+            #[cfg(test)]
+            DriftRule::ConsecutiveFalling => trial[1] < DRIFT_OMEGA_T && trial[1] < u[1],
         };
+        drifting = if counts { drifting + 1 } else { 0 };
         u = trial;
         sol = s;
         if drifting >= DRIFT_PATIENCE {
@@ -697,6 +740,8 @@ pub fn fit_damped_sinusoid(t_s: &[f64], y: &[f64]) -> Result<SinusoidFit, Valida
             break;
         }
     }
+    #[cfg(test)]
+    LAST_ITERATIONS.set(iterations);
     let (sigma, omega) = (u[0] / span, u[1] / span);
     let cycles = omega * span / (2.0 * std::f64::consts::PI);
     if u[1] < DRIFT_OMEGA_T {
@@ -834,6 +879,79 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Random records that oscillate (noisy, and noise-free heavily damped ones whose path can
+    /// dip below the drift floor and climb back) and records that do not (sums of two
+    /// exponentials, with and without noise).
+    fn drift_records() -> Vec<(Vec<f64>, Vec<f64>)> {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(19);
+        let mut out = Vec::new();
+        for i in 0..1200 {
+            let m = 400;
+            let span: f64 = rng.random_range(30.0..150.0);
+            let dt = span / (m - 1) as f64;
+            let t: Vec<f64> = (0..m).map(|k| k as f64 * dt).collect();
+            let noise = [0.0, 0.0, 0.01, 0.05][i % 4];
+            let (c0, c1) = (rng.random_range(-1.0..1.0), rng.random_range(-0.02..0.02));
+            let y: Vec<f64> = if i % 3 == 2 {
+                let (r1, r2) = (
+                    rng.random_range(0.2..8.0) / span,
+                    rng.random_range(0.2..8.0) / span,
+                );
+                let (a1, a2) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                t.iter()
+                    .map(|&x| a1 * (-r1 * x).exp() + a2 * (-r2 * x).exp() + c0 + c1 * x)
+                    .collect()
+            } else {
+                let cycles: f64 = rng.random_range(0.8..5.0);
+                let w = 2.0 * std::f64::consts::PI * cycles / span;
+                let zeta: f64 = rng.random_range(-0.1f64..0.9);
+                let sigma = -zeta * w / (1.0 - zeta * zeta).sqrt();
+                let ph: f64 = rng.random_range(0.0..6.3);
+                t.iter()
+                    .map(|&x| (sigma * x).exp() * (w * x + ph).cos() + c0 + c1 * x)
+                    .collect()
+            };
+            let y = y
+                .into_iter()
+                .map(|v| v + noise * rng.sample::<f64, _>(rand_distr::StandardNormal))
+                .collect();
+            out.push((t, y));
+        }
+        out
+    }
+
+    #[test]
+    fn drift_rule_keeps_every_fit_of_the_old_rule() {
+        let (mut fits, mut rejected) = (0, 0);
+        let (mut old_iterations, mut new_iterations) = (0, 0);
+        for (i, (t, y)) in drift_records().iter().enumerate() {
+            let old = fit_with(t, y, DriftRule::ConsecutiveFalling);
+            old_iterations += LAST_ITERATIONS.get();
+            let new = fit_with(t, y, DriftRule::SinceAboveFloor);
+            new_iterations += LAST_ITERATIONS.get();
+            match (&old, &new) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a, b, "record {i}");
+                    fits += 1;
+                }
+                (Ok(a), Err(e)) => {
+                    panic!("record {i}: the old rule fitted {a:?}, the new one: {e}")
+                }
+                (Err(_), Ok(b)) => panic!("record {i}: only the new rule fitted {b:?}"),
+                (Err(_), Err(_)) => rejected += 1,
+            }
+        }
+        // what the new rule saves is measured by the `validate` bench; here only that it loses
+        // nothing, on enough records of both kinds
+        assert!(
+            fits > 500 && rejected > 200,
+            "{fits} fits, {rejected} rejected"
+        );
+        eprintln!("{fits} fits, {rejected} rejected; iterations: old rule {old_iterations}, new {new_iterations}");
+        assert!(new_iterations < old_iterations);
     }
 
     #[test]
