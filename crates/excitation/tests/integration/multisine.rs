@@ -54,8 +54,9 @@ fn the_peak_is_the_amplitude_and_the_optimised_peak_factor_beats_schroeder() {
     };
     let (opt, sch) = (m.relative_peak_factor(), schroeder.relative_peak_factor());
     assert!(opt < sch, "optimised {opt} vs Schroeder {sch}");
-    // Measured: 1.12 for these 18 harmonics (Morelli reports 1.1-1.2 for such designs).
-    assert!(opt < 1.25, "{opt}");
+    // Morelli (SIDPAC `mkmsswp`; Morelli & Klein 2006, sec. 9.3) reports relative peak
+    // factors of about 1.0-1.1 for optimised phases: within 10 % of that range.
+    assert!((0.9..=1.21).contains(&opt), "{opt}");
     // Deterministic.
     assert_eq!(
         m,
@@ -63,6 +64,27 @@ fn the_peak_is_the_amplitude_and_the_optimised_peak_factor_beats_schroeder() {
             .unwrap()
             .remove(0)
     );
+}
+
+#[test]
+fn the_relative_peak_factor_is_within_ten_percent_of_morellis_for_many_harmonic_counts() {
+    // Bands over 50 s giving 5 to 38 harmonics (1.06-1.16 measured); Morelli's optimised designs are at about
+    // 1.0-1.1, so every one must lie in 0.9-1.21.
+    for high in [0.8, 1.17, 1.74, 2.5, 5.0] {
+        let m = Multisine::design(0.15, high, 50.0, 1.0, 1, &Spectrum::Flat)
+            .unwrap()
+            .remove(0);
+        let pf = m.relative_peak_factor();
+        eprintln!(
+            "{} harmonics: relative peak factor {pf:.3}",
+            m.harmonics.len()
+        );
+        assert!(
+            (0.9..=1.21).contains(&pf),
+            "{} harmonics: {pf}",
+            m.harmonics.len()
+        );
+    }
 }
 
 #[test]
