@@ -216,7 +216,7 @@ pub fn case_dir(id: &str, seed: u64, seeds: u64) -> String {
 }
 
 /// The files a run writes at the top of its output directory, beside the case directories.
-pub const REPORT_FILES: [&str; 2] = ["report.json", "report.md"];
+pub const REPORT_FILES: [&str; 3] = ["report.json", "report.md", "report.html"];
 
 /// The most noise seeds per case a run takes (`--seeds`).
 pub const MAX_SEEDS: u64 = 10_000;

@@ -34,6 +34,7 @@ pub mod compat;
 pub mod csv;
 pub mod design;
 mod error;
+pub mod html;
 pub mod identify;
 pub mod plot;
 pub mod run;

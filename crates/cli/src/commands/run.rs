@@ -138,6 +138,10 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
             report::run::render_markdown(&summary, paper.as_ref()).as_bytes(),
         )?;
         write_atomic(&dir.join("report.json"), json_text.as_bytes())?;
+        write_atomic(
+            &dir.join("report.html"),
+            html_page(&plan, &summary, &text, dir, opts.seeds)?.as_bytes(),
+        )?;
         staging.commit()?;
     }
     let mut s = if opts.json { json_text } else { text };
@@ -145,6 +149,45 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
         let _ = writeln!(s, "\nreport written to {}", dir.display());
     }
     Ok(s)
+}
+
+/// `report.html`: the text report and, per case in campaign order, the Markdown reports and
+/// SVG figures just written to its directory under `dir` (read back, so the page shows what
+/// the run wrote, whatever `--records` and `--plots` chose).
+fn html_page(
+    plan: &Plan,
+    summary: &campaign::Report,
+    text: &str,
+    dir: &Path,
+    seeds: u64,
+) -> anyhow::Result<String> {
+    let mut cases = Vec::new();
+    for c in &summary.cases {
+        let anchor = case_dir(&c.id, c.seed, seeds);
+        let mut case = report::html::HtmlCase {
+            title: format!("{}: {} (seed {})", c.id, c.name, c.seed),
+            anchor: anchor.clone(),
+            ..Default::default()
+        };
+        let mut files: Vec<PathBuf> = match std::fs::read_dir(dir.join(&anchor)) {
+            Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+            Err(_) => Vec::new(),
+        };
+        files.sort();
+        for f in files {
+            let name = f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            match f.extension().and_then(|e| e.to_str()) {
+                Some("md") => case.texts.push((name, std::fs::read_to_string(&f)?)),
+                Some("svg") => case.svgs.push((name, std::fs::read_to_string(&f)?)),
+                _ => {}
+            }
+        }
+        cases.push(case);
+    }
+    Ok(report::html::run_page(&plan.name, text, &cases))
 }
 
 /// The directory `run --out OUT` replaces: OUT, or the directory a symbolic link OUT points

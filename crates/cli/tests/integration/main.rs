@@ -10,6 +10,7 @@ mod determinism;
 mod file_kinds_and_hints;
 mod fuzz_readers;
 mod guards;
+mod html_report;
 mod identification_files;
 mod init_cmd;
 mod interrupt;
