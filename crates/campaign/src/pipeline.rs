@@ -107,12 +107,17 @@ pub fn airframe_tests(plan: &Plan, r: &Reference) -> Result<Option<TestResponses
 /// One parameter in a case report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterReport {
+    /// SI unit, angles in rad (`ident_ls::Estimates::parameter_unit`; `-` when not known).
+    pub unit: String,
     /// Estimate (SI, per rad).
     pub estimate: f64,
     /// Ordinary standard error.
     pub std_error: f64,
     /// Standard error corrected for coloured residuals.
     pub std_error_colored: f64,
+    /// `100 std_error_colored / |estimate|` (none when the estimate is zero or either is
+    /// not finite).
+    pub relative_std_error_pct: Option<f64>,
     /// The linearisation's value (none for biases).
     pub reference: Option<f64>,
     /// The identified model's tangent at the reference, when expression terms of its
@@ -425,9 +430,14 @@ pub fn fly_and_identify(
         out.parameters.insert(
             p.name.clone(),
             ParameterReport {
+                unit: est.parameter_unit(&p.name),
                 estimate: p.estimate,
                 std_error: p.std_error,
                 std_error_colored: p.std_error_colored,
+                relative_std_error_pct: (p.estimate != 0.0
+                    && p.estimate.is_finite()
+                    && p.std_error_colored.is_finite())
+                .then(|| 100.0 * p.std_error_colored / p.estimate.abs()),
                 reference,
                 tangent,
                 relative_error_pct: rel,

@@ -92,6 +92,10 @@ pub struct CaseSummary {
     pub excitation: ExcitationReport,
     /// Parameters.
     pub parameters: BTreeMap<String, ParameterReport>,
+    /// The names of `parameters` in the model's order (equation order, then regressor
+    /// order), the order of the reports' tables.
+    #[serde(skip)]
+    pub parameter_order: Vec<String>,
     /// Validation (Table 2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validation: Option<ccar60_validate::Validation>,
@@ -182,6 +186,11 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
         method: o.method,
         excitation: o.excitation.clone(),
         parameters: o.parameters.clone(),
+        parameter_order: o
+            .estimates
+            .as_ref()
+            .map(|e| e.parameters.iter().map(|p| p.name.clone()).collect())
+            .unwrap_or_default(),
         // The overlay traces were plotted with the case's files; the summary keeps only the
         // table, so that a long campaign runs in bounded memory.
         validation: o.validation.as_ref().map(|v| ccar60_validate::Validation {

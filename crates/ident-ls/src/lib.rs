@@ -33,6 +33,8 @@
 //!   undetermined parameters, poor fits), as warnings.
 //! * [`structure`]: model-structure determination, stepwise regression and multivariate
 //!   orthogonal functions ([`structure::select`], [`structure::expand_candidates`]).
+//! * [`dimension`]: the SI unit of every parameter ([`Estimates::parameter_unit`]), the
+//!   output's dimension over the regressor's.
 //! * [`compat`]: [`check_kinematics`], the kinematic consistency of a record (alpha-vane lever
 //!   arm, rate and specific-force biases) before any derivative is estimated.
 //!
@@ -77,6 +79,7 @@
 pub mod compat;
 pub mod data;
 pub mod diff;
+pub mod dimension;
 pub mod error;
 pub mod expr;
 pub mod ftr;
@@ -102,6 +105,7 @@ pub use data::{
     TIME_STEP_TOLERANCE,
 };
 pub use diff::Differentiation;
+pub use dimension::{parameter_unit, Dimension};
 pub use error::{IdentError, Location};
 pub use linear::ReferenceCondition;
 pub use model::{

@@ -11,6 +11,8 @@ use std::collections::BTreeMap;
 
 #[derive(Serialize)]
 struct JsonParameter {
+    /// SI unit, angles in rad ([`Estimates::parameter_unit`]; `-` when not known).
+    unit: String,
     estimate: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     std_error: Option<f64>,
@@ -58,6 +60,8 @@ struct JsonReport<'a> {
     schema: &'static str,
     /// The program and its version.
     tool: &'static str,
+    /// The version of aeroid that wrote the document.
+    tool_version: &'static str,
     method: Method,
     parameters: BTreeMap<&'a str, JsonParameter>,
     equations: BTreeMap<&'a str, JsonEquation<'a>>,
@@ -73,15 +77,17 @@ struct JsonReport<'a> {
 }
 
 /// The JSON report of any method, in the shape of `aeroid identify --json`:
-/// `{"method", "parameters": {name: {estimate, std_error, std_error_colored}}, "equations":
-/// {name: {samples, r_squared, residual_rms, condition_number, max_vif}}, "warnings"}`
-/// (with `schema` and `tool`, and each parameter's `relative_std_error_pct`); a
-/// parameter held fixed is `{estimate, "fixed": true}` (no standard errors), and a
-/// frequency-domain method adds its `band_rad_s`.
+/// `{"method", "parameters": {name: {unit, estimate, std_error, std_error_colored}},
+/// "equations": {name: {samples, r_squared, residual_rms, condition_number, max_vif}},
+/// "warnings"}` (with `schema`, `tool` and `tool_version`, and each parameter's
+/// `relative_std_error_pct`); a parameter held fixed is `{unit, estimate, "fixed": true}`
+/// (no standard errors), and a frequency-domain method adds its `band_rad_s`. Numbers keep
+/// full precision. The schema is documented in docs/json.md (`aeroid.identify/1`).
 pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportError> {
     let report = JsonReport {
         schema: "aeroid.identify/1",
         tool: concat!("aeroid ", env!("CARGO_PKG_VERSION")),
+        tool_version: env!("CARGO_PKG_VERSION"),
         method,
         parameters: est
             .parameters
@@ -90,11 +96,13 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
                 (
                     p.name.as_str(),
                     JsonParameter {
+                        unit: est.parameter_unit(&p.name),
                         estimate: p.estimate,
                         std_error: (!p.fixed).then_some(p.std_error),
                         std_error_colored: (!p.fixed).then_some(p.std_error_colored),
-                        relative_std_error_pct: (!p.fixed && p.estimate != 0.0)
-                            .then(|| 100.0 * p.std_error_colored / p.estimate.abs()),
+                        relative_std_error_pct: (!p.fixed)
+                            .then(|| crate::number::relative_pct(p.std_error_colored, p.estimate))
+                            .flatten(),
                         fixed: p.fixed,
                     },
                 )
@@ -133,6 +141,19 @@ pub fn json_report(method: Method, est: &Estimates) -> Result<String, ReportErro
     };
     crate::json_text(&report)
 }
+
+/// The columns of every parameter table (identify's text, run's Markdown).
+pub(crate) const PARAMETER_COLUMNS: [&str; 6] = [
+    "parameter",
+    "unit",
+    "estimate",
+    "std error",
+    "std error (coloured)",
+    "rel. std error (coloured) %",
+];
+
+/// The note above every parameter table: units, order, digits and the relative error.
+pub(crate) const PARAMETER_TABLE_NOTE: &str = "Parameters in the model's order. Units: SI with angles in rad (a parameter's unit is its output's over its regressor's; per rad is not written). Estimates are rounded to a tenth of the coloured std error (2 significant digits of it); rel. std error = 100 std error (coloured) / |estimate|.";
 
 /// A number with 6 significant digits, plain when 1e-4 <= |v| < 1e6, else exponential.
 fn num(v: f64) -> String {
@@ -249,45 +270,23 @@ pub fn text_report(loaded: &LoadedIdent, method: Method, est: &Estimates) -> Str
             d.signals.join(", ")
         ));
     }
-    s.push_str("Units: SI, angles in rad (per rad, per rad/s, per m/s).\n\n");
+    s.push_str(PARAMETER_TABLE_NOTE);
+    s.push_str("\n\n");
     let rows: Vec<Vec<String>> = est
         .parameters
         .iter()
         .map(|p| {
-            if p.fixed {
-                return vec![
-                    p.name.clone(),
-                    num(p.estimate),
-                    "fixed".into(),
-                    "fixed".into(),
-                    "-".into(),
-                ];
-            }
-            let rel = if p.estimate != 0.0 {
-                format!("{:.2}", 100.0 * p.std_error_colored / p.estimate.abs())
+            let (se, sc) = if p.fixed {
+                (None, None)
             } else {
-                "-".into()
+                (Some(p.std_error), Some(p.std_error_colored))
             };
-            vec![
-                p.name.clone(),
-                num(p.estimate),
-                num(p.std_error),
-                num(p.std_error_colored),
-                rel,
-            ]
+            let mut row = vec![p.name.clone(), est.parameter_unit(&p.name)];
+            row.extend(crate::number::parameter_cells(p.estimate, se, sc));
+            row
         })
         .collect();
-    s.push_str(&table(
-        &[
-            "parameter",
-            "estimate",
-            "std error",
-            "std error (coloured)",
-            "rel. std error (coloured) %",
-        ],
-        &rows,
-        1,
-    ));
+    s.push_str(&table(&PARAMETER_COLUMNS, &rows, 2));
     s.push('\n');
     let rows: Vec<Vec<String>> = est
         .equations

@@ -14,6 +14,8 @@
 //! * [`trim`], [`compat`], [`validate`]: the other commands' reports.
 //! * [`table1`]: the reproduced Table 1 (text, Markdown; the every-method table).
 //! * [`csv`]: flight records as CSV.
+//! * [`number`]: the one number format of every parameter table (significant figures
+//!   from the standard error).
 //!
 //! Equal inputs give equal bytes: no timestamps, no timings, no thread-dependent order.
 //!
@@ -35,6 +37,7 @@ pub mod csv;
 pub mod design;
 mod error;
 pub mod identify;
+pub mod number;
 pub mod plot;
 pub mod run;
 mod spectra;

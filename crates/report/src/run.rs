@@ -99,6 +99,26 @@ fn reference_values(report: &Report) -> String {
         .join(", ")
 }
 
+/// The JSON of a run (`aeroid run --json`, `report.json` of `run --out`): the [`Report`]
+/// with `schema` (`aeroid.run/1`), `tool` and `tool_version` at the top; every number at
+/// full precision. The schema is documented in docs/json.md.
+pub fn json(report: &Report) -> Result<String, ReportError> {
+    #[derive(serde::Serialize)]
+    struct Doc<'a> {
+        schema: &'static str,
+        tool: &'static str,
+        tool_version: &'static str,
+        #[serde(flatten)]
+        report: &'a Report,
+    }
+    crate::json_text(&Doc {
+        schema: "aeroid.run/1",
+        tool: concat!("aeroid ", env!("CARGO_PKG_VERSION")),
+        tool_version: env!("CARGO_PKG_VERSION"),
+        report,
+    })
+}
+
 /// The comparison table of a run: relative errors (%) of the Table 1 parameters per case,
 /// ours (mean ± std over seeds) beside the paper's when the case is one of its rows.
 pub fn render_text(report: &Report, paper: Option<&Paper>) -> String {
@@ -209,6 +229,22 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
     s
 }
 
+/// A case's parameters in the model's order ([`CaseSummary::parameter_order`]), then any
+/// the order does not name (alphabetically).
+fn ordered_parameters(
+    c: &CaseSummary,
+) -> impl Iterator<Item = (&str, &campaign::ParameterReport)> + '_ {
+    let named = c
+        .parameter_order
+        .iter()
+        .filter_map(|n| c.parameters.get_key_value(n.as_str()));
+    let rest = c
+        .parameters
+        .iter()
+        .filter(|(n, _)| !c.parameter_order.contains(n));
+    named.chain(rest).map(|(n, p)| (n.as_str(), p))
+}
+
 /// The identification table of one case (Markdown).
 pub fn identification_markdown(c: &CaseSummary) -> String {
     let mut s = String::new();
@@ -217,17 +253,34 @@ pub fn identification_markdown(c: &CaseSummary) -> String {
         "Method `{}`; largest angle-of-attack excursion {:.2} deg.\n",
         c.method, c.alpha_excursion_deg
     );
-    let _ = writeln!(s, "| parameter | estimate | std error | std error (coloured) | reference | relative error % |");
-    let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
-    for (n, p) in &c.parameters {
+    let _ = writeln!(
+        s,
+        "{} The reference is the linearisation at trim, rounded like the estimate; relative error = 100 (identified - reference) / reference, the identified value being the model's tangent at the reference where expression terms contribute.\n",
+        crate::identify::PARAMETER_TABLE_NOTE
+    );
+    let _ = writeln!(
+        s,
+        "| {} | reference | relative error % |",
+        crate::identify::PARAMETER_COLUMNS.join(" | ")
+    );
+    let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|");
+    for (n, p) in ordered_parameters(c) {
+        let [est, se, sc, rel] = crate::number::parameter_cells(
+            p.estimate,
+            Some(p.std_error),
+            Some(p.std_error_colored),
+        );
+        let decisive = if p.std_error_colored.is_finite() && p.std_error_colored > 0.0 {
+            p.std_error_colored
+        } else {
+            p.std_error
+        };
         let _ = writeln!(
             s,
-            "| {n} | {:.6} | {:.2e} | {:.2e} | {} | {} |",
-            p.estimate,
-            p.std_error,
-            p.std_error_colored,
+            "| {n} | {} | {est} | {se} | {sc} | {rel} | {} | {} |",
+            p.unit,
             p.reference
-                .map(|v| format!("{v:.6}"))
+                .map(|v| crate::number::with_se(v, decisive))
                 .unwrap_or_else(|| "-".into()),
             p.relative_error_pct
                 .map(|v| format!("{v:+.2}"))

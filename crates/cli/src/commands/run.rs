@@ -129,7 +129,7 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
     drop(writer);
     let (summary, _) = result?;
     let paper = campaign::paper::load_for(path);
-    let json_text = serde_json::to_string_pretty(&summary)? + "\n";
+    let json_text = report::run::json(&summary)?;
     let text = report::run::render_text(&summary, paper.as_ref());
     if let Some(staging) = staging {
         let dir = staging.path();

@@ -13,6 +13,7 @@ mod guards;
 mod identification_files;
 mod init_cmd;
 mod interrupt;
+mod json_schema;
 mod limits;
 mod mat_files;
 mod methods;

@@ -1,0 +1,210 @@
+//! Every JSON document the commands emit is documented in docs/json.md: the commands are run
+//! on the bundled configs, and each key of their output must be one of the key paths the
+//! doc lists for the document's schema (undocumented keys fail); each documented path not
+//! marked `optional` must occur in some emitted document of that schema (documented keys
+//! that vanished fail).
+//!
+//! The doc's machine-readable part is one fenced block per schema, opened by
+//! ```` ```keys NAME ````, one key path per line: the first word is the path, `optional`
+//! as the second word marks a key that may be absent, the rest is the description. Paths
+//! are dotted; `*` stands for any key of a map (parameter names, equation names), `[]` for
+//! the elements of an array of objects (an array of numbers or strings is a leaf), and a
+//! path ending in `.**` documents an object whose content is not itemised.
+
+use crate::support;
+
+use serde_json::Value;
+use std::collections::{BTreeMap, BTreeSet};
+use std::process::Command;
+use support::{assert_success, repo, BIN};
+
+/// Documented key paths of one schema: path -> optional.
+type Keys = BTreeMap<String, bool>;
+
+/// The `keys` blocks of docs/json.md, by schema name.
+fn documented() -> BTreeMap<String, Keys> {
+    let doc = support::repo_text("docs/json.md");
+    let mut out = BTreeMap::new();
+    let mut current: Option<(String, Keys)> = None;
+    for line in doc.lines() {
+        if let Some((name, keys)) = current.as_mut() {
+            if line.trim_start().starts_with("```") {
+                let (name, keys) = (std::mem::take(name), std::mem::take(keys));
+                assert!(
+                    out.insert(name.clone(), keys).is_none(),
+                    "docs/json.md: two blocks for {name}"
+                );
+                current = None;
+                continue;
+            }
+            let mut words = line.split_whitespace();
+            let Some(path) = words.next() else { continue };
+            let optional = words.next() == Some("optional");
+            assert!(
+                keys.insert(path.to_string(), optional).is_none(),
+                "docs/json.md: {name}: {path} listed twice"
+            );
+        } else if let Some(name) = line.trim().strip_prefix("```keys ") {
+            current = Some((name.trim().to_string(), Keys::new()));
+        }
+    }
+    assert!(current.is_none(), "docs/json.md: an unclosed keys block");
+    out
+}
+
+/// True when `path` or something below it is documented.
+fn has(keys: &Keys, path: &str) -> bool {
+    keys.keys().any(|k| {
+        k == path
+            || k.strip_prefix(path)
+                .is_some_and(|rest| rest.starts_with('.') || rest.starts_with("[]"))
+    })
+}
+
+fn join(prefix: &str, key: &str) -> String {
+    if prefix.is_empty() {
+        key.to_string()
+    } else {
+        format!("{prefix}.{key}")
+    }
+}
+
+/// Walks `v` at documented path `prefix`, recording the paths met in `seen` and the
+/// undocumented ones in `bad`.
+fn walk(v: &Value, prefix: &str, keys: &Keys, seen: &mut BTreeSet<String>, bad: &mut Vec<String>) {
+    seen.insert(prefix.to_string());
+    match v {
+        Value::Object(map) => {
+            if keys.contains_key(&join(prefix, "**")) {
+                seen.insert(join(prefix, "**"));
+                return;
+            }
+            for (k, x) in map {
+                let exact = join(prefix, k);
+                let any = join(prefix, "*");
+                let path = if has(keys, &exact) {
+                    exact
+                } else if has(keys, &any) {
+                    any
+                } else {
+                    bad.push(exact);
+                    continue;
+                };
+                walk(x, &path, keys, seen, bad);
+            }
+        }
+        Value::Array(items) => {
+            for x in items {
+                match x {
+                    Value::Object(_) => walk(x, &format!("{prefix}[]"), keys, seen, bad),
+                    Value::Array(_) => walk(x, prefix, keys, seen, bad),
+                    _ => {}
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Runs `aeroid args` from the repository root and parses its standard output as JSON.
+fn json_of(args: &[&str]) -> Value {
+    let out = Command::new(BIN)
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .unwrap();
+    assert_success(&out);
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("aeroid {}: not JSON: {e}", args.join(" ")))
+}
+
+/// The schema of a document: its `schema` key, else the one the doc gives the command.
+fn check(docs: &[(&str, Value)]) {
+    let schemas = documented();
+    let mut seen: BTreeMap<&str, BTreeSet<String>> = BTreeMap::new();
+    let mut bad = Vec::new();
+    for (schema, v) in docs {
+        if let Some(s) = v.get("schema") {
+            assert_eq!(s.as_str(), Some(*schema), "the document's schema key");
+        }
+        let keys = schemas
+            .get(*schema)
+            .unwrap_or_else(|| panic!("docs/json.md has no keys block for {schema}"));
+        let mut b = Vec::new();
+        walk(v, "", keys, seen.entry(schema).or_default(), &mut b);
+        bad.extend(b.into_iter().map(|p| format!("{schema}: {p}")));
+    }
+    assert!(bad.is_empty(), "undocumented keys: {bad:#?}");
+    let mut missing = Vec::new();
+    for (schema, seen) in &seen {
+        for (path, optional) in &schemas[*schema] {
+            if !optional && !seen.contains(path) {
+                missing.push(format!("{schema}: {path}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "documented as always present, but absent from every document: {missing:#?}"
+    );
+}
+
+#[test]
+fn identify_json_of_every_bundled_identification_file_is_documented() {
+    let docs: Vec<(&str, Value)> = [
+        "configs/attas/attas-ls.toml",
+        "configs/attas/attas-ls-az.toml",
+        "configs/attas/attas-oe.toml",
+    ]
+    .iter()
+    .map(|f| ("aeroid.identify/1", json_of(&["identify", "--json", f])))
+    .collect();
+    for (_, v) in &docs {
+        let params = v["parameters"].as_object().unwrap();
+        assert!(!params.is_empty());
+        for (name, p) in params {
+            let unit = p["unit"].as_str().unwrap();
+            assert!(!unit.is_empty(), "{name}");
+            if p.get("fixed").is_none() {
+                let rel = p["relative_std_error_pct"].as_f64().unwrap();
+                let want = 100.0 * p["std_error_colored"].as_f64().unwrap()
+                    / p["estimate"].as_f64().unwrap().abs();
+                assert!((rel - want).abs() <= 1e-12 * want.abs(), "{name}");
+            }
+        }
+        assert_eq!(v["tool_version"], env!("CARGO_PKG_VERSION"));
+    }
+    check(&docs);
+}
+
+#[test]
+fn run_json_of_a_bundled_campaign_is_documented() {
+    let v = json_of(&[
+        "run",
+        "--quiet",
+        "--json",
+        "configs/campaigns/multisine.toml",
+    ]);
+    let case = &v["cases"][0];
+    assert_eq!(case["parameters"]["M_q"]["unit"], "1/s");
+    assert_eq!(case["parameters"]["M_alpha"]["unit"], "1/s^2");
+    assert_eq!(v["tool_version"], env!("CARGO_PKG_VERSION"));
+    check(&[("aeroid.run/1", v)]);
+}
+
+#[test]
+fn the_other_commands_json_is_documented_at_the_top_level() {
+    let table1 = "configs/campaigns/table1.toml";
+    check(&[
+        ("aeroid trim", json_of(&["trim", "--json", table1])),
+        ("aeroid design", json_of(&["design", "--json", table1])),
+        (
+            "aeroid compat",
+            json_of(&["compat", "--json", "configs/attas/attas-ls.toml"]),
+        ),
+        (
+            "aeroid validate",
+            json_of(&["validate", "--json", "--no-fail", table1, "--case", "row01"]),
+        ),
+    ]);
+}
