@@ -85,7 +85,7 @@ pub fn percent(se: f64, v: f64) -> String {
     let p = relative_pct(se, v);
     match p {
         None => "-".into(),
-        Some(p) if p == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(p) => {
             let d = decade(p).max(-2);
             fixed(p, d)
