@@ -208,3 +208,48 @@ fn the_other_commands_json_is_documented_at_the_top_level() {
         ),
     ]);
 }
+
+#[test]
+fn run_markdown_parameter_tables_follow_the_model_order_with_units() {
+    let d = tempfile::tempdir().unwrap();
+    let out = Command::new(BIN)
+        .current_dir(repo())
+        .args(["run", "--quiet", "--records", "none", "--plots", "none"])
+        .arg("configs/campaigns/multisine.toml")
+        .arg("--out")
+        .arg(d.path().join("out"))
+        .output()
+        .unwrap();
+    assert_success(&out);
+    let md = std::fs::read_to_string(d.path().join("out/sweep-row02/identification.md")).unwrap();
+    // The campaign's equations are X (axk), Z (az/V0), M (qdot), each V, alpha, (q,) de, 0.
+    let want = [
+        ("X_V", "1/s"),
+        ("X_alpha", "m/s^2"),
+        ("X_de", "m/s^2"),
+        ("X_0", "m/s^2"),
+        ("Z_V", "1/m"),
+        ("Z_alpha", "1/s"),
+        ("Z_q", "1"),
+        ("Z_de", "1/s"),
+        ("Z_0", "1/s"),
+        ("M_V", "1/(m s)"),
+        ("M_alpha", "1/s^2"),
+        ("M_q", "1/s"),
+        ("M_de", "1/s^2"),
+        ("M_0", "1/s^2"),
+    ];
+    let rows: Vec<(String, String)> = md
+        .lines()
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            (cells.len() > 3 && want.iter().any(|(n, _)| *n == cells[1]))
+                .then(|| (cells[1].to_string(), cells[2].to_string()))
+        })
+        .collect();
+    let want: Vec<(String, String)> = want
+        .iter()
+        .map(|(n, u)| (n.to_string(), u.to_string()))
+        .collect();
+    assert_eq!(rows, want, "{md}");
+}
