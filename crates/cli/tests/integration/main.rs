@@ -14,6 +14,7 @@ mod html_report;
 mod identification_files;
 mod init_cmd;
 mod interrupt;
+mod json_schema;
 mod limits;
 mod mat_files;
 mod methods;
