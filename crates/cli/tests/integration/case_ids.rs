@@ -277,16 +277,24 @@ fn records_none_and_plots_none_leave_out_the_records_and_the_figures_and_nothing
         |f: &[(String, Vec<u8>)], ext: &str| names(f).iter().filter(|n| n.ends_with(ext)).count();
     assert_eq!(count(&all, "record.csv"), 3);
     assert!(count(&all, ".svg") >= 6, "{:?}", names(&all));
-    // Each option removes exactly its files; the rest is byte-identical.
+    // Each option removes exactly its files; the rest is byte-identical, but for
+    // report.html, which inlines the figures the run wrote (and so holds them or not).
+    for f in [&all, &tables, &records, &plots] {
+        assert_eq!(names(f).iter().filter(|n| *n == "report.html").count(), 1);
+    }
     let without =
         |f: &[(String, Vec<u8>)], drop: &dyn Fn(&str) -> bool| -> Vec<(String, Vec<u8>)> {
-            f.iter().filter(|(n, _)| !drop(n)).cloned().collect()
+            f.iter()
+                .filter(|(n, _)| !drop(n) && n != "report.html")
+                .cloned()
+                .collect()
         };
     let is_csv = |n: &str| n.ends_with(".csv");
     let is_svg = |n: &str| n.ends_with(".svg");
-    assert_eq!(tables, without(&all, &|n| is_csv(n) || is_svg(n)));
-    assert_eq!(records, without(&all, &is_svg));
-    assert_eq!(plots, without(&all, &is_csv));
+    let kept = |f: &[(String, Vec<u8>)]| without(f, &|_| false);
+    assert_eq!(kept(&tables), without(&all, &|n| is_csv(n) || is_svg(n)));
+    assert_eq!(kept(&records), without(&all, &is_svg));
+    assert_eq!(kept(&plots), without(&all, &is_csv));
     assert_eq!(count(&tables, "identification.md"), 3);
     assert!(tables.iter().any(|(n, _)| n == "report.json"));
     // Without --out they have nothing to choose: one line, exit 2.
