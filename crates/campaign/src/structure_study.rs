@@ -101,10 +101,11 @@ fn score(cases: &[&CaseSummary]) -> ModelScore {
 /// `seeds` seeds and compares the two per case (see the module documentation).
 ///
 /// # Errors
-/// A plan without candidates (nothing to compare), and the errors of [`run_plan`].
+/// An input error for a plan without candidates (nothing to compare); the errors of
+/// [`run_plan`].
 pub fn structure_study(plan: &Plan, seeds: u64) -> Result<StructureStudy> {
     if plan.identification.structure.is_empty() {
-        return Err(crate::error::failed(format!(
+        return Err(crate::error::input(format!(
             "campaign `{}`: no equation has candidates (`candidates`, `select`): nothing to compare with the linear model",
             plan.name
         )));

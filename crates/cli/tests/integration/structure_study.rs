@@ -52,5 +52,8 @@ fn a_campaign_without_candidates_has_nothing_to_compare() {
     let plan =
         campaign::load_campaign(&support::repo().join("configs/campaigns/table1.toml")).unwrap();
     let e = campaign::structure_study::structure_study(&plan, 1).unwrap_err();
-    assert!(e.to_string().contains("no equation has candidates"), "{e}");
+    assert!(
+        e.is_input() && e.to_string().contains("no equation has candidates"),
+        "{e}"
+    );
 }
