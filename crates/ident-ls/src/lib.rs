@@ -91,6 +91,7 @@ pub mod model;
 pub mod output_error;
 pub mod quality;
 mod record;
+pub mod scatter;
 pub mod solve;
 pub mod structure;
 pub mod units;

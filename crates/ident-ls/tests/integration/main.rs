@@ -17,6 +17,7 @@ mod nonlinear;
 mod open_model;
 mod output_error_colored;
 mod quality;
+mod scatter;
 mod structure;
 mod support;
 mod synthetic;
