@@ -539,3 +539,104 @@ pub fn design(plan: &Plan) -> Result<spectral::Design> {
     };
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
 }
+
+/// The identification signal each sensor channel is recorded as (`manoeuvre_of`); `None`
+/// for the channels the identification does not read (`nz`, and the loaded excitation,
+/// known exactly).
+fn channel_signal(c: aero_model::Channel) -> Option<Signal> {
+    use aero_model::Channel as C;
+    Some(match c {
+        C::Airspeed => Signal::Airspeed,
+        C::Alpha => Signal::Alpha,
+        C::Q => Signal::Q,
+        C::Theta => Signal::Theta,
+        C::Altitude => Signal::Altitude,
+        C::Ax => Signal::Ax,
+        C::Az => Signal::Az,
+        C::Axk => Signal::Axk,
+        C::Elevator => Signal::Elevator,
+        C::Nz | C::ElevatorLoaded => return None,
+    })
+}
+
+/// One parameter's estimate predicted before flight ([`predicted_scatter`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PredictedParameter {
+    /// The estimate from the noise-free flight, SI: where the noise scatters it about to
+    /// first order; its error is the model's and the method's, not the noise's.
+    pub noise_free: f64,
+    /// The predicted standard deviation from the sensor noise, SI (first order).
+    pub std_error: f64,
+    /// The predicted bias from the noise in the regressors, SI (second order, errors in
+    /// variables): the estimates' mean is about `noise_free + bias`.
+    pub bias: f64,
+}
+
+/// The predicted scatter of the campaign's equation-error estimates for one case, before
+/// flight: the case is flown without noise (the campaign's airplane, law and input) and
+/// `ident_ls::scatter::predict` gives the first-order standard deviations of the estimates
+/// that the campaign's sensor noise would cause (the structure, when the campaign searches
+/// one, chosen on that noise-free record). Per parameter name.
+///
+/// # Errors
+/// The noise-free flight diverging, or the identification failing on it (a missing signal,
+/// collinear regressors).
+pub fn predicted_scatter(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+) -> Result<BTreeMap<String, PredictedParameter>> {
+    let mut loaded = vec![0.0; case.samples];
+    case.excitation
+        .sample_into(plan.sample_rate_hz, &mut loaded);
+    let run = simulate_closed_loop(
+        &r.trim,
+        &plan.law,
+        &loaded,
+        plan.dt_s(),
+        &NoiseModel::none(),
+    )?;
+    let coefficients = plan
+        .identification
+        .equations
+        .iter()
+        .any(|e| e.output.is_coefficient());
+    let mut m = manoeuvre_of(&case.name, &run.measured, coefficients)
+        .map_err(crate::CampaignError::Ident)?;
+    m.signals.insert(Signal::Loaded, loaded);
+    let ms = [m];
+    let chosen;
+    let spec = if plan.identification.structure.is_empty() {
+        &plan.identification
+    } else {
+        chosen = ident_ls::structure::determine(&ms, &plan.identification)
+            .map_err(crate::CampaignError::Ident)?
+            .0;
+        &chosen
+    };
+    let noise: Vec<(String, f64)> = aero_model::Channel::ALL
+        .iter()
+        .filter_map(|&c| {
+            channel_signal(c).map(|s| (s.name().to_string(), plan.noise.std[c as usize]))
+        })
+        .collect();
+    let eqs = ident_ls::scatter::predict(&ms, spec, &noise).map_err(crate::CampaignError::Ident)?;
+    Ok(eqs
+        .iter()
+        .flat_map(|e| {
+            e.names
+                .iter()
+                .zip(e.noise_free.iter().zip(&e.std_error).zip(&e.bias))
+                .map(|(n, ((v, sd), b))| {
+                    (
+                        n.clone(),
+                        PredictedParameter {
+                            noise_free: *v,
+                            std_error: *sd,
+                            bias: *b,
+                        },
+                    )
+                })
+        })
+        .collect())
+}

@@ -77,10 +77,24 @@ pub struct RowJson {
     pub paper_pct: BTreeMap<String, f64>,
     /// Ours over the seeds, %.
     pub ours_pct: BTreeMap<String, Stats>,
-    /// The predicted standard deviation of the relative error, %: the Cramér-Rao bound of
-    /// the linear closed loop for this row's input and the campaign's alpha and q noise
-    /// (`spectral::accuracy::predict`), beside `ours_pct[..].std`, the Monte Carlo scatter.
+    /// The predicted standard deviation of the relative error, %, for the campaign's own
+    /// estimator: the first-order scatter of equation error from the sensor noise on the
+    /// row's noise-free flight (`pipeline::predicted_scatter`), beside `ours_pct[..].std`,
+    /// the Monte Carlo scatter. Empty for methods other than `ls`.
     pub predicted_std_pct: BTreeMap<String, f64>,
+    /// The Cramér-Rao bound of the relative error, %: output error on alpha and q of the
+    /// linear closed loop for this row's input and the campaign's alpha and q noise
+    /// (`spectral::accuracy::predict`), the best any unbiased estimator could do.
+    pub bound_std_pct: BTreeMap<String, f64>,
+    /// The relative error of the estimate from the row's noise-free flight, %: the error of
+    /// the model and the method alone; `ours_pct[..].mean` minus this is the bias the noise
+    /// itself causes (second order: errors in variables, noise fed back by the law). Empty
+    /// for methods other than `ls`.
+    pub noise_free_pct: BTreeMap<String, f64>,
+    /// The predicted mean relative error, %: the noise-free flight's plus the second-order
+    /// bias from the noise in the regressors (`ident_ls::scatter`), beside
+    /// `ours_pct[..].mean`. Empty for methods other than `ls`.
+    pub predicted_mean_pct: BTreeMap<String, f64>,
 }
 
 /// One of the paper's conclusions, evaluated on our numbers.
@@ -255,12 +269,47 @@ pub fn reproduce(
         plan.noise.std[aero_model::Channel::Alpha as usize],
         plan.noise.std[aero_model::Channel::Q as usize],
     ];
-    let predicted = |c: &crate::plan::CasePlan| -> BTreeMap<String, f64> {
+    let bound = |c: &crate::plan::CasePlan| -> BTreeMap<String, f64> {
         let mut u = vec![0.0; c.samples];
         c.excitation.sample_into(plan.sample_rate_hz, &mut u);
         spectral::accuracy::predict(&reference.linear, &plan.law, 0.05, &u, dt, noise)
             .map(|p| p.relative_std_error_pct.into_iter().collect())
             .unwrap_or_default()
+    };
+    let equation_error = method.unwrap_or(plan.method) == Method::Ls;
+    // Relative to the parameter's reference value, as the Monte Carlo's relative errors.
+    // (std %, noise-free error %), relative to the parameter's reference value as the
+    // Monte Carlo's relative errors are.
+    type Pct = BTreeMap<String, f64>;
+    let predicted = |c: &crate::plan::CasePlan, cs: &[&CaseSummary]| -> (Pct, Pct, Pct) {
+        if !equation_error {
+            return Default::default();
+        }
+        let Ok(pr) = crate::pipeline::predicted_scatter(plan, &reference, c) else {
+            return Default::default();
+        };
+        let mut out: (Pct, Pct, Pct) = Default::default();
+        for p in TABLE1_PARAMS {
+            let (Some(reference), Some(x)) = (
+                cs.first()
+                    .and_then(|c| c.parameters.get(p))
+                    .and_then(|q| q.reference),
+                pr.get(p),
+            ) else {
+                continue;
+            };
+            out.0
+                .insert(p.to_string(), 100.0 * x.std_error / reference.abs());
+            out.1.insert(
+                p.to_string(),
+                100.0 * (x.noise_free - reference) / reference,
+            );
+            out.2.insert(
+                p.to_string(),
+                100.0 * (x.noise_free + x.bias - reference) / reference,
+            );
+        }
+        out
     };
     let mut rows = Vec::new();
     for (i, (name, cs)) in group(&report).iter().enumerate() {
@@ -270,12 +319,16 @@ pub fn reproduce(
             .zip(&pr.relative_error_pct)
             .map(|(p, v)| (p.to_string(), *v))
             .collect();
+        let (predicted_std, noise_free_pct, predicted_mean_pct) = predicted(&plan.cases[i], cs);
         rows.push(RowJson {
             name: name.to_string(),
             extra: None,
             paper_pct,
             ours_pct: ours(cs),
-            predicted_std_pct: predicted(&plan.cases[i]),
+            predicted_std_pct: predicted_std,
+            bound_std_pct: bound(&plan.cases[i]),
+            noise_free_pct,
+            predicted_mean_pct,
         });
     }
     // Beyond the paper: the closed-loop-band sweep and a multisine over that band, at row
@@ -286,12 +339,16 @@ pub fn reproduce(
             .iter()
             .zip(extra.cases.iter().zip(["fbw-sweep", "multisine"]))
         {
+            let (predicted_std, noise_free_pct, predicted_mean_pct) = predicted(case, cs);
             rows.push(RowJson {
                 name: name.to_string(),
                 extra: Some(kind),
                 paper_pct: BTreeMap::new(),
                 ours_pct: ours(cs),
-                predicted_std_pct: predicted(case),
+                predicted_std_pct: predicted_std,
+                bound_std_pct: bound(case),
+                noise_free_pct,
+                predicted_mean_pct,
             });
         }
     }

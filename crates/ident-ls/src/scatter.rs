@@ -21,6 +21,20 @@
 //! Cov(theta) = P ( sum_c sigma_c^2 K_c K_c' ) P,   K_c[i] = G_zc' h0_i - sum_j theta0_j G_jc' h0_i + G_ic' r0
 //! ```
 //!
+//! To second order the noise also biases the estimates (errors in variables): the leading
+//! term, the one that does not fall with the record length, is
+//!
+//! ```text
+//! E[dtheta] = P E[dH' (dz - dH theta0)] = P sum_c sigma_c^2 sum_l G_c[l]' (g_zc[l] - G_c[l] theta0)
+//! ```
+//!
+//! (`G_c[l]` the response of the columns to a unit impulse at sample `l` of channel `c`):
+//! noise in a regressor pulls its coefficient towards zero, by about the ratio of the noise
+//! variance to the part of the regressor's variance the other regressors do not explain, and
+//! the others with it through their correlation. [`EquationScatter::bias`] reports it; when
+//! it is comparable with the standard deviation the first-order scatter is no longer the whole
+//! story either (the expansion is in the ratio of noise to excitation).
+//!
 //! The Jacobians `G_jc` are not formed from the code by hand: they are found by probing the
 //! estimator's regression builder with impulses. Each constructed sample depends on the
 //! channel's samples within a few differentiation windows (`w = 4 m + 5` samples, `m` the
@@ -32,7 +46,7 @@
 //! about `sigma_V / (V0 sqrt(N))` relative, which is neglected).
 //!
 //! What the prediction leaves out, so what a Monte Carlo over noise seeds adds to it:
-//! * second-order terms (errors in variables: a bias of order `sigma^2 / var(regressor)`);
+//! * second-order terms beyond the bias above (the variance's, and the bias's `O(1/N)` terms);
 //! * noise fed back by a control law: it moves the airplane, which changes `H0` and `z0`
 //!   consistently with the dynamics, so it adds no equation error to first order except
 //!   through the model-structure error;
@@ -63,6 +77,10 @@ pub struct EquationScatter {
     pub noise_free: Vec<f64>,
     /// Predicted standard deviation of each estimate, SI.
     pub std_error: Vec<f64>,
+    /// The second-order bias of each estimate from noise in the regressors (errors in
+    /// variables, `P E[dH' (dz - dH theta0)]`; see the module documentation), SI: the mean of
+    /// the estimates is about `noise_free + bias`.
+    pub bias: Vec<f64>,
     /// The part of each variance from each noisy channel: `(channel, fraction)`, fractions
     /// summing to 1 per parameter (channels that move no estimate are left out).
     pub variance_share: Vec<Vec<(String, f64)>>,
@@ -168,6 +186,7 @@ pub fn predict(
             .iter()
             .map(|w| vec![vec![0.0; w.theta.len()]; w.theta.len()])
             .collect();
+        let mut bb: Vec<Vec<f64>> = eqs.iter().map(|w| vec![0.0; w.theta.len()]).collect();
         let mut moved = false;
         for residue in 0..stride {
             let probe = |sign: f64| -> Result<Vec<FreeRegression>, IdentError> {
@@ -214,6 +233,7 @@ pub fn predict(
                         let werr = dz - (0..p).map(|j| w.theta[j] * dh[j]).sum::<f64>();
                         for i in 0..p {
                             col[i] += r0.h[(g, i)] * werr + w.resid[g] * dh[i];
+                            bb[e][i] += dh[i] * werr;
                         }
                     }
                     row0 += rows;
@@ -228,8 +248,8 @@ pub fn predict(
             }
         }
         if moved {
-            for (w, k) in eqs.iter_mut().zip(kk) {
-                w.per_channel.push((name.clone(), *sigma, k));
+            for ((w, k), b) in eqs.iter_mut().zip(kk).zip(bb) {
+                w.per_channel.push((name.clone(), *sigma, k, b));
             }
         }
     }
@@ -255,7 +275,16 @@ pub fn predict(
             let parts: Vec<(String, Vec<f64>)> = w
                 .per_channel
                 .iter()
-                .map(|(n, s, k)| (n.clone(), var_of(k, *s)))
+                .map(|(n, s, k, _)| (n.clone(), var_of(k, *s)))
+                .collect();
+            // bias = P sum_c sigma_c^2 b_c.
+            let bias: Vec<f64> = (0..p)
+                .map(|i| {
+                    w.per_channel
+                        .iter()
+                        .map(|(_, s, _, b)| s * s * (0..p).map(|j| w.p[i][j] * b[j]).sum::<f64>())
+                        .sum()
+                })
                 .collect();
             let total: Vec<f64> = (0..p)
                 .map(|i| parts.iter().map(|(_, v)| v[i]).sum::<f64>())
@@ -265,6 +294,7 @@ pub fn predict(
                 names: fr.regression.names.clone(),
                 noise_free: w.theta.clone(),
                 std_error: total.iter().map(|v| v.max(0.0).sqrt()).collect(),
+                bias,
                 variance_share: (0..p)
                     .map(|i| {
                         parts
@@ -283,8 +313,8 @@ struct Work {
     theta: Vec<f64>,
     p: Vec<Vec<f64>>,
     resid: Vec<f64>,
-    /// `(channel, sigma, K_c K_c')`.
-    per_channel: Vec<(String, f64, Vec<Vec<f64>>)>,
+    /// `(channel, sigma, K_c K_c', b_c)`, `b_c = sum_l G_c[l]' (g_zc[l] - G_c[l] theta0)`.
+    per_channel: Vec<(String, f64, Vec<Vec<f64>>, Vec<f64>)>,
 }
 
 /// Every equation's free regression, built as [`crate::estimate`] builds them.

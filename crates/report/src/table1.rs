@@ -107,19 +107,25 @@ pub fn markdown(
     }
     let _ = writeln!(s, "\nThe last two rows are beyond the paper (issue 15): a sweep over the band that eq. 14 gives for the closed loop's short period, and an optimised multisine over the same band, both at row 2's 20 deg, 50 s sweep in a 50 s record (`campaign::table1::extra_plan`, from `spectral::design`).\n");
     let _ = writeln!(s, "### Predicted and Monte Carlo scatter\n");
-    let _ = writeln!(s, "Standard deviation of the relative error, %: predicted by the Cramér-Rao bound of the linear closed loop for the row's input and the campaign's alpha and q noise (output error on alpha and q), then the scatter over the seeds of our estimates, and their ratio (Monte Carlo / predicted). The bound is for output error; the rows are identified by the campaign's method, so a ratio above 1 is that method's loss of efficiency (equation error differentiates q) as well as bias-free scatter; bias is not scatter and is in the table above.\n");
+    let _ = writeln!(s, "Standard deviation of the relative error, %: predicted for the campaign's own estimator (the first-order scatter of equation-error least squares from the sensor noise, on the row's noise-free flight: `ident_ls::scatter`), then the scatter over the seeds of our estimates (MC), and their ratio (MC / predicted). The prediction is first order in the noise; bias is not scatter and is in the table above.\n");
+    ratio_table(&mut s, t, |r| &r.predicted_std_pct);
+    let _ = writeln!(s, "\nBias is not scatter: the relative error of the estimate from the row's noise-free flight (the model's and the method's error alone) then the predicted mean (the noise-free error plus the second-order errors-in-variables bias of `ident_ls::scatter`: noise in a regressor pulls its coefficient towards zero), beside the mean over the seeds. The bias grows as the inverse square of the excitation amplitude; where it is comparable with the scatter, the first-order prediction above is no longer the whole scatter either.\n");
     let _ = write!(s, "| row |");
     for p in TABLE1_PARAMS {
-        let _ = write!(s, " {p} predicted | MC | ratio |");
+        let _ = write!(s, " {p} noise-free | predicted mean | MC mean |");
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "|---|{}", "---:|---:|---:|".repeat(TABLE1_PARAMS.len()));
     for r in &t.rows {
         let _ = write!(s, "| {} |", r.name);
         for p in TABLE1_PARAMS {
-            match (r.predicted_std_pct.get(p), r.ours_pct.get(p)) {
-                (Some(pr), Some(o)) => {
-                    let _ = write!(s, " {pr:.2} | {:.2} | {:.1} |", o.std, o.std / pr);
+            match (
+                r.noise_free_pct.get(p),
+                r.predicted_mean_pct.get(p),
+                r.ours_pct.get(p),
+            ) {
+                (Some(nf), Some(pm), Some(o)) => {
+                    let _ = write!(s, " {nf:+.2} | {pm:+.2} | {:+.2} |", o.mean);
                 }
                 _ => {
                     let _ = write!(s, " - | - | - |");
@@ -128,6 +134,8 @@ pub fn markdown(
         }
         let _ = writeln!(s);
     }
+    let _ = writeln!(s, "\nThe Cramér-Rao bound for the same rows (output error on alpha and q of the linear closed loop, the campaign's alpha and q noise: `spectral::accuracy`), the best any unbiased estimator could do from alpha and q alone, and the Monte Carlo scatter over it. Equation error also reads the accelerometers, so it can scatter less than this bound, and it differentiates q and has noisy regressors fed back by the law, so it can scatter more.\n");
+    ratio_table(&mut s, t, |r| &r.bound_std_pct);
     let _ = writeln!(s, "\n## The paper's conclusions on our numbers\n");
     let _ = writeln!(
         s,
@@ -306,5 +314,33 @@ mod generated_by_tests {
             generated_by(5, Some("iv"), Some("rss")),
             "cargo xtask table1 --seeds 5 --method iv --aircraft rss --write"
         );
+    }
+}
+
+/// A table of `predicted(row)` beside the Monte Carlo scatter and their ratio, per parameter.
+fn ratio_table(
+    s: &mut String,
+    t: &Table1Json,
+    predicted: impl Fn(&campaign::table1::RowJson) -> &BTreeMap<String, f64>,
+) {
+    let _ = write!(s, "| row |");
+    for p in TABLE1_PARAMS {
+        let _ = write!(s, " {p} predicted | MC | ratio |");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---:|---:|---:|".repeat(TABLE1_PARAMS.len()));
+    for r in &t.rows {
+        let _ = write!(s, "| {} |", r.name);
+        for p in TABLE1_PARAMS {
+            match (predicted(r).get(p), r.ours_pct.get(p)) {
+                (Some(pr), Some(o)) => {
+                    let _ = write!(s, " {pr:.2} | {:.2} | {:.2} |", o.std, o.std / pr);
+                }
+                _ => {
+                    let _ = write!(s, " - | - | - |");
+                }
+            }
+        }
+        let _ = writeln!(s);
     }
 }

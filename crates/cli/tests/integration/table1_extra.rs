@@ -59,6 +59,9 @@ fn row(worst: f64, extra: Option<&'static str>) -> RowJson {
         .into_iter()
         .collect(),
         predicted_std_pct: BTreeMap::new(),
+        bound_std_pct: BTreeMap::new(),
+        noise_free_pct: BTreeMap::new(),
+        predicted_mean_pct: BTreeMap::new(),
     }
 }
 
@@ -83,4 +86,46 @@ fn conclusion_1_fbw_holds_within_ten_percent_of_the_better_of_rows_1_and_2() {
     assert!(conclusions(&rows).iter().all(|c| c.id != "1-fbw"));
     assert!(statement("1-fbw").contains("closed-loop band"));
     assert!(statement("3").contains("amplitude"));
+}
+
+/// Issue 15's test of the predicted accuracy: on the in-band rows flown at the 20 deg budget
+/// (rows 2 and 3 of Table 1, and the two extra rows over the closed-loop band), the scatter
+/// of the campaign's equation-error estimates over 20 noise seeds agrees with the scatter
+/// `pipeline::predicted_scatter` predicts before flight within a factor of 1.5, for every
+/// Table 1 derivative. (Row 9, in band at 5 deg, does not: its M-equation scatter is 2.1-2.5
+/// times the prediction, with a noise-induced bias larger than the scatter; docs/design.md.)
+#[test]
+fn predicted_scatter_agrees_with_the_monte_carlo_on_the_in_band_rows_within_1_5() {
+    let mut plan =
+        campaign::load_campaign(&support::repo().join("configs/campaigns/table1.toml")).unwrap();
+    let extra = extra_plan(&plan).unwrap().unwrap();
+    plan.cases = vec![
+        plan.cases[1].clone(),
+        plan.cases[2].clone(),
+        extra.cases[0].clone(),
+        extra.cases[1].clone(),
+    ];
+    let opts = campaign::RunOptions {
+        seeds: 20,
+        method: None,
+        validate: false,
+        keep_traces: false,
+    };
+    let (report, reference) = campaign::run_plan(&plan, &opts, &campaign::Silent).unwrap();
+    let groups = campaign::table1::group(&report);
+    assert_eq!(groups.len(), 4);
+    for (case, (name, cs)) in plan.cases.iter().zip(&groups) {
+        let predicted = campaign::pipeline::predicted_scatter(&plan, &reference, case).unwrap();
+        for p in campaign::paper::TABLE1_PARAMS {
+            let mc = campaign::table1::param_stats(cs, p).unwrap().std;
+            let r = cs[0].parameters[p].reference.unwrap().abs();
+            let pred = 100.0 * predicted[p].std_error / r;
+            let ratio = mc / pred;
+            eprintln!("{name} {p}: predicted {pred:.3} %, Monte Carlo {mc:.3} %, ratio {ratio:.2}");
+            assert!(
+                (1.0 / 1.5..=1.5).contains(&ratio),
+                "{name} {p}: predicted {pred} %, Monte Carlo {mc} %"
+            );
+        }
+    }
 }

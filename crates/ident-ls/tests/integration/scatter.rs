@@ -89,11 +89,24 @@ const NOISE: [(Signal, f64); 4] = [
 
 /// The standard deviation of every estimate over `runs` noise seeds.
 fn monte_carlo(m: &Manoeuvre, spec: &EstimationSpec, runs: usize) -> BTreeMap<String, f64> {
+    monte_carlo_with(m, spec, runs, &NOISE)
+        .into_iter()
+        .map(|(k, (_, sd))| (k, sd))
+        .collect()
+}
+
+/// The mean and standard deviation of every estimate over `runs` noise seeds.
+fn monte_carlo_with(
+    m: &Manoeuvre,
+    spec: &EstimationSpec,
+    runs: usize,
+    noise: &[(Signal, f64)],
+) -> BTreeMap<String, (f64, f64)> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2026);
     let mut samples: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for _ in 0..runs {
         let mut noisy = m.clone();
-        for (s, sigma) in NOISE {
+        for &(s, sigma) in noise {
             for v in noisy.signals.get_mut(&s).unwrap() {
                 *v += sigma * rng.sample::<f64, _>(StandardNormal);
             }
@@ -107,7 +120,7 @@ fn monte_carlo(m: &Manoeuvre, spec: &EstimationSpec, runs: usize) -> BTreeMap<St
         .map(|(k, v)| {
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
-            (k, var.sqrt())
+            (k, (mean, var.sqrt()))
         })
         .collect()
 }
@@ -184,4 +197,42 @@ fn a_noise_that_is_not_a_number_is_an_input_error_naming_the_channel() {
     let m = record(false);
     let err = predict(&[m], &spec(), &[("alpha".to_string(), f64::NAN)]).unwrap_err();
     assert!(err.to_string().contains("`alpha`"), "{err}");
+}
+
+#[test]
+fn predicted_bias_from_a_noisy_regressor_matches_the_monte_carlo_mean_shift() {
+    // Alpha measured with 0.1 deg of noise: errors in variables pull Z_alpha towards zero by
+    // a few per cent (the formula is the leading term in the noise-to-signal variance ratio,
+    // so a larger noise would need the higher terms too).
+    let m = record(false);
+    let spec = spec();
+    let noise = [(Signal::Alpha, 0.1f64.to_radians()), (Signal::Az, 0.05)];
+    let named: Vec<(String, f64)> = noise
+        .iter()
+        .map(|(s, v)| (s.name().to_string(), *v))
+        .collect();
+    let predicted = predict(std::slice::from_ref(&m), &spec, &named).unwrap();
+    let runs = 400;
+    let mc = monte_carlo_with(&m, &spec, runs, &noise);
+    let mut clear = 0;
+    for eq in &predicted {
+        for (i, name) in eq.names.iter().enumerate() {
+            let (mean, sd) = mc[name];
+            let shift = mean - eq.noise_free[i];
+            let bias = eq.bias[i];
+            let se_mean = sd / (runs as f64).sqrt();
+            eprintln!("{name}: predicted bias {bias:.3e}, Monte Carlo shift {shift:.3e} (+- {se_mean:.1e})");
+            assert!(
+                (shift - bias).abs() <= 4.0 * se_mean + 0.15 * bias.abs(),
+                "{name}: predicted bias {bias:e}, Monte Carlo shift {shift:e} +- {se_mean:e}"
+            );
+            if bias.abs() > 8.0 * se_mean {
+                clear += 1;
+            }
+        }
+    }
+    assert!(
+        clear >= 2,
+        "the test needs biases well above the Monte Carlo's resolution"
+    );
 }
