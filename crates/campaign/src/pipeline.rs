@@ -540,6 +540,27 @@ pub fn design(plan: &Plan) -> Result<spectral::Design> {
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
 }
 
+/// The peak angle-of-attack excursion of one case's noise-free flight, `max |alpha(t) -
+/// alpha(0)|`, rad: the disturbance budget inputs are compared at.
+///
+/// # Errors
+/// The flight diverging.
+pub fn alpha_excursion_rad(plan: &Plan, r: &Reference, case: &CasePlan) -> Result<f64> {
+    let mut loaded = vec![0.0; case.samples];
+    case.excitation
+        .sample_into(plan.sample_rate_hz, &mut loaded);
+    let run = simulate_closed_loop(
+        &r.trim,
+        &plan.law,
+        &loaded,
+        plan.dt_s(),
+        &NoiseModel::none(),
+    )?;
+    let a = &run.truth.alpha_rad;
+    let a0 = a.first().copied().unwrap_or(0.0);
+    Ok(a.iter().fold(0.0f64, |m, v| m.max((v - a0).abs())))
+}
+
 /// The identification signal each sensor channel is recorded as (`manoeuvre_of`); `None`
 /// for the channels the identification does not read (`nz`, and the loaded excitation,
 /// known exactly).

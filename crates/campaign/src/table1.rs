@@ -200,6 +200,22 @@ pub fn conclusions(rows: &[RowJson]) -> Vec<Conclusion> {
         required: true,
         evidence: format!("{}; {}", fmt(7), fmt(8)),
     });
+    // (multisine) beyond the paper, not required: the multisine over the closed-loop band at
+    // row 2's alpha excursion is at least as accurate as the better of rows 1 and 2.
+    if let Some(k) = rows.iter().position(|r| r.extra == Some("multisine-alpha")) {
+        let (v, p) = worst(&rows[k].ours_pct);
+        let better = w(1).0.min(w(2).0);
+        out.push(Conclusion {
+            id: "multisine".into(),
+            holds: v <= better,
+            required: false,
+            evidence: format!(
+                "multisine at row 2's alpha excursion worst RMS {v:.2} % ({p}); {}; {}",
+                fmt(1),
+                fmt(2)
+            ),
+        });
+    }
     // (1-fbw) the sweep over the closed-loop band at least as good as the better of rows 1
     // and 2, within 10 %
     if let Some(k) = rows.iter().position(|r| r.extra == Some("fbw-sweep")) {
@@ -223,6 +239,7 @@ pub fn conclusions(rows: &[RowJson]) -> Vec<Conclusion> {
 /// The statement of conclusion `id` (`1` to `5`, `1-fbw`).
 pub fn statement(id: &str) -> &'static str {
     match id {
+        "multisine" => "beyond the paper: the optimised multisine over the closed-loop band, at the alpha excursion of row 2's sweep, is at least as accurate as the better of rows 1 and 2",
         "1-fbw" => "conclusion 1 with the band from the closed loop: the sweep over the closed-loop band (eq. 14 on the closed-loop short period) is at least as accurate as the better of rows 1 and 2, within 10 %",
         _ => id
             .parse::<usize>()
@@ -335,10 +352,11 @@ pub fn reproduce(
     // 2's loaded amplitude, duration and record.
     if let Some(extra) = extra_plan(plan)? {
         let (ext, _) = run_plan(&extra, &opts, &Silent)?;
-        for ((name, cs), (case, kind)) in group(&ext)
-            .iter()
-            .zip(extra.cases.iter().zip(["fbw-sweep", "multisine"]))
-        {
+        for ((name, cs), (case, kind)) in group(&ext).iter().zip(extra.cases.iter().zip([
+            "fbw-sweep",
+            "multisine",
+            "multisine-alpha",
+        ])) {
             let (predicted_std, noise_free_pct, predicted_mean_pct) = predicted(case, cs);
             rows.push(RowJson {
                 name: name.to_string(),
@@ -429,6 +447,30 @@ pub fn extra_plan(plan: &Plan) -> Result<Option<Plan>> {
             },
         },
     ];
+    // The multisine again, its amplitude scaled so that its noise-free flight reaches row
+    // 2's peak alpha excursion (the budget the issue compares inputs at): two secant steps
+    // on the loaded amplitude, the response being close to linear in it.
+    let r = crate::pipeline::reference_without_tests(plan)?;
+    let target = crate::pipeline::alpha_excursion_rad(plan, &r, row2)?;
+    let mut ms = extra.cases[1].clone();
+    let mut a = amplitude;
+    for _ in 0..2 {
+        let got = crate::pipeline::alpha_excursion_rad(plan, &r, &ms)?;
+        if !(got > 0.0) {
+            break;
+        }
+        a *= target / got;
+        if let excitation::Excitation::Multisine { amplitude, .. } = &mut ms.excitation {
+            *amplitude = a;
+        }
+    }
+    ms.id = "multisine-alpha".into();
+    ms.name = format!(
+        "closed-loop band multisine {lo:.2}-{hi:.2} rad/s, {:.1} deg peak (row 2's {:.2} deg of alpha)",
+        a.to_degrees(),
+        target.to_degrees()
+    );
+    extra.cases.push(ms);
     Ok(Some(extra))
 }
 

@@ -105,7 +105,7 @@ pub fn markdown(
         }
         let _ = writeln!(s);
     }
-    let _ = writeln!(s, "\nThe last two rows are beyond the paper (issue 15): a sweep over the band that eq. 14 gives for the closed loop's short period, and an optimised multisine over the same band, both at row 2's 20 deg, 50 s sweep in a 50 s record (`campaign::table1::extra_plan`, from `spectral::design`).\n");
+    let _ = writeln!(s, "\nThe last three rows are beyond the paper (issue 15): a sweep over the band that eq. 14 gives for the closed loop's short period, and an optimised multisine over the same band, both at row 2's 20 deg, 50 s sweep in a 50 s record; then the same multisine scaled to the peak alpha excursion of row 2's noise-free flight (`campaign::table1::extra_plan`, from `spectral::design`).\n");
     let _ = writeln!(s, "### Predicted and Monte Carlo scatter\n");
     let _ = writeln!(s, "Standard deviation of the relative error, %: predicted for the campaign's own estimator (the first-order scatter of equation-error least squares from the sensor noise, on the row's noise-free flight: `ident_ls::scatter`), then the scatter over the seeds of our estimates (MC), and their ratio (MC / predicted). The prediction is first order in the noise; bias is not scatter and is in the table above.\n");
     ratio_table(&mut s, t, |r| &r.predicted_std_pct);

@@ -11,7 +11,16 @@ fn the_extra_rows_fly_the_closed_loop_band_at_row_2s_amplitude() {
     let design = campaign::pipeline::design(&plan).unwrap();
     let band = design.closed_loop_band.unwrap();
     let extra = extra_plan(&plan).unwrap().unwrap();
-    assert_eq!(extra.cases.len(), 2);
+    assert_eq!(extra.cases.len(), 3);
+    // The third is the multisine at row 2's alpha excursion.
+    let r = campaign::pipeline::reference_without_tests(&plan).unwrap();
+    let target = campaign::pipeline::alpha_excursion_rad(&plan, &r, &plan.cases[1]).unwrap();
+    let got = campaign::pipeline::alpha_excursion_rad(&plan, &r, &extra.cases[2]).unwrap();
+    assert!(
+        (got / target - 1.0).abs() < 0.02,
+        "alpha excursion {got} rad against row 2's {target} rad"
+    );
+    assert_eq!(extra.cases[2].id, "multisine-alpha");
     let excitation::Excitation::Sweep { amplitude: a2, .. } = plan.cases[1].excitation else {
         panic!("row 2 is a sweep")
     };
