@@ -50,6 +50,12 @@ enum Cmd {
         /// docs/table1-rss.md).
         #[arg(long, default_value = DEFAULT_AIRCRAFT)]
         aircraft: String,
+        /// Keep the campaign's sensor noise on this channel only (`airspeed`, `alpha`, `q`,
+        /// `theta`, `altitude`, `ax`, `az`, `axk`, `nz`, `elevator`), the others noise-free:
+        /// which sensor's noise makes which error (docs/table1-discussion.md). Not with
+        /// `--write`.
+        #[arg(long)]
+        noise_only: Option<String>,
     },
     /// Structure determination at large amplitude: the selected terms and the linear model
     /// beside the selected one (configs/campaigns/large-amplitude.toml).
@@ -142,10 +148,18 @@ fn table1(
     method: Option<Method>,
     write: bool,
     aircraft: &str,
+    noise_only: Option<&str>,
 ) -> anyhow::Result<bool> {
     let root = workspace_root();
     let (file, stem) = campaign_of(aircraft)?;
-    let plan = load_campaign(&root.join(file))?;
+    let mut plan = load_campaign(&root.join(file))?;
+    if let Some(name) = noise_only {
+        anyhow::ensure!(
+            !write,
+            "--noise-only changes the campaign: it does not write docs (drop --write)"
+        );
+        plan = plan.with_noise_only(name)?;
+    }
     let paper = load_paper(&root.join("configs/paper/tables.toml"))?;
     let (out, report) = reproduce(&plan, &paper, seeds, method)?;
     let failures = failures(&report);
@@ -231,12 +245,13 @@ fn main() -> ExitCode {
             write,
             methods: None,
             aircraft,
+            noise_only,
         } => match method
             .as_deref()
             .map(Method::parse)
             .transpose()
             .map_err(anyhow::Error::msg)
-            .and_then(|m| table1(seeds, json, m, write, &aircraft))
+            .and_then(|m| table1(seeds, json, m, write, &aircraft, noise_only.as_deref()))
         {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => {

@@ -185,7 +185,48 @@ pub struct Plan {
     pub cases: Vec<CasePlan>,
 }
 
+/// The name of a sensor channel in [`Plan::with_noise_only`].
+pub fn channel_name(c: aero_model::Channel) -> &'static str {
+    use aero_model::Channel as C;
+    match c {
+        C::Airspeed => "airspeed",
+        C::Alpha => "alpha",
+        C::Q => "q",
+        C::Theta => "theta",
+        C::Altitude => "altitude",
+        C::Ax => "ax",
+        C::Az => "az",
+        C::Axk => "axk",
+        C::Nz => "nz",
+        C::Elevator => "elevator",
+        C::ElevatorLoaded => "elevator-loaded",
+    }
+}
+
 impl Plan {
+    /// The same campaign with the sensor noise of channel `name` ([`channel_name`]) only,
+    /// every other channel noise-free: which sensor's noise makes which error.
+    ///
+    /// # Errors
+    /// An unknown channel name (an input error listing the names).
+    pub fn with_noise_only(mut self, name: &str) -> crate::Result<Plan> {
+        let keep = aero_model::Channel::ALL
+            .into_iter()
+            .find(|c| channel_name(*c) == name)
+            .ok_or_else(|| {
+                crate::CampaignError::Input(format!(
+                    "noise channel `{name}`: expected one of {}",
+                    aero_model::Channel::ALL.map(channel_name).join(", ")
+                ))
+            })?;
+        for c in aero_model::Channel::ALL {
+            if c != keep {
+                self.noise.std[c as usize] = 0.0;
+            }
+        }
+        Ok(self)
+    }
+
     /// Sample interval, s.
     pub fn dt_s(&self) -> f64 {
         1.0 / self.sample_rate_hz

@@ -456,7 +456,7 @@ pub fn extra_plan(plan: &Plan) -> Result<Option<Plan>> {
     let mut a = amplitude;
     for _ in 0..2 {
         let got = crate::pipeline::alpha_excursion_rad(plan, &r, &ms)?;
-        if !(got > 0.0) {
+        if got.is_nan() || got <= 0.0 {
             break;
         }
         a *= target / got;

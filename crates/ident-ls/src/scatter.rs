@@ -313,9 +313,12 @@ struct Work {
     theta: Vec<f64>,
     p: Vec<Vec<f64>>,
     resid: Vec<f64>,
-    /// `(channel, sigma, K_c K_c', b_c)`, `b_c = sum_l G_c[l]' (g_zc[l] - G_c[l] theta0)`.
-    per_channel: Vec<(String, f64, Vec<Vec<f64>>, Vec<f64>)>,
+    per_channel: Vec<Channel>,
 }
+
+/// What one noisy channel contributes: `(name, sigma, K_c K_c', b_c)`, with
+/// `b_c = sum_l G_c[l]' (g_zc[l] - G_c[l] theta0)`.
+type Channel = (String, f64, Vec<Vec<f64>>, Vec<f64>);
 
 /// Every equation's free regression, built as [`crate::estimate`] builds them.
 fn build_all(

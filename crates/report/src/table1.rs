@@ -296,27 +296,6 @@ pub fn every_method(
     (md, text)
 }
 
-#[cfg(test)]
-mod generated_by_tests {
-    use super::generated_by;
-
-    #[test]
-    fn the_generated_by_command_names_exactly_the_flags_that_were_given() {
-        assert_eq!(
-            generated_by(20, None, None),
-            "cargo xtask table1 --seeds 20 --write"
-        );
-        assert_eq!(
-            generated_by(20, None, Some("rss")),
-            "cargo xtask table1 --seeds 20 --aircraft rss --write"
-        );
-        assert_eq!(
-            generated_by(5, Some("iv"), Some("rss")),
-            "cargo xtask table1 --seeds 5 --method iv --aircraft rss --write"
-        );
-    }
-}
-
 /// A table of `predicted(row)` beside the Monte Carlo scatter and their ratio, per parameter.
 fn ratio_table(
     s: &mut String,
@@ -342,5 +321,26 @@ fn ratio_table(
             }
         }
         let _ = writeln!(s);
+    }
+}
+
+#[cfg(test)]
+mod generated_by_tests {
+    use super::generated_by;
+
+    #[test]
+    fn the_generated_by_command_names_exactly_the_flags_that_were_given() {
+        assert_eq!(
+            generated_by(20, None, None),
+            "cargo xtask table1 --seeds 20 --write"
+        );
+        assert_eq!(
+            generated_by(20, None, Some("rss")),
+            "cargo xtask table1 --seeds 20 --aircraft rss --write"
+        );
+        assert_eq!(
+            generated_by(5, Some("iv"), Some("rss")),
+            "cargo xtask table1 --seeds 5 --method iv --aircraft rss --write"
+        );
     }
 }
