@@ -244,6 +244,7 @@ pub fn estimate_ftr(
         eigenvalues: Vec::new(),
         structure: Vec::new(),
         derivatives: Vec::new(),
+        output_fits: Vec::new(),
     })
 }
 

@@ -223,6 +223,7 @@ pub fn estimate_iv(
         eigenvalues: Vec::new(),
         structure: Vec::new(),
         derivatives: Vec::new(),
+        output_fits: Vec::new(),
     })
 }
 

@@ -110,8 +110,8 @@ pub use error::{IdentError, Location};
 pub use linear::ReferenceCondition;
 pub use model::{
     build_regression, estimate, reference_airspeed, EquationFit, EquationSpec, Estimates,
-    EstimationSpec, ExprRegressor, MassGeometry, MethodSettings, NamedExpr, OutputKind, Parameter,
-    ParameterSettings, Regression, Regressor,
+    EstimationSpec, ExprRegressor, MassGeometry, MethodSettings, NamedExpr, OutputFit, OutputKind,
+    Parameter, ParameterSettings, Regression, Regressor,
 };
 pub use output_error::{
     estimate_output_error, output_error, InitialState, InputInterpolation, NoiseCovariance,

@@ -496,6 +496,25 @@ pub struct Estimates {
     /// differentiated.
     #[cfg_attr(feature = "serde", serde(default))]
     pub derivatives: Vec<crate::diff::DerivativeUsed>,
+    /// Output error (the linear engine): the measured and the simulated output each equation
+    /// was fitted through, all records stacked in order; empty for the other methods, whose
+    /// fits are the `output` and `residuals` of [`Estimates::solutions`].
+    #[cfg_attr(feature = "serde", serde(skip))]
+    pub output_fits: Vec<OutputFit>,
+}
+
+/// The measured and the simulated output of one equation of an output-error fit
+/// ([`Estimates::output_fits`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OutputFit {
+    /// The equation's name.
+    pub equation: String,
+    /// The state output it is matched on (`V`, `alpha`, `q`, `theta`).
+    pub output: String,
+    /// The measured output, all records stacked (SI units, rad).
+    pub measured: Vec<f64>,
+    /// The model's simulated output at the same samples.
+    pub model: Vec<f64>,
 }
 
 impl Estimates {
@@ -1064,6 +1083,7 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         eigenvalues: Vec::new(),
         structure: Vec::new(),
         derivatives: Vec::new(),
+        output_fits: Vec::new(),
     })
 }
 

@@ -50,7 +50,8 @@
 //! The returned [`Estimates`] has the same parameters (names, order) as equation error, its
 //! [`EquationFit`]s describe the output fit (R^2 and RMS of each state output; the condition
 //! number is that of the column-scaled whitened sensitivity matrix; VIFs and correlations are
-//! those of the measured regressors, as in equation error), and `solutions` is empty.
+//! those of the measured regressors, as in equation error), `solutions` is empty and
+//! `output_fits` holds each equation's measured and simulated state output.
 
 // `!(x > 0.0)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -830,6 +831,18 @@ fn assemble(
     let mut initial_states = Vec::new();
     let mut initial_state_std_errors = Vec::new();
     let mut simulated = Vec::new();
+    let output_fits = spec
+        .equations
+        .iter()
+        .zip(&prob.states)
+        .enumerate()
+        .map(|(row, (eq, s))| crate::model::OutputFit {
+            equation: eq.name.clone(),
+            output: state_name(*s).to_string(),
+            measured: (0..solver.nt).map(|k| solver.y[k * nx + row]).collect(),
+            model: (0..solver.nt).map(|k| ev.ysim[k * nx + row]).collect(),
+        })
+        .collect();
     let mut off = 0;
     for (ri, rec) in prob.records.iter().enumerate() {
         initial_states.push(solver.x0_of(theta, ri));
@@ -858,6 +871,7 @@ fn assemble(
             eigenvalues: Vec::new(),
             structure: Vec::new(),
             derivatives: Vec::new(),
+            output_fits,
         },
         states: prob
             .states

@@ -598,6 +598,7 @@ fn assemble(
             eigenvalues: eigenvalues.iter().map(|&(re, im)| [re, im]).collect(),
             structure: Vec::new(),
             derivatives: Vec::new(),
+            output_fits: Vec::new(),
         },
         states: prob
             .states

@@ -293,6 +293,7 @@ pub fn estimate_nonlinear(
         eigenvalues: Vec::new(),
         structure: Vec::new(),
         derivatives: Vec::new(),
+        output_fits: Vec::new(),
     };
     Ok((est, fit))
 }
