@@ -138,8 +138,10 @@ enum Command {
         /// Method (default: the file's `method`, `ls` unless it says otherwise).
         #[arg(long, value_enum)]
         method: Option<MethodArg>,
-        /// Write the fit plots (measured output, model, residuals per equation) as SVG into
-        /// this directory.
+        /// Write the fit plots into this directory: per equation (output error: per matched
+        /// output) measured vs model and the residual (`fit-EQ.svg`), the residual
+        /// autocorrelation with its ±1.96/sqrt(N) band (`residual-acf-EQ.svg`), and the
+        /// estimates with ±2 std error bars (`estimates.svg`); each SVG with its data as CSV.
         #[arg(long)]
         plots: Option<PathBuf>,
     },

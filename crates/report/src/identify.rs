@@ -414,69 +414,373 @@ fn file_stem(name: &str) -> String {
         .collect()
 }
 
-/// The fit plots of an identification (`aeroid identify --plots DIR`): one SVG per equation,
-/// `fit-EQUATION.svg`, with for each manoeuvre the output the equation was fitted to and the
-/// model (`z - residual`) over time, and the residuals below it. Methods whose solutions are
-/// not in the time domain (output error, FTR) give no fit plots.
+/// The autocorrelation lags a residual plot shows: a quarter of the shortest record, at
+/// least 1 and at most [`MAX_ACF_LAG`].
+fn acf_lags(segments: &[usize]) -> usize {
+    let shortest = segments.iter().copied().min().unwrap_or(0);
+    (shortest / 4)
+        .clamp(1, MAX_ACF_LAG)
+        .min(shortest.saturating_sub(1))
+}
+
+/// The most lags of a residual autocorrelation plot.
+pub const MAX_ACF_LAG: usize = 200;
+
+/// The half-width of the band a white residual's autocorrelation stays in at 95 %:
+/// `1.96 / sqrt(N)` for `N` samples.
+pub fn whiteness_band(samples: usize) -> f64 {
+    1.96 / (samples.max(1) as f64).sqrt()
+}
+
+/// The autocorrelation of `residuals` (mean removed) at lags `0..=max_lag`, the products
+/// summed within each record of `segments` only ([`ident_ls::lagsum::lagged_products`]) and
+/// divided by the lag-0 sum: 1 at lag 0; all zeros for a constant residual.
+pub fn residual_autocorrelation(residuals: &[f64], segments: &[usize], max_lag: usize) -> Vec<f64> {
+    let n = residuals.len().max(1) as f64;
+    let mean = residuals.iter().sum::<f64>() / n;
+    let centred: Vec<f64> = residuals.iter().map(|e| e - mean).collect();
+    let prod = ident_ls::lagsum::lagged_products(&centred, segments, max_lag);
+    let c0 = prod.first().copied().unwrap_or(0.0);
+    if c0.is_nan() || c0 <= 0.0 {
+        return vec![0.0; max_lag + 1];
+    }
+    prod.iter().map(|c| c / c0).collect()
+}
+
+/// Writes `v` in the shortest form that reads back as the same `f64` (empty for NaN).
+fn csv_num(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    if v.is_nan() {
+        return;
+    }
+    let _ = write!(out, "{v}");
+}
+
+/// One equation's fit as the plots show it: measured and model output, stacked over the
+/// manoeuvres in order.
+struct FitSeries<'a> {
+    equation: &'a str,
+    /// The output's name (the equation's left-hand side, or output error's matched state).
+    output: String,
+    r_squared: f64,
+    measured: std::borrow::Cow<'a, [f64]>,
+    model: Vec<f64>,
+}
+
+/// The fits to plot: equation error's solutions (output and `output - residual`), or output
+/// error's matched outputs; an equation whose samples are not the manoeuvres' is left out.
+fn fit_series<'a>(est: &'a Estimates, total: usize) -> Vec<FitSeries<'a>> {
+    let mut out = Vec::new();
+    for (k, eq) in est.equations.iter().enumerate() {
+        if let Some(sol) = est.solutions.get(k) {
+            if sol.residuals.len() == total && sol.output.len() == total {
+                out.push(FitSeries {
+                    equation: &eq.name,
+                    output: eq.output.to_string(),
+                    r_squared: eq.r_squared,
+                    measured: std::borrow::Cow::Borrowed(&sol.output),
+                    model: sol
+                        .output
+                        .iter()
+                        .zip(&sol.residuals)
+                        .map(|(z, e)| z - e)
+                        .collect(),
+                });
+                continue;
+            }
+        }
+        if let Some(f) = est.output_fits.iter().find(|f| f.equation == eq.name) {
+            if f.measured.len() == total && f.model.len() == total {
+                out.push(FitSeries {
+                    equation: &eq.name,
+                    output: f.output.clone(),
+                    r_squared: eq.r_squared,
+                    measured: std::borrow::Cow::Borrowed(&f.measured),
+                    model: f.model.clone(),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The last component of a manoeuvre's name (a file path's file name).
+fn short_name(name: &str) -> &str {
+    name.rsplit(['/', '\\']).next().unwrap_or(name)
+}
+
+/// The fit plots of an identification (`aeroid identify --plots DIR`), each SVG with the
+/// data behind it as CSV of the same stem:
+/// - `fit-EQUATION.svg`/`.csv`: for each manoeuvre the output the equation was fitted to
+///   (output error: the state output it is matched on) and the model over time, and the
+///   residual (measured - model) below it; CSV `manoeuvre,t_s,measured,model,residual`;
+/// - `residual-acf-EQUATION.svg`/`.csv`: the residual's autocorrelation
+///   ([`residual_autocorrelation`]) against the lag, with the band `±1.96/sqrt(N)`
+///   ([`whiteness_band`]) a white residual stays in at 95 %; CSV
+///   `lag,lag_s,autocorrelation,band`;
+/// - `estimates.svg`/`.csv`: per equation, each parameter's estimate normalised by its
+///   magnitude (`+1` or `-1`) with bars of `±2` coloured std errors over that magnitude: a
+///   bar that crosses zero is a parameter not significantly different from zero; CSV
+///   `parameter,unit,estimate,std_error,std_error_colored,normalised_lower,normalised_upper`
+///   (fixed parameters with no bar).
+///
+/// Methods without time-domain fits (FTR, the nonlinear and filter-error output error) give
+/// only `estimates`; a method with no parameters, nothing.
 pub fn fit_figures(
     loaded: &LoadedIdent,
     est: &Estimates,
 ) -> Result<Vec<crate::OutputFile>, ReportError> {
-    use crate::plot::{Figure, Panel, Series};
+    use crate::plot::{Band, Figure, Panel, Series};
+    use std::fmt::Write as _;
     let total: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
-    let mut out = Vec::new();
-    for (eq, sol) in est.equations.iter().zip(&est.solutions) {
-        if sol.residuals.len() != total || sol.output.len() != total {
-            continue;
-        }
-        let model: Vec<f64> = sol
-            .output
+    let segments: Vec<usize> = loaded.manoeuvres.iter().map(|m| m.len()).collect();
+    let dt = loaded
+        .manoeuvres
+        .first()
+        .map(|m| m.dt_s())
+        .unwrap_or(f64::NAN);
+    let same_dt = dt.is_finite()
+        && dt > 0.0
+        && loaded
+            .manoeuvres
             .iter()
-            .zip(&sol.residuals)
-            .map(|(z, e)| z - e)
+            .all(|m| (m.dt_s() - dt).abs() <= 1e-6 * dt);
+    let mut out = Vec::new();
+    for fit in fit_series(est, total) {
+        let stem = file_stem(fit.equation);
+        let residual: Vec<f64> = fit
+            .measured
+            .iter()
+            .zip(&fit.model)
+            .map(|(z, y)| z - y)
             .collect();
         let mut fig = Figure::new(format!(
             "equation {} (output {}): fit, R^2 = {:.4}",
-            eq.name, eq.output, eq.r_squared
+            fit.equation, fit.output, fit.r_squared
         ));
+        let mut csv = String::from("manoeuvre,t_s,measured,model,residual\n");
         let mut start = 0;
         for m in &loaded.manoeuvres {
             let n = m.len();
             let range = start..start + n;
-            let label = m
-                .name
-                .rsplit(['/', '\\'])
-                .next()
-                .unwrap_or(&m.name)
-                .to_string();
+            let label = short_name(&m.name).to_string();
+            for (i, k) in range.clone().enumerate() {
+                csv.push_str(&label.replace([',', '"', '\n'], "_"));
+                csv.push(',');
+                csv_num(&mut csv, m.t_s[i]);
+                for v in [fit.measured[k], fit.model[k], residual[k]] {
+                    csv.push(',');
+                    csv_num(&mut csv, v);
+                }
+                csv.push('\n');
+            }
             fig = fig
                 .panel(
                     Panel::new(
                         format!("{label}: output and model"),
                         "t / s",
-                        format!("{} (SI)", eq.output),
+                        format!("{} (SI)", fit.output),
                     )
                     .series(Series::solid(
                         "measured",
                         &m.t_s,
-                        &sol.output[range.clone()],
+                        &fit.measured[range.clone()],
                     ))
                     .series(Series::dashed(
                         "model",
                         &m.t_s,
-                        &model[range.clone()],
+                        &fit.model[range.clone()],
                     )),
                 )
                 .panel(
                     Panel::new(format!("{label}: residual"), "t / s", "residual (SI)")
-                        .series(Series::solid("residual", &m.t_s, &sol.residuals[range])),
+                        .series(Series::solid("residual", &m.t_s, &residual[range])),
                 );
             start += n;
         }
+        out.push(crate::OutputFile::svg(format!("fit-{stem}.svg"), &fig)?);
+        out.push(crate::OutputFile::new(format!("fit-{stem}.csv"), csv));
+
+        let lags = acf_lags(&segments);
+        let acf = residual_autocorrelation(&residual, &segments, lags);
+        let band = whiteness_band(total);
+        let x: Vec<f64> = (0..=lags)
+            .map(|k| if same_dt { k as f64 * dt } else { k as f64 })
+            .collect();
+        let lower = vec![-band; x.len()];
+        let upper = vec![band; x.len()];
+        let mut csv = String::from("lag,lag_s,autocorrelation,band\n");
+        for (k, r) in acf.iter().enumerate() {
+            let _ = write!(csv, "{k},");
+            if same_dt {
+                csv_num(&mut csv, k as f64 * dt);
+            }
+            csv.push(',');
+            csv_num(&mut csv, *r);
+            csv.push(',');
+            csv_num(&mut csv, band);
+            csv.push('\n');
+        }
+        let outside = acf.iter().skip(1).filter(|r| r.abs() > band).count();
+        let fig = Figure::new(format!(
+            "equation {}: residual autocorrelation ({outside} of {lags} lags outside ±{band:.3})",
+            fit.equation
+        ))
+        .panel(
+            Panel::new(
+                format!("residual of {} ({total} samples)", fit.output),
+                if same_dt { "lag / s" } else { "lag / samples" },
+                "autocorrelation",
+            )
+            .band(Band::new(
+                format!("±1.96/sqrt(N) = ±{band:.3}"),
+                &x,
+                &lower,
+                &upper,
+            ))
+            .series(Series::solid("autocorrelation", &x, &acf)),
+        )
+        .size(960, 360);
         out.push(crate::OutputFile::svg(
-            format!("fit-{}.svg", file_stem(&eq.name)),
+            format!("residual-acf-{stem}.svg"),
             &fig,
         )?);
+        out.push(crate::OutputFile::new(
+            format!("residual-acf-{stem}.csv"),
+            csv,
+        ));
+    }
+    if let Some(files) = estimates_figure(est)? {
+        out.extend(files);
     }
     Ok(out)
+}
+
+/// The parameter of `name` in the equation of `eq`: the equation's own parameters are named
+/// `EQ_term`.
+fn in_equation(eq: &str, name: &str) -> bool {
+    name.strip_prefix(eq)
+        .is_some_and(|rest| rest.starts_with('_'))
+}
+
+/// `estimates.svg` and `estimates.csv` (see [`fit_figures`]); `None` with no parameters.
+fn estimates_figure(est: &Estimates) -> Result<Option<[crate::OutputFile; 2]>, ReportError> {
+    use crate::plot::{Figure, Panel, Series};
+    if est.parameters.is_empty() {
+        return Ok(None);
+    }
+    let mut csv = String::from(
+        "parameter,unit,estimate,std_error,std_error_colored,normalised_lower,normalised_upper\n",
+    );
+    // Group the parameters by equation (in the model's order); the rest in one panel.
+    let mut groups: Vec<(String, Vec<&ident_ls::Parameter>)> = Vec::new();
+    for p in &est.parameters {
+        let eq = est
+            .equations
+            .iter()
+            .find(|e| in_equation(&e.name, &p.name))
+            .map_or("other parameters", |e| e.name.as_str());
+        match groups.iter_mut().find(|(g, _)| g == eq) {
+            Some((_, v)) => v.push(p),
+            None => groups.push((eq.to_string(), vec![p])),
+        }
+    }
+    struct Data {
+        title: String,
+        names: Vec<String>,
+        mark_x: Vec<f64>,
+        mark_y: Vec<f64>,
+        bar_x: Vec<f64>,
+        bar_y: Vec<f64>,
+        zero_x: Vec<f64>,
+        zero_y: Vec<f64>,
+    }
+    let mut data = Vec::new();
+    for (eq, params) in &groups {
+        let mut d = Data {
+            title: if eq == "other parameters" {
+                eq.clone()
+            } else {
+                format!("equation {eq}")
+            },
+            names: Vec::new(),
+            mark_x: Vec::new(),
+            mark_y: Vec::new(),
+            bar_x: Vec::new(),
+            bar_y: Vec::new(),
+            zero_x: vec![-0.5, params.len() as f64 - 0.5],
+            zero_y: vec![0.0, 0.0],
+        };
+        for (i, p) in params.iter().enumerate() {
+            let x = i as f64;
+            let mag = p.estimate.abs();
+            let sign = if mag == 0.0 {
+                0.0
+            } else if p.estimate < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            let bar = (!p.fixed && mag > 0.0 && p.std_error_colored.is_finite())
+                .then(|| 2.0 * p.std_error_colored / mag);
+            d.names.push(if p.fixed {
+                format!("{} (fixed)", p.name)
+            } else {
+                p.name.clone()
+            });
+            // A short horizontal mark at the normalised estimate, the bar through it.
+            d.mark_x.extend([x - 0.2, x + 0.2, f64::NAN]);
+            d.mark_y.extend([sign, sign, f64::NAN]);
+            if let Some(b) = bar {
+                d.bar_x.extend([x, x, f64::NAN]);
+                d.bar_y.extend([sign - b, sign + b, f64::NAN]);
+            }
+            let _ = std::fmt::Write::write_fmt(
+                &mut csv,
+                format_args!("{},{},", p.name, est.parameter_unit(&p.name)),
+            );
+            csv_num(&mut csv, p.estimate);
+            csv.push(',');
+            if !p.fixed {
+                csv_num(&mut csv, p.std_error);
+            }
+            csv.push(',');
+            if !p.fixed {
+                csv_num(&mut csv, p.std_error_colored);
+            }
+            csv.push(',');
+            if let Some(b) = bar {
+                csv_num(&mut csv, sign - b);
+                csv.push(',');
+                csv_num(&mut csv, sign + b);
+            } else {
+                csv.push(',');
+            }
+            csv.push('\n');
+        }
+        data.push(d);
+    }
+    let mut fig = Figure::new("estimates / |estimate| with ±2 std error (coloured)");
+    for d in &data {
+        fig = fig.panel(
+            Panel::new(&d.title, "parameter", "estimate / |estimate|")
+                .categories(d.names.iter().cloned())
+                .series(Series::dashed(
+                    "zero (a bar across it: not significant)",
+                    &d.zero_x,
+                    &d.zero_y,
+                ))
+                .series(Series::solid(
+                    "±2 std error (coloured) / |estimate|",
+                    &d.bar_x,
+                    &d.bar_y,
+                ))
+                .series(Series::solid("estimate / |estimate|", &d.mark_x, &d.mark_y)),
+        );
+    }
+    let fig = fig.size(960, 300);
+    Ok(Some([
+        crate::OutputFile::svg("estimates.svg", &fig)?,
+        crate::OutputFile::new("estimates.csv", csv),
+    ]))
 }

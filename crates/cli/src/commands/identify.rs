@@ -7,8 +7,9 @@ use std::path::Path;
 
 /// Loads the identification file ([`campaign::ident::load`]), runs `method` (the file's own
 /// when `None`) and renders the JSON ([`report::identify::json_report`]) or the tables
-/// ([`report::identify::text_report`]); with `plots`, writes the fit plots
-/// ([`report::identify::fit_figures`]) into that directory.
+/// ([`report::identify::text_report`]); with `plots`, writes the fit plots, residual
+/// autocorrelations and the estimates plot, each with its CSV
+/// ([`report::identify::fit_figures`]), into that directory.
 pub fn run(
     path: &Path,
     json: bool,
@@ -28,9 +29,12 @@ pub fn run(
         create_dir(dir)?;
         let written = write_files(dir, &figures)?;
         if !json {
-            if written.is_empty() {
+            if !figures
+                .iter()
+                .any(|f| f.path.to_string_lossy().starts_with("fit-"))
+            {
                 s.push_str(&format!(
-                    "no fit plots: method {method} has no time-domain equation fits\n"
+                    "no fit plots: method {method} has no time-domain equation fits (estimates only)\n"
                 ));
             }
             for f in written {

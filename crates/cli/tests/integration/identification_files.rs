@@ -234,38 +234,206 @@ fn bad_input_is_an_input_error_naming_the_place() {
     );
 }
 
-#[test]
-fn identify_plots_writes_a_fit_plot_per_equation_and_says_when_a_method_has_none() {
-    let dir = tempfile::tempdir().unwrap();
-    let plots = dir.path().join("plots");
-    let out = std::process::Command::new(support::BIN)
-        .arg("identify")
-        .arg(repo().join("configs/attas/attas-ls.toml"))
-        .arg("--plots")
-        .arg(&plots)
-        .output()
-        .unwrap();
+/// A CSV the plots wrote: its header and its rows as fields.
+fn read_plot_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap_or_else(|_| panic!("not a number: {s:?}"))
+}
+
+/// `aeroid identify FILE --plots DIR [--method M]`: the run's stdout.
+fn identify_plots(file: &Path, dir: &Path, method: Option<&str>) -> String {
+    let mut cmd = std::process::Command::new(support::BIN);
+    cmd.arg("identify").arg(file).arg("--plots").arg(dir);
+    if let Some(m) = method {
+        cmd.args(["--method", m]);
+    }
+    let out = cmd.output().unwrap();
     support::assert_success(&out);
-    let stdout = String::from_utf8(out.stdout).unwrap();
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The fit, residual and autocorrelation files of equation `eq` are consistent: the model is
+/// measured minus residual, the autocorrelation is 1 at lag 0 and its band 1.96/sqrt(N).
+fn check_fit_files(plots: &Path, eq: &str, samples: usize, output_in_title: &str) {
+    let (h, rows) = read_plot_csv(&plots.join(format!("fit-{eq}.csv")));
+    assert_eq!(h, ["manoeuvre", "t_s", "measured", "model", "residual"]);
+    assert_eq!(rows.len(), samples, "fit-{eq}.csv: one row per sample");
+    let mut ss_res = 0.0;
+    for r in &rows {
+        let (z, y, e) = (num(&r[2]), num(&r[3]), num(&r[4]));
+        assert!((z - y - e).abs() <= 1e-12 * (1.0 + z.abs()), "{r:?}");
+        ss_res += e * e;
+    }
+    assert!(ss_res > 0.0, "fit-{eq}: a zero residual is not a fit");
+    let svg = std::fs::read_to_string(plots.join(format!("fit-{eq}.svg"))).unwrap();
+    let texts = crate::rendered::text_contents(&svg);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains(&format!("equation {eq} (output {output_in_title})"))),
+        "fit-{eq}.svg: {texts:?}"
+    );
+    for want in ["measured", "model", "residual"] {
+        assert!(texts.iter().any(|t| t == want), "fit-{eq}.svg lacks {want}");
+    }
+    let (h, rows) = read_plot_csv(&plots.join(format!("residual-acf-{eq}.csv")));
+    assert_eq!(h, ["lag", "lag_s", "autocorrelation", "band"]);
+    assert!(
+        rows.len() > 10,
+        "residual-acf-{eq}.csv: {} lags",
+        rows.len()
+    );
+    assert_eq!(rows[0][0], "0");
+    assert!(
+        (num(&rows[0][2]) - 1.0).abs() < 1e-12,
+        "lag 0: {:?}",
+        rows[0]
+    );
+    let band = 1.96 / (samples as f64).sqrt();
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(num(&r[0]) as usize, k);
+        assert!(num(&r[2]).abs() <= 1.0 + 1e-12, "{r:?}");
+        assert!((num(&r[3]) - band).abs() < 1e-12, "{r:?}");
+    }
+    // lag_s at the ATTAS records' 25 Hz... or whatever their rate: increasing and uniform.
+    let dt = num(&rows[1][1]);
+    assert!(dt > 0.0 && (num(&rows[10][1]) - 10.0 * dt).abs() < 1e-9);
+    let svg = std::fs::read_to_string(plots.join(format!("residual-acf-{eq}.svg"))).unwrap();
+    assert!(svg.contains(&format!("±{band:.3}")), "band not labelled");
+}
+
+#[test]
+fn identify_plots_write_fits_residual_autocorrelations_and_estimates_with_their_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = repo().join("configs/attas/attas-ls.toml");
+    let plots = dir.path().join("plots");
+    let stdout = identify_plots(&file, &plots, None);
+    let loaded = campaign::ident::load(&file).unwrap();
+    let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
     for eq in ["Z", "M"] {
-        let f = plots.join(format!("fit-{eq}.svg"));
-        assert!(stdout.contains(&f.display().to_string()), "{stdout}");
-        let svg = std::fs::read_to_string(&f).unwrap();
-        assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{f:?}");
+        for f in [
+            format!("fit-{eq}.svg"),
+            format!("fit-{eq}.csv"),
+            format!("residual-acf-{eq}.svg"),
+            format!("residual-acf-{eq}.csv"),
+        ] {
+            let f = plots.join(f);
+            assert!(stdout.contains(&f.display().to_string()), "{stdout}");
+        }
+        let output = if eq == "Z" { "alphadot" } else { "qdot" };
+        check_fit_files(&plots, eq, samples, output);
+    }
+    assert!(!stdout.contains("no fit plots"), "{stdout}");
+
+    // The estimates: one row per parameter of the JSON, bars of ±2 coloured std errors
+    // around ±1.
+    let json: serde_json::Value =
+        serde_json::from_str(&run_identify(&file, true).unwrap()).unwrap();
+    let params = json["parameters"].as_object().unwrap();
+    let (h, rows) = read_plot_csv(&plots.join("estimates.csv"));
+    assert_eq!(
+        h,
+        [
+            "parameter",
+            "unit",
+            "estimate",
+            "std_error",
+            "std_error_colored",
+            "normalised_lower",
+            "normalised_upper"
+        ]
+    );
+    assert_eq!(rows.len(), params.len());
+    let mut crossing_zero = 0;
+    for r in &rows {
+        let p = &params[&r[0]];
+        assert_eq!(r[1], p["unit"].as_str().unwrap());
+        let est = p["estimate"].as_f64().unwrap();
+        assert_eq!(num(&r[2]), est);
+        let sc = p["std_error_colored"].as_f64().unwrap();
+        let (lo, hi) = (num(&r[5]), num(&r[6]));
+        let sign = est.signum();
+        assert!((lo - (sign - 2.0 * sc / est.abs())).abs() < 1e-9, "{r:?}");
+        assert!((hi - (sign + 2.0 * sc / est.abs())).abs() < 1e-9, "{r:?}");
+        if lo < 0.0 && hi > 0.0 {
+            crossing_zero += 1;
+        }
+    }
+    // ATTAS's parameters are well determined: most bars stay clear of zero.
+    assert!(
+        crossing_zero < rows.len() / 2,
+        "{crossing_zero} of {}",
+        rows.len()
+    );
+    let svg = std::fs::read_to_string(plots.join("estimates.svg")).unwrap();
+    let texts = crate::rendered::text_contents(&svg);
+    for r in &rows {
         assert!(
-            svg.contains("measured") && svg.contains("residual"),
-            "{f:?}"
+            texts.iter().any(|t| t == &r[0]),
+            "estimates.svg lacks {}",
+            r[0]
         );
     }
-    let out = std::process::Command::new(support::BIN)
-        .arg("identify")
-        .arg(repo().join("configs/attas/attas-oe.toml"))
-        .arg("--plots")
-        .arg(dir.path().join("oe"))
-        .output()
-        .unwrap();
-    support::assert_success(&out);
-    assert!(String::from_utf8(out.stdout)
+    for t in ["equation Z", "equation M"] {
+        assert!(texts.iter().any(|x| x == t), "estimates.svg lacks {t}");
+    }
+
+    // Rendered: texts inside the canvas, data lines drawn.
+    for f in [
+        "fit-Z",
+        "fit-M",
+        "residual-acf-Z",
+        "residual-acf-M",
+        "estimates",
+    ] {
+        crate::rendered::check_svg_figure(&plots.join(format!("{f}.svg")), 10, 2000);
+    }
+}
+
+#[test]
+fn identify_plots_of_output_error_show_the_matched_state_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = repo().join("configs/attas/attas-oe.toml");
+    let plots = dir.path().join("oe");
+    let stdout = identify_plots(&file, &plots, None);
+    assert!(!stdout.contains("no fit plots"), "{stdout}");
+    let loaded = campaign::ident::load(&file).unwrap();
+    let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
+    // Z is matched on alpha, M on q: the measured column is the state, in rad and rad/s.
+    check_fit_files(&plots, "Z", samples, "alpha");
+    check_fit_files(&plots, "M", samples, "q");
+    let (_, rows) = read_plot_csv(&plots.join("fit-Z.csv"));
+    let alpha0 = loaded.manoeuvres[0]
+        .signal(ident_ls::Signal::Alpha)
+        .expect("alpha")[0];
+    assert!(
+        (num(&rows[0][2]) - alpha0).abs() < 1e-12,
+        "{:?} vs {alpha0}",
+        rows[0]
+    );
+    crate::rendered::check_svg_figure(&plots.join("fit-M.svg"), 10, 2000);
+}
+
+#[test]
+fn identify_plots_of_a_frequency_domain_method_write_the_estimates_only_and_say_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = repo().join("configs/attas/attas-ls.toml");
+    let plots = dir.path().join("ftr");
+    let stdout = identify_plots(&file, &plots, Some("ftr"));
+    assert!(stdout.contains("no fit plots"), "{stdout}");
+    let mut names: Vec<String> = std::fs::read_dir(&plots)
         .unwrap()
-        .contains("no fit plots"));
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["estimates.csv", "estimates.svg"]);
 }

@@ -22,6 +22,7 @@ mod model_files;
 mod multisine;
 mod outputs;
 mod pipeline;
+mod rendered;
 mod scale;
 mod structure_study;
 mod support;

@@ -20,6 +20,8 @@
 //! - the y range covers all series, bands with a 5 % margin; a constant series is centred in a
 //!   range of ±10 % of its value (±1 around zero); the x range is the data range (log axis:
 //!   widened to whole decades); vertical markers are included in the x range;
+//! - a panel with category labels ([`Panel::categories`]) has the x range `-0.5` to
+//!   `n - 0.5` whatever its data;
 //! - a panel with nothing plottable is drawn blank (axes over [0, 1], the note "no plottable
 //!   data"); a figure with no panels, x/y/bound slices of different lengths, or an absurd size is
 //!   an error ([`PlotError`]);
@@ -141,6 +143,11 @@ pub struct Panel<'a> {
     pub log_x: bool,
     /// Vertical markers at x, each with a label written next to its top.
     pub vlines: Vec<(f64, String)>,
+    /// Category labels of the x axis (e.g. parameter names): when not empty, `x = i` is the
+    /// `i`-th category, written under its tick (shortened with an ellipsis past 14
+    /// characters); the x range is `-0.5` to `n - 0.5` and no other tick is labelled. Linear
+    /// axes only.
+    pub categories: Vec<String>,
 }
 
 impl<'a> Panel<'a> {
@@ -173,6 +180,12 @@ impl<'a> Panel<'a> {
     /// Adds a labelled vertical marker.
     pub fn vline(mut self, x: f64, label: impl Into<String>) -> Self {
         self.vlines.push((x, label.into()));
+        self
+    }
+
+    /// Sets category labels on the x axis (see [`Panel::categories`]).
+    pub fn categories<S: Into<String>>(mut self, names: impl IntoIterator<Item = S>) -> Self {
+        self.categories = names.into_iter().map(Into::into).collect();
         self
     }
 

@@ -139,11 +139,26 @@ pub(crate) fn draw_panel(area: &Area, p: &Panel, legend_w: u32) -> Result<(), Pl
                 lo: prep.x.0,
                 hi: prep.x.1,
             },
+            10,
             &|v: &f64| fmt_log(*v),
         )?;
+    } else if !p.categories.is_empty() {
+        let n = p.categories.len();
+        let mut prep = prep;
+        prep.x = (-0.5, n as f64 - 0.5);
+        let names: Vec<String> = p.categories.iter().map(|c| ellipsize(c, 14)).collect();
+        let label = move |v: &f64| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
+                names[k as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        draw_chart(&chart_area, p, &prep, prep.x.0..prep.x.1, n, &label)?;
     } else {
         let (lo, hi) = prep.x;
-        draw_chart(&chart_area, p, &prep, lo..hi, &move |v: &f64| {
+        draw_chart(&chart_area, p, &prep, lo..hi, 10, &move |v: &f64| {
             fmt_linear(*v, lo, hi)
         })?;
     }
@@ -158,6 +173,7 @@ pub(crate) fn draw_chart<X>(
     p: &Panel,
     prep: &Prepared,
     x_spec: X,
+    x_labels: usize,
     x_fmt: &dyn Fn(&f64) -> String,
 ) -> Result<(), PlotError>
 where
@@ -183,7 +199,7 @@ where
         .configure_mesh()
         .x_desc(&p.x_label)
         .y_desc(&p.y_label)
-        .x_labels(10)
+        .x_labels(x_labels)
         .y_labels(8)
         .max_light_lines(4)
         .x_label_formatter(x_fmt)
