@@ -108,7 +108,8 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
-        /// Write the overlay plots (SVG) into this directory.
+        /// Write the overlay plots (SVG) and a self-contained `report.html` (the validation
+        /// tables and the plots inline) into this directory.
         #[arg(long)]
         plots: Option<PathBuf>,
         /// Tolerance set (TOML) for --against (default: configs/tolerances/ccar60.toml's values);

@@ -14,6 +14,8 @@
 //! * [`trim`], [`compat`], [`validate`]: the other commands' reports.
 //! * [`table1`]: the reproduced Table 1 (text, Markdown; the every-method table).
 //! * [`csv`]: flight records as CSV.
+//! * [`html`]: the self-contained HTML pages of `run --out` and `validate --plots`, their
+//!   Markdown rendered by [`markdown`] (the subset the reports are written in).
 //! * [`number`]: the one number format of every parameter table (significant figures
 //!   from the standard error).
 //!
@@ -38,6 +40,7 @@ pub mod design;
 mod error;
 pub mod html;
 pub mod identify;
+pub mod markdown;
 pub mod number;
 pub mod plot;
 pub mod run;

@@ -194,8 +194,9 @@ fn truncate(s: &str, n: usize) -> String {
     }
 }
 
-/// The Markdown report: the comparison table, then each case's parameters and validation.
-pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
+/// The summary of the Markdown report: its title, the comparison table and the reference
+/// values (the top of [`render_markdown`], and of `report.html`).
+pub fn summary_markdown(report: &Report, paper: Option<&Paper>) -> String {
     let mut s = String::new();
     let groups = group(report);
     let _ = writeln!(s, "# aeroid report: campaign `{}`\n", report.campaign);
@@ -214,6 +215,12 @@ pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
         let _ = writeln!(s, " {}/{} |", row.passed, row.validated);
     }
     let _ = writeln!(s, "\nReference values: {}\n", reference_values(report));
+    s
+}
+
+/// The Markdown report: the comparison table, then each case's parameters and validation.
+pub fn render_markdown(report: &Report, paper: Option<&Paper>) -> String {
+    let mut s = summary_markdown(report, paper);
     for c in &report.cases {
         let _ = writeln!(s, "## {}: {} (seed {})\n", c.id, c.name, c.seed);
         let _ = writeln!(s, "{}", identification_markdown(c));

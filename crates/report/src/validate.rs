@@ -67,3 +67,40 @@ pub fn against_record(
     }
     Ok(s)
 }
+
+/// The Markdown report of one campaign case's validation (the `report.html` of
+/// `validate --plots`): the case, the tolerance set and the validation's table.
+pub fn case_markdown(v: &CaseValidation) -> String {
+    format!(
+        "## Case `{}`: {} (seed {})\n\nTolerances: {}\n\n{}",
+        v.id,
+        v.case,
+        v.seed,
+        v.validation.tolerances,
+        v.validation.render_markdown()
+    )
+}
+
+/// The Markdown report of a validation against the flight record `flight` (the
+/// `report.html` of `validate --against F --plots D`): the validation's table, then per
+/// channel the largest exceedance, the time out of band and Theil's U.
+pub fn against_record_markdown(ident: &Path, flight: &Path, v: &Validation) -> String {
+    let mut s = format!(
+        "## `{}` against `{}`\n\nTolerances: {}\n\n{}\n\n| channel | max exceedance | unit | out of band % | Theil U |\n|---|---:|---|---:|---:|\n",
+        ident.display(),
+        flight.display(),
+        v.tolerances,
+        v.render_markdown().trim_end()
+    );
+    for c in &v.channels {
+        s.push_str(&format!(
+            "| {} | {:.4} | {} | {:.1} | {:.3} |\n",
+            c.channel.replace('|', "\\|"),
+            c.max_exceedance,
+            c.unit,
+            100.0 * c.fraction_out_of_band,
+            c.theil_u
+        ));
+    }
+    s
+}

@@ -140,7 +140,14 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
         write_atomic(&dir.join("report.json"), json_text.as_bytes())?;
         write_atomic(
             &dir.join("report.html"),
-            html_page(&plan, &summary, &text, dir, opts.seeds)?.as_bytes(),
+            html_page(
+                &plan,
+                &summary,
+                &report::run::summary_markdown(&summary, paper.as_ref()),
+                dir,
+                opts.seeds,
+            )?
+            .as_bytes(),
         )?;
         staging.commit()?;
     }
@@ -151,7 +158,7 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
     Ok(s)
 }
 
-/// `report.html`: the text report and, per case in campaign order, the Markdown reports and
+/// `report.html`: the Markdown summary `text` and, per case in campaign order, the Markdown reports and
 /// SVG figures just written to its directory under `dir` (read back, so the page shows what
 /// the run wrote, whatever `--records` and `--plots` chose).
 fn html_page(

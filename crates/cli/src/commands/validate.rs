@@ -19,8 +19,22 @@ fn verdict(report: String, passed: bool, what: &str, no_fail: bool) -> anyhow::R
     }
 }
 
+/// The SVG figures among `files`, `(file name, document)`, for an HTML page.
+fn inline_figures(files: &[report::OutputFile]) -> Vec<(String, String)> {
+    files
+        .iter()
+        .map(|f| {
+            (
+                f.path.display().to_string(),
+                String::from_utf8_lossy(&f.bytes).into_owned(),
+            )
+        })
+        .collect()
+}
+
 /// Identifies and validates one case ([`campaign::validate::validate_campaign_case`]);
-/// with `plots` writes the overlays (`validation.svg`) into that directory. A failed
+/// with `plots` writes the overlays (`validation.svg`) and the page of both (`report.html`,
+/// [`report::html::validate_page`]) into that directory. A failed
 /// validation is a [`FailedVerdict`] unless `no_fail`.
 pub fn case(
     path: &Path,
@@ -35,7 +49,13 @@ pub fn case(
         create_dir(dir)?;
         let fig =
             report::run::validation_figure(Path::new("validation.svg"), &v.case, &v.validation)?;
+        let page = report::html::validate_page(
+            &format!("case {}", v.id),
+            &report::validate::case_markdown(&v),
+            &inline_figures(fig.as_slice()),
+        );
         write_files(dir, fig.as_slice())?;
+        write_files(dir, &[report::OutputFile::new("report.html", page)])?;
     }
     let passed = v.validation.passed;
     verdict(
@@ -48,7 +68,7 @@ pub fn case(
 
 /// Identifies from `ident` and validates the model against the record `flight`
 /// ([`campaign::validate::validate_against_record`]) with the tolerance set `tolerances`
-/// (default CCAR-60); with `plots` writes the overlays into that directory.
+/// (default CCAR-60); with `plots` writes the overlays and `report.html` into that directory.
 pub fn against(
     ident: &Path,
     flight: &Path,
@@ -71,7 +91,13 @@ pub fn against(
             &v,
             "measured (flight record)",
         )?;
+        let page = report::html::validate_page(
+            &title,
+            &report::validate::against_record_markdown(ident, flight, &v),
+            &inline_figures(fig.as_slice()),
+        );
         write_files(dir, fig.as_slice())?;
+        write_files(dir, &[report::OutputFile::new("report.html", page)])?;
     }
     let passed = v.passed;
     verdict(
