@@ -35,6 +35,17 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
         assert!(page.contains(&format!("<section id=\"{id}\">")), "{id}");
     }
     assert!(page.contains("first &lt;sweep&gt;") && !page.contains("first <sweep>"));
+    // The Markdown reports are rendered: tables as <table> (the summary and, per case, the
+    // parameters and the validation), headings; nothing left preformatted or as raw pipes.
+    assert!(
+        page.matches("<table>").count() >= 1 + 2 * 2,
+        "{:.2000}",
+        page
+    );
+    assert!(page.contains("<th>rel. std error (coloured) %</th>"));
+    assert!(page.contains("<h3>identification.md</h3>"));
+    assert!(!page.contains("<pre>") && !page.contains("|---|"));
+    assert!(!page.contains("\n| "), "a table row left as text");
     // Every SVG the run wrote is inline, and nothing is referenced outside the page.
     let svgs: usize = ["row01", "row02"]
         .iter()
@@ -74,43 +85,80 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
     assert_eq!(page2.matches("<svg").count(), 0);
     assert!(page2.contains("<a href=\"#row02\">"));
 
-    // In a real browser, when there is one: a screenshot that is not blank.
-    let chromium = std::path::Path::new("/usr/bin/chromium");
-    if !chromium.is_file() {
-        eprintln!("no /usr/bin/chromium: the browser check is skipped (apt-get install chromium)");
-        return;
+    // In a real browser, when there is one: a screenshot with text and figures.
+    if let Some(img) = crate::rendered::screenshot(&out.join("report.html"), 1200, 1600) {
+        assert!(
+            img.non_white_pixels() > 20_000,
+            "{} non-white pixels: blank?",
+            img.non_white_pixels()
+        );
     }
-    let shot = d.path().join("shot.png");
-    let profile = tempfile::tempdir().unwrap();
-    let status = std::process::Command::new(chromium)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--hide-scrollbars",
-            "--window-size=1200,1600",
-        ])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .arg(format!("--screenshot={}", shot.display()))
-        .arg(format!("file://{}", out.join("report.html").display()))
+}
+
+/// `aeroid validate ... --plots DIR` in the repository root, with `--no-fail`.
+fn validate_plots(args: &[&str], dir: &std::path::Path) -> String {
+    let out = std::process::Command::new(support::BIN)
+        .current_dir(support::repo())
+        .args(args)
+        .arg("--plots")
+        .arg(dir)
+        .arg("--no-fail")
         .output()
         .unwrap();
+    support::assert_success(&out);
+    std::fs::read_to_string(dir.join("report.html")).unwrap()
+}
+
+/// The page of `validate --plots`: self-contained, its figure inline, its tables rendered.
+fn check_validate_page(page: &str, dir: &std::path::Path, title: &str) {
+    assert!(page.starts_with("<!DOCTYPE html>"));
     assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
+        page.contains(&format!("<title>aeroid validate: {title}</title>")),
+        "{page:.400}"
     );
-    let png = std::fs::read(&shot).unwrap();
-    assert!(png.starts_with(b"\x89PNG"), "not a PNG");
-    // A blank page of this size compresses to a few kB; text and figures do not.
-    assert!(
-        png.len() > 20_000,
-        "screenshot of {} bytes: blank?",
-        png.len()
+    let svg = std::fs::read_to_string(dir.join("validation.svg")).unwrap();
+    let k = svg.find("<svg").unwrap();
+    assert!(page.contains(&svg[k..]), "validation.svg is not inline");
+    assert_eq!(page.matches("<svg").count(), 1);
+    assert!(page.contains("<th>Subject</th>") && page.contains("<th>Result</th>"));
+    assert!(!page.contains("<?xml") && !page.contains("<script") && !page.contains("src=\""));
+    assert!(!page.contains("|---|"));
+}
+
+#[test]
+fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays() {
+    let d = tempfile::tempdir().unwrap();
+    // A measured flight: the ATTAS LS model fails CCAR-60 on the second record; the page
+    // shows each check's verdict and the per-channel statistics as tables.
+    let against = d.path().join("against");
+    let page = validate_plots(
+        &[
+            "validate",
+            "configs/attas/attas-ls.toml",
+            "--against",
+            "tests/data/attas/attas_elv2.csv",
+        ],
+        &against,
     );
+    check_validate_page(&page, &against, "attas_elv2.csv");
+    assert!(page.contains("<td>FAIL</td>"), "{page:.3000}");
+    assert!(page.contains("<th>Theil U</th>") && page.contains("<td>pitch rate</td>"));
+    // A campaign case against the research airplane.
+    let case = d.path().join("case");
+    let page = validate_plots(
+        &[
+            "validate",
+            "configs/campaigns/table1.toml",
+            "--case",
+            "row02",
+        ],
+        &case,
+    );
+    check_validate_page(&page, &case, "case row02");
+    assert!(page.contains("<td>PASS</td>"), "{page:.3000}");
+    assert!(page.contains("<h2>Case <code>row02</code>"), "{page:.600}");
+    if let Some(img) = crate::rendered::screenshot(&case.join("report.html"), 1200, 1600) {
+        assert!(img.non_white_pixels() > 20_000, "blank page?");
+        assert!(img.coloured_pixels() > 1_000, "no figure drawn?");
+    }
 }
