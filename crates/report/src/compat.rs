@@ -29,13 +29,16 @@ pub fn render(
 ) -> Result<String, ReportError> {
     let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
     if json {
-        return crate::json_text(&CompatJson {
-            file: loaded.path.display().to_string(),
-            manoeuvres: loaded.manoeuvres.len(),
-            samples,
-            alpha_vane_ahead_m: loaded.alpha_vane_ahead_m,
-            check,
-        });
+        return crate::versioned_json(
+            "aeroid.compat/1",
+            &CompatJson {
+                file: loaded.path.display().to_string(),
+                manoeuvres: loaded.manoeuvres.len(),
+                samples,
+                alpha_vane_ahead_m: loaded.alpha_vane_ahead_m,
+                check,
+            },
+        );
     }
     Ok(text(
         &loaded.path,

@@ -26,9 +26,8 @@ fn opt(v: Option<f64>) -> String {
 /// The design as pretty JSON (`json = true`) or as a text report.
 pub fn render(design: &Design, json: bool) -> String {
     if json {
-        return serde_json::to_string_pretty(design)
-            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
-            + "\n";
+        return crate::versioned_json("aeroid.design/1", design)
+            .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}\n"));
     }
     let paper = campaign::paper::design_figures();
     let mut s = String::new();

@@ -83,6 +83,30 @@ impl OutputFile {
     }
 }
 
+/// A JSON document with its `schema` and the `tool_version` that wrote it before its own keys.
+#[derive(serde::Serialize)]
+pub(crate) struct Versioned<'a, T: serde::Serialize> {
+    /// The document's schema (`aeroid.trim/1`, ...; docs/json.md).
+    pub(crate) schema: &'static str,
+    /// The version of aeroid that wrote the document.
+    pub(crate) tool_version: &'static str,
+    /// The document's own keys.
+    #[serde(flatten)]
+    pub(crate) body: &'a T,
+}
+
+/// [`json_text`] of `body` with `schema` and `tool_version` keys ([`Versioned`]).
+pub(crate) fn versioned_json<T: serde::Serialize>(
+    schema: &'static str,
+    body: &T,
+) -> Result<String, ReportError> {
+    json_text(&Versioned {
+        schema,
+        tool_version: env!("CARGO_PKG_VERSION"),
+        body,
+    })
+}
+
 /// `v` followed by a newline: the form every JSON document is printed and written in.
 pub(crate) fn json_text<T: serde::Serialize>(v: &T) -> Result<String, ReportError> {
     Ok(serde_json::to_string_pretty(v)? + "\n")

@@ -152,7 +152,7 @@ pub fn render(plan: &Plan, summary: &TrimSummary, json: bool) -> Result<String, 
         warnings: mode_warnings(m, &cl.eigenvalues(), plan.law.name()),
     };
     if json {
-        return crate::json_text(&report);
+        return crate::versioned_json("aeroid.trim/1", &report);
     }
     let mut s = String::new();
     let _ = writeln!(

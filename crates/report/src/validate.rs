@@ -16,12 +16,15 @@ pub fn case(v: &CaseValidation, json: bool) -> Result<String, ReportError> {
             seed: u64,
             validation: &'a Validation,
         }
-        return crate::json_text(&Out {
-            id: &v.id,
-            case: &v.case,
-            seed: v.seed,
-            validation: &v.validation,
-        });
+        return crate::versioned_json(
+            "aeroid.validate/1",
+            &Out {
+                id: &v.id,
+                case: &v.case,
+                seed: v.seed,
+                validation: &v.validation,
+            },
+        );
     }
     Ok(format!(
         "case {}: {} (seed {}), tolerances {}\n{}",
@@ -46,7 +49,7 @@ pub fn against_record(
         struct Out<'a> {
             validation: &'a Validation,
         }
-        return crate::json_text(&Out { validation: v });
+        return crate::versioned_json("aeroid.validate/1", &Out { validation: v });
     }
     let mut s = format!(
         "{} against {}, tolerances {}\n{}",

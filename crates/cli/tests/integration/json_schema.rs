@@ -193,20 +193,36 @@ fn run_json_of_a_bundled_campaign_is_documented() {
 }
 
 #[test]
-fn the_other_commands_json_is_documented_at_the_top_level() {
+fn the_other_commands_json_names_its_schema_and_version_and_is_documented_at_the_top_level() {
     let table1 = "configs/campaigns/table1.toml";
-    check(&[
-        ("aeroid trim", json_of(&["trim", "--json", table1])),
-        ("aeroid design", json_of(&["design", "--json", table1])),
+    let docs = [
+        ("aeroid.trim/1", json_of(&["trim", "--json", table1])),
+        ("aeroid.design/1", json_of(&["design", "--json", table1])),
         (
-            "aeroid compat",
+            "aeroid.compat/1",
             json_of(&["compat", "--json", "configs/attas/attas-ls.toml"]),
         ),
         (
-            "aeroid validate",
+            "aeroid.validate/1",
             json_of(&["validate", "--json", "--no-fail", table1, "--case", "row01"]),
         ),
-    ]);
+        (
+            "aeroid.validate/1",
+            json_of(&[
+                "validate",
+                "--json",
+                "--no-fail",
+                "configs/attas/attas-ls.toml",
+                "--against",
+                "tests/data/attas/attas_elv2.csv",
+            ]),
+        ),
+    ];
+    for (schema, v) in &docs {
+        assert_eq!(v["schema"], *schema);
+        assert_eq!(v["tool_version"], env!("CARGO_PKG_VERSION"), "{schema}");
+    }
+    check(&docs);
 }
 
 #[test]
