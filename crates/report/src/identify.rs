@@ -463,7 +463,7 @@ struct FitSeries<'a> {
     /// The output's name (the equation's left-hand side, or output error's matched state).
     output: String,
     r_squared: f64,
-    measured: std::borrow::Cow<'a, [f64]>,
+    measured: &'a [f64],
     model: Vec<f64>,
 }
 
@@ -478,7 +478,7 @@ fn fit_series<'a>(est: &'a Estimates, total: usize) -> Vec<FitSeries<'a>> {
                     equation: &eq.name,
                     output: eq.output.to_string(),
                     r_squared: eq.r_squared,
-                    measured: std::borrow::Cow::Borrowed(&sol.output),
+                    measured: &sol.output,
                     model: sol
                         .output
                         .iter()
@@ -495,7 +495,7 @@ fn fit_series<'a>(est: &'a Estimates, total: usize) -> Vec<FitSeries<'a>> {
                     equation: &eq.name,
                     output: f.output.clone(),
                     r_squared: eq.r_squared,
-                    measured: std::borrow::Cow::Borrowed(&f.measured),
+                    measured: &f.measured,
                     model: f.model.clone(),
                 });
             }

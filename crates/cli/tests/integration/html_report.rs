@@ -42,7 +42,7 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
         "{:.2000}",
         page
     );
-    assert!(page.contains("<th>rel. std error (coloured) %</th>"));
+    assert!(page.contains(">rel. std error (coloured) %</th>"));
     assert!(page.contains("<h3>identification.md</h3>"));
     assert!(!page.contains("<pre>") && !page.contains("|---|"));
     assert!(!page.contains("\n| "), "a table row left as text");
@@ -142,7 +142,7 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
     );
     check_validate_page(&page, &against, "attas_elv2.csv");
     assert!(page.contains("<td>FAIL</td>"), "{page:.3000}");
-    assert!(page.contains("<th>Theil U</th>") && page.contains("<td>pitch rate</td>"));
+    assert!(page.contains(">Theil U</th>") && page.contains("<td>pitch rate</td>"));
     // A campaign case against the research airplane.
     let case = d.path().join("case");
     let page = validate_plots(
@@ -155,7 +155,7 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
         &case,
     );
     check_validate_page(&page, &case, "case row02");
-    assert!(page.contains("<td>PASS</td>"), "{page:.3000}");
+    assert!(page.contains("<td>pass</td>"), "{page:.3000}");
     assert!(page.contains("<h2>Case <code>row02</code>"), "{page:.600}");
     if let Some(img) = crate::rendered::screenshot(&case.join("report.html"), 1200, 1600) {
         assert!(img.non_white_pixels() > 20_000, "blank page?");

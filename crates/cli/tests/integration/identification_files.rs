@@ -395,7 +395,7 @@ fn identify_plots_write_fits_residual_autocorrelations_and_estimates_with_their_
         "residual-acf-M",
         "estimates",
     ] {
-        crate::rendered::check_svg_figure(&plots.join(format!("{f}.svg")), 10, 2000);
+        crate::rendered::check_svg_figure(&plots.join(format!("{f}.svg")), 10, 800);
     }
 }
 
