@@ -784,3 +784,69 @@ fn estimates_figure(est: &Estimates) -> Result<Option<[crate::OutputFile; 2]>, R
         crate::OutputFile::new("estimates.csv", csv),
     ]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random sequence in [-0.5, 0.5) (xorshift).
+    fn noise(n: usize, mut state: u64) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect()
+    }
+
+    #[test]
+    fn white_residuals_stay_in_the_whiteness_band_and_coloured_ones_leave_it() {
+        let n = 4000;
+        let white = noise(n, 0x9e37_79b9_7f4a_7c15);
+        let acf = residual_autocorrelation(&white, &[n], 50);
+        assert_eq!(acf.len(), 51);
+        assert!((acf[0] - 1.0).abs() < 1e-12);
+        let band = whiteness_band(n);
+        let outside = acf[1..].iter().filter(|r| r.abs() > band).count();
+        assert!(outside <= 6, "{outside} of 50 lags outside ±{band}");
+        // A first-order filtered residual: r(1) near its pole 0.9.
+        let mut coloured = vec![0.0; n];
+        for k in 1..n {
+            coloured[k] = 0.9 * coloured[k - 1] + white[k];
+        }
+        let acf = residual_autocorrelation(&coloured, &[n], 50);
+        assert!((acf[1] - 0.9).abs() < 0.05, "{}", acf[1]);
+        assert!(acf[1..10].iter().all(|r| *r > band));
+    }
+
+    #[test]
+    fn the_autocorrelation_never_pairs_samples_of_different_records_and_ignores_the_mean() {
+        // Two records, each a constant of its own plus a step at the joint: within each
+        // record the centred residual is constant, so every lag that stays in a record
+        // correlates fully, and lags that would cross the joint add nothing.
+        let mut e = vec![1.0; 100];
+        e.extend(vec![-1.0; 100]);
+        let split = residual_autocorrelation(&e, &[100, 100], 10);
+        let joined = residual_autocorrelation(&e, &[200], 10);
+        for k in 1..=10 {
+            assert!((split[k] - (100 - k) as f64 / 100.0).abs() < 1e-12, "{k}");
+            assert!(
+                (joined[k] - (200 - 3 * k) as f64 / 200.0).abs() < 1e-12,
+                "{k}"
+            );
+        }
+        // A constant residual has no autocorrelation to show.
+        assert_eq!(residual_autocorrelation(&[3.0; 50], &[50], 5), vec![0.0; 6]);
+        assert!((whiteness_band(400) - 0.098).abs() < 1e-12);
+    }
+
+    #[test]
+    fn acf_lags_are_a_quarter_of_the_shortest_record_within_bounds() {
+        assert_eq!(acf_lags(&[400, 1000]), 100);
+        assert_eq!(acf_lags(&[100_000]), MAX_ACF_LAG);
+        assert_eq!(acf_lags(&[3]), 1);
+        assert_eq!(acf_lags(&[1]), 0);
+    }
+}

@@ -428,3 +428,23 @@ fn an_svg_output_file_holds_the_rendered_document() {
     assert_eq!(f.path, std::path::PathBuf::from("f.svg"));
     assert_eq!(f.bytes, render_svg(&fig).unwrap().into_bytes());
 }
+
+#[test]
+fn categories_label_their_ticks_by_name_and_fix_the_x_range_around_them() {
+    let x = [0.0, 0.0, f64::NAN, 2.0, 2.0];
+    let y = [0.5, 1.5, f64::NAN, -1.2, -0.8];
+    let fig = Figure::new("estimates").panel(
+        Panel::new("equation M", "parameter", "estimate / |estimate|")
+            .categories(["M_alpha", "M_q", "a_very_long_parameter_name"])
+            .series(Series::solid("bars", &x, &y)),
+    );
+    let svg = render_svg(&fig).unwrap();
+    let texts = check_xmlish(&svg);
+    for want in ["M_alpha", "M_q", "a_very_long_…"] {
+        assert!(texts.iter().any(|t| t == want), "{want} not in {texts:?}");
+    }
+    // Only the categories label the x axis: no numeric x tick such as "2" (the y axis
+    // ends below 2).
+    assert!(!texts.iter().any(|t| t == "2" || t == "2.0"), "{texts:?}");
+    assert_eq!(texts.iter().filter(|t| t.as_str() == "M_q").count(), 1);
+}
