@@ -358,7 +358,8 @@ fn identify_plots_write_fits_residual_autocorrelations_and_estimates_with_their_
         let p = &params[&r[0]];
         assert_eq!(r[1], p["unit"].as_str().unwrap());
         let est = p["estimate"].as_f64().unwrap();
-        assert_eq!(num(&r[2]), est);
+        // (serde_json's default parser may be an ulp off the shortest form's value)
+        assert!((num(&r[2]) - est).abs() <= 1e-14 * est.abs(), "{r:?}");
         let sc = p["std_error_colored"].as_f64().unwrap();
         let (lo, hi) = (num(&r[5]), num(&r[6]));
         let sign = est.signum();

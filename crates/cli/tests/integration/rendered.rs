@@ -23,7 +23,9 @@ pub fn svg_size(svg: &str) -> (f64, f64) {
     (w, h)
 }
 
-/// Every `<text>` element of `svg` as `(x, y, font size, anchor, rotated, content)`.
+/// Every `<text>` element of `svg` as `(x, y, font size, anchor, rotated, content)`, the
+/// point moved by `dy` (`em`: font sizes, `ex`: half of one) onto the baseline (a label
+/// turned by 270 degrees: along x).
 fn texts(svg: &str) -> Vec<(f64, f64, f64, String, bool, String)> {
     let mut out = Vec::new();
     let mut rest = svg;
@@ -31,14 +33,27 @@ fn texts(svg: &str) -> Vec<(f64, f64, f64, String, bool, String)> {
         let open_end = k + rest[k..].find('>').unwrap();
         let tag = &rest[k..open_end];
         let close = open_end + rest[open_end..].find("</text>").unwrap();
-        let content = rest[open_end + 1..close].to_string();
+        let content = rest[open_end + 1..close].trim().to_string();
         let num = |n: &str| attr(tag, n).and_then(|v| v.parse::<f64>().ok());
+        let fs = num("font-size").unwrap_or(16.0);
+        let dy = attr(tag, "dy").map_or(0.0, |d| {
+            if let Some(v) = d.strip_suffix("em") {
+                v.parse::<f64>().unwrap() * fs
+            } else if let Some(v) = d.strip_suffix("ex") {
+                v.parse::<f64>().unwrap() * 0.5 * fs
+            } else {
+                d.parse::<f64>().unwrap()
+            }
+        });
+        let rotated = attr(tag, "transform").is_some_and(|t| t.contains("rotate"));
+        // Turned by 270 degrees, the text's "down" (its dy) is the canvas's +x.
+        let (dx, dy) = if rotated { (dy, 0.0) } else { (0.0, dy) };
         out.push((
-            num("x").unwrap_or(0.0),
-            num("y").unwrap_or(0.0),
-            num("font-size").unwrap_or(16.0),
+            num("x").unwrap_or(0.0) + dx,
+            num("y").unwrap_or(0.0) + dy,
+            fs,
             attr(tag, "text-anchor").unwrap_or("start").to_string(),
-            attr(tag, "transform").is_some_and(|t| t.contains("rotate")),
+            rotated,
             content,
         ));
         rest = &rest[close..];
@@ -87,9 +102,15 @@ pub fn assert_text_inside_canvas(svg: &str, name: &str) -> usize {
             lo >= -slack && hi <= extent + slack,
             "{name}: text {content:?} at ({x}, {y}), about {len:.0} px long, leaves the {w} x {h} canvas"
         );
-        let (across, across_extent) = if *rotated { (*x, w) } else { (*y, h) };
+        // Across the text: a baseline's glyphs reach 0.8 of the font size above it and 0.2
+        // below (a rotated label: its x, the glyphs' top towards -x).
+        let (top, bottom, across_extent) = if *rotated {
+            (x - 0.8 * fs, x + 0.2 * fs, w)
+        } else {
+            (y - 0.8 * fs, y + 0.2 * fs, h)
+        };
         assert!(
-            (-slack..=across_extent + slack).contains(&across),
+            top >= -slack && bottom <= across_extent + slack,
             "{name}: text {content:?} at ({x}, {y}) outside the {w} x {h} canvas"
         );
     }
