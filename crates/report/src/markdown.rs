@@ -322,7 +322,11 @@ mod tests {
         );
         assert!(h.contains("<strong>3</strong>"), "{h}");
         assert_eq!(h.matches("<tr>").count(), 3);
-        assert!(!h.contains("|"), "{h}");
+        assert_eq!(
+            h.matches('|').count(),
+            1,
+            "only the escaped pipe is left: {h}"
+        );
     }
 
     #[test]

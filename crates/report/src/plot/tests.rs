@@ -440,7 +440,7 @@ fn categories_label_their_ticks_by_name_and_fix_the_x_range_around_them() {
     );
     let svg = render_svg(&fig).unwrap();
     let texts = check_xmlish(&svg);
-    for want in ["M_alpha", "M_q", "a_very_long_…"] {
+    for want in ["M_alpha", "M_q", "a_very_long_p…"] {
         assert!(texts.iter().any(|t| t == want), "{want} not in {texts:?}");
     }
     // Only the categories label the x axis: no numeric x tick such as "2" (the y axis
