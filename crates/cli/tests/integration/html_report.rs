@@ -38,7 +38,7 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
     // The Markdown reports are rendered: tables as <table> (the summary and, per case, the
     // parameters and the validation), headings; nothing left preformatted or as raw pipes.
     assert!(
-        page.matches("<table>").count() >= 1 + 2 * 2,
+        page.matches("<table>").count() >= 5, // the summary; per case, parameters and equations
         "{:.2000}",
         page
     );
