@@ -34,7 +34,7 @@ pub fn run(
                 .any(|f| f.path.to_string_lossy().starts_with("fit-"))
             {
                 s.push_str(&format!(
-                    "no fit plots: method {method} has no time-domain equation fits (estimates only)\n"
+                    "no fit plots: method {method} gives no measured-vs-model time histories (estimates only)\n"
                 ));
             }
             for f in written {
