@@ -14,6 +14,8 @@
 //! * [`trim`], [`compat`], [`validate`]: the other commands' reports.
 //! * [`table1`]: the reproduced Table 1 (text, Markdown; the every-method table).
 //! * [`csv`]: flight records as CSV.
+//! * [`html`]: the self-contained HTML pages of `run --out` and `validate --plots`, their
+//!   Markdown rendered by [`markdown`] (the subset the reports are written in).
 //! * [`number`]: the one number format of every parameter table (significant figures
 //!   from the standard error).
 //!
@@ -38,6 +40,7 @@ pub mod design;
 mod error;
 pub mod html;
 pub mod identify;
+pub mod markdown;
 pub mod number;
 pub mod plot;
 pub mod run;
@@ -78,6 +81,30 @@ impl OutputFile {
         })?;
         Ok(OutputFile::new(path, svg))
     }
+}
+
+/// A JSON document with its `schema` and the `tool_version` that wrote it before its own keys.
+#[derive(serde::Serialize)]
+pub(crate) struct Versioned<'a, T: serde::Serialize> {
+    /// The document's schema (`aeroid.trim/1`, ...; docs/json.md).
+    pub(crate) schema: &'static str,
+    /// The version of aeroid that wrote the document.
+    pub(crate) tool_version: &'static str,
+    /// The document's own keys.
+    #[serde(flatten)]
+    pub(crate) body: &'a T,
+}
+
+/// [`json_text`] of `body` with `schema` and `tool_version` keys ([`Versioned`]).
+pub(crate) fn versioned_json<T: serde::Serialize>(
+    schema: &'static str,
+    body: &T,
+) -> Result<String, ReportError> {
+    json_text(&Versioned {
+        schema,
+        tool_version: env!("CARGO_PKG_VERSION"),
+        body,
+    })
 }
 
 /// `v` followed by a newline: the form every JSON document is printed and written in.

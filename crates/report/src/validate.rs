@@ -16,12 +16,15 @@ pub fn case(v: &CaseValidation, json: bool) -> Result<String, ReportError> {
             seed: u64,
             validation: &'a Validation,
         }
-        return crate::json_text(&Out {
-            id: &v.id,
-            case: &v.case,
-            seed: v.seed,
-            validation: &v.validation,
-        });
+        return crate::versioned_json(
+            "aeroid.validate/1",
+            &Out {
+                id: &v.id,
+                case: &v.case,
+                seed: v.seed,
+                validation: &v.validation,
+            },
+        );
     }
     Ok(format!(
         "case {}: {} (seed {}), tolerances {}\n{}",
@@ -46,7 +49,7 @@ pub fn against_record(
         struct Out<'a> {
             validation: &'a Validation,
         }
-        return crate::json_text(&Out { validation: v });
+        return crate::versioned_json("aeroid.validate/1", &Out { validation: v });
     }
     let mut s = format!(
         "{} against {}, tolerances {}\n{}",
@@ -66,4 +69,41 @@ pub fn against_record(
         ));
     }
     Ok(s)
+}
+
+/// The Markdown report of one campaign case's validation (the `report.html` of
+/// `validate --plots`): the case, the tolerance set and the validation's table.
+pub fn case_markdown(v: &CaseValidation) -> String {
+    format!(
+        "## Case `{}`: {} (seed {})\n\nTolerances: {}\n\n{}",
+        v.id,
+        v.case,
+        v.seed,
+        v.validation.tolerances,
+        v.validation.render_markdown()
+    )
+}
+
+/// The Markdown report of a validation against the flight record `flight` (the
+/// `report.html` of `validate --against F --plots D`): the validation's table, then per
+/// channel the largest exceedance, the time out of band and Theil's U.
+pub fn against_record_markdown(ident: &Path, flight: &Path, v: &Validation) -> String {
+    let mut s = format!(
+        "## `{}` against `{}`\n\nTolerances: {}\n\n{}\n\n| channel | max exceedance | unit | out of band % | Theil U |\n|---|---:|---|---:|---:|\n",
+        ident.display(),
+        flight.display(),
+        v.tolerances,
+        v.render_markdown().trim_end()
+    );
+    for c in &v.channels {
+        s.push_str(&format!(
+            "| {} | {:.4} | {} | {:.1} | {:.3} |\n",
+            c.channel.replace('|', "\\|"),
+            c.max_exceedance,
+            c.unit,
+            100.0 * c.fraction_out_of_band,
+            c.theil_u
+        ));
+    }
+    s
 }
