@@ -57,6 +57,16 @@ enum Cmd {
         #[arg(long)]
         noise_only: Option<String>,
     },
+    /// The paper's Figs. 7-10 and Table 2 regenerated from the bundled campaign, with a page
+    /// that puts each beside the paper's caption (docs/figures/README.md).
+    Figures {
+        /// Write docs/figures/ (without it the page is printed and nothing is written).
+        #[arg(long)]
+        write: bool,
+        /// The case whose identified model Fig. 10 and Table 2 validate.
+        #[arg(long, default_value = "row02")]
+        case: String,
+    },
     /// Structure determination at large amplitude: the selected terms and the linear model
     /// beside the selected one (configs/campaigns/large-amplitude.toml).
     Structure {
@@ -190,6 +200,33 @@ fn table1(
     Ok(out.required_hold())
 }
 
+fn figures(write: bool, case: &str) -> anyhow::Result<()> {
+    let root = workspace_root();
+    let plan = load_campaign(&root.join("configs/campaigns/table1.toml"))?;
+    let paper = load_paper(&root.join("configs/paper/tables.toml"))?;
+    let design = campaign::pipeline::design(&plan)?;
+    let v = campaign::validate::validate_campaign_case(&plan, case)?;
+    let command = if case == "row02" {
+        "cargo xtask figures --write".to_string()
+    } else {
+        format!("cargo xtask figures --case {case} --write")
+    };
+    let files = report::paper_figures::render(&design, &v, &paper, &command)?;
+    let dir = root.join("docs/figures");
+    for f in &files {
+        if write {
+            std::fs::create_dir_all(&dir).context("creating docs/figures")?;
+            let path = dir.join(&f.path);
+            std::fs::write(&path, &f.bytes)
+                .with_context(|| format!("writing {}", path.display()))?;
+            println!("wrote docs/figures/{}", f.path.display());
+        } else if f.path == Path::new("README.md") {
+            print!("{}", String::from_utf8_lossy(&f.bytes));
+        }
+    }
+    Ok(())
+}
+
 fn methods_all(seeds: u64, write: bool) -> anyhow::Result<()> {
     let root = workspace_root();
     let plan = load_campaign(&root.join("configs/campaigns/table1.toml"))?;
@@ -207,6 +244,13 @@ fn methods_all(seeds: u64, write: bool) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::Figures { write, case } => match figures(write, &case) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("xtask: error: {e:#}");
+                ExitCode::from(2)
+            }
+        },
         Cmd::Structure {
             seeds,
             json,

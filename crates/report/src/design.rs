@@ -582,20 +582,4 @@ mod tests {
         assert!(fig9.contains("chosen omega_high"));
         assert!(fig9.contains("M_alpha"));
     }
-
-    /// Regenerates docs/figures/design/ and docs/design-report.txt inputs:
-    /// `cargo test -p report --lib design::tests::write_docs_figures -- --ignored`.
-    #[test]
-    #[ignore]
-    fn write_docs_figures() {
-        let dir =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/figures/design");
-        std::fs::create_dir_all(&dir).unwrap();
-        println!("{}", render(fbw(), false));
-        for f in figures(fbw()).unwrap() {
-            let p = dir.join(&f.path);
-            std::fs::write(&p, &f.bytes).unwrap();
-            println!("wrote {}", p.display());
-        }
-    }
 }

@@ -42,6 +42,7 @@ pub mod html;
 pub mod identify;
 pub mod markdown;
 pub mod number;
+pub mod paper_figures;
 pub mod plot;
 pub mod run;
 mod spectra;

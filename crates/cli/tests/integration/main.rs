@@ -21,6 +21,7 @@ mod methods;
 mod model_files;
 mod multisine;
 mod outputs;
+mod paper_figures;
 mod pipeline;
 mod rendered;
 mod scale;

@@ -276,6 +276,21 @@ pub enum PlotError {
     Draw(String),
 }
 
+/// `title` shortened with an ellipsis to fit `width_px` in the 24 px bold title font (0.6 of
+/// the font size per character, an upper bound for sans-serif text that is not all capitals).
+fn fit_title(title: &str, width_px: u32) -> String {
+    let max = ((width_px.saturating_sub(24)) as f64 / (0.6 * 24.0)) as usize;
+    if title.chars().count() <= max {
+        title.to_string()
+    } else {
+        title
+            .chars()
+            .take(max.saturating_sub(1))
+            .collect::<String>()
+            + "…"
+    }
+}
+
 /// Renders `fig` as an SVG document (panels stacked vertically).
 pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
     validate(fig)?;
@@ -292,8 +307,12 @@ pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
             let (top, body) = root.split_vertically(title_h);
             let style = TextStyle::from(("sans-serif", 24).into_font().style(FontStyle::Bold))
                 .pos(Pos::new(HPos::Center, VPos::Center));
-            top.draw_text(&fig.title, &style, (width as i32 / 2, title_h as i32 / 2))
-                .map_err(draw_err)?;
+            top.draw_text(
+                &fit_title(&fig.title, width),
+                &style,
+                (width as i32 / 2, title_h as i32 / 2),
+            )
+            .map_err(draw_err)?;
             body
         } else {
             root.clone()
