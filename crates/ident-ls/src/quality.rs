@@ -40,38 +40,84 @@ pub const MAX_RELATIVE_STD_ERROR: f64 = 0.5;
 /// Smallest R^2 of an equation before its fit is warned of.
 pub const MIN_R_SQUARED: f64 = 0.5;
 
+/// The median of five samples: the middle one in `f64::total_cmp` order (the element a sort
+/// would put there), by an insertion sort of the five in place of a general sort.
+fn median5(mut w: [f64; 5]) -> f64 {
+    for i in 1..5 {
+        let mut j = i;
+        while j > 0 && w[j - 1].total_cmp(&w[j]).is_gt() {
+            w.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    w[2]
+}
+
+/// The `k`-th smallest element (0-based) of `v` in `f64::total_cmp` order, by selection
+/// (O(n) on average; `v` is reordered). The element a full sort would put at `k`.
+fn kth(v: &mut [f64], k: usize) -> f64 {
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
+}
+
+/// The median of `v` by selection (`v` is reordered); for an even count, the mean of the two
+/// middle elements, as a sort would give.
 fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
     let n = v.len();
     if n == 0 {
         return f64::NAN;
     }
+    let upper = kth(v, n / 2);
     if n % 2 == 1 {
-        v[n / 2]
+        upper
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        // After the selection, v[..n / 2] holds the n / 2 smallest: the largest of them is the
+        // lower middle element.
+        let lower = v[..n / 2]
+            .iter()
+            .copied()
+            .max_by(f64::total_cmp)
+            .expect("n >= 2");
+        0.5 * (lower + upper)
     }
 }
 
 /// The outlier samples of one channel (0-based), see the module documentation.
+///
+/// O(n): medians of five by a fixed small sort (each window once; the first and last two
+/// samples share the end windows), the robust scale and the 1 % and 99 % points by selection.
 pub fn outliers(x: &[f64]) -> Vec<usize> {
     let n = x.len();
     if n < 5 {
         return Vec::new();
     }
-    let mut r = vec![0.0; n];
-    let mut w = [0.0; 5];
-    for i in 0..n {
-        let lo = i.saturating_sub(2).min(n - 5);
-        w.copy_from_slice(&x[lo..lo + 5]);
-        r[i] = x[i] - median(&mut w);
-    }
-    let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
-    let s = 1.4826 * median(&mut abs);
-    let mut sorted = x.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let p = |q: f64| sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)];
-    let range = p(0.99) - p(0.01);
+    let window = |lo: usize| median5([x[lo], x[lo + 1], x[lo + 2], x[lo + 3], x[lo + 4]]);
+    let first = window(0);
+    let last = window(n - 5);
+    let r: Vec<f64> = (0..n)
+        .map(|i| {
+            let m = if i <= 2 {
+                first
+            } else if i >= n - 3 {
+                last
+            } else {
+                window(i - 2)
+            };
+            x[i] - m
+        })
+        .collect();
+    let mut buf: Vec<f64> = r.iter().map(|v| v.abs()).collect();
+    let s = 1.4826 * median(&mut buf);
+    buf.copy_from_slice(x);
+    let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
+    let (k_lo, k_hi) = (index(0.01), index(0.99));
+    let hi = kth(&mut buf, k_hi);
+    // The k_hi smallest are now in buf[..k_hi]: the 1 % point is among them.
+    let lo = if k_lo < k_hi {
+        kth(&mut buf[..k_hi], k_lo)
+    } else {
+        hi
+    };
+    let range = hi - lo;
     let limit = (SPIKE_SIGMAS * s).max(SPIKE_RANGE_FRACTION * range);
     if limit.is_nan() || limit <= 0.0 {
         return Vec::new();

@@ -100,3 +100,83 @@ fn ftr_refuses_a_constant_elevator_and_every_method_two_equations_of_one_name() 
         .to_string();
     assert!(err.contains("used twice"), "{err}");
 }
+
+/// The spike check as first written (3ffb08f): a full stable sort for every median and for the
+/// percentiles. The library's O(n) form must give exactly its answer.
+fn outliers_by_full_sorts(x: &[f64]) -> Vec<usize> {
+    fn median(v: &mut [f64]) -> f64 {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    }
+    let n = x.len();
+    if n < 5 {
+        return Vec::new();
+    }
+    let mut r = vec![0.0; n];
+    let mut w = [0.0; 5];
+    for i in 0..n {
+        let lo = i.saturating_sub(2).min(n - 5);
+        w.copy_from_slice(&x[lo..lo + 5]);
+        r[i] = x[i] - median(&mut w);
+    }
+    let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
+    let s = 1.4826 * median(&mut abs);
+    let mut sorted = x.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let p = |q: f64| sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)];
+    let range = p(0.99) - p(0.01);
+    let limit =
+        (ident_ls::quality::SPIKE_SIGMAS * s).max(ident_ls::quality::SPIKE_RANGE_FRACTION * range);
+    if limit.is_nan() || limit <= 0.0 {
+        return Vec::new();
+    }
+    let bad: Vec<usize> = (0..n).filter(|&i| r[i].abs() > limit).collect();
+    let cap = ident_ls::quality::MAX_OUTLIER_FRACTION_COUNT
+        .max((ident_ls::quality::MAX_OUTLIER_FRACTION * n as f64) as usize);
+    if bad.len() > cap {
+        return Vec::new();
+    }
+    bad
+}
+
+#[test]
+fn outliers_by_selection_are_those_of_full_sorts_on_noisy_quantised_spiked_and_short_records() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(19);
+    let mut found = 0;
+    for case in 0..600 {
+        // Odd and even lengths from the shortest checked record up.
+        let n = 5 + (case * 7) % 1500;
+        let mut x = noisy_q(n, case as u64);
+        match case % 6 {
+            1 => x.iter_mut().for_each(|v| *v = (*v * 200.0).round() / 200.0),
+            2 => {
+                let k = rng.random_range(0..3usize);
+                for _ in 0..=k {
+                    let i = rng.random_range(0..n);
+                    x[i] += 0.3 * (rng.random::<f64>() - 0.5);
+                }
+            }
+            3 => {
+                let i = rng.random_range(0..n);
+                x[i] = -99999.0;
+            }
+            4 => x.iter_mut().for_each(|v| *v = 0.0),
+            5 => {
+                let i = rng.random_range(0..n);
+                x[i] = -0.0;
+                x[(i + 1) % n] = 0.0;
+            }
+            _ => {}
+        }
+        let got = outliers(&x);
+        assert_eq!(got, outliers_by_full_sorts(&x), "case {case}, n = {n}");
+        found += usize::from(!got.is_empty());
+    }
+    // The comparison covers records with findings, not only clean ones.
+    assert!(found > 100, "{found}");
+}
