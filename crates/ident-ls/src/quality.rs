@@ -40,57 +40,55 @@ pub const MAX_RELATIVE_STD_ERROR: f64 = 0.5;
 /// Smallest R^2 of an equation before its fit is warned of.
 pub const MIN_R_SQUARED: f64 = 0.5;
 
-/// The median of five samples: the middle one in `f64::total_cmp` order (the element a sort
-/// would put there), by an insertion sort of the five in place of a general sort.
-fn median5(mut w: [f64; 5]) -> f64 {
-    for i in 1..5 {
-        let mut j = i;
-        while j > 0 && w[j - 1].total_cmp(&w[j]).is_gt() {
-            w.swap(j - 1, j);
-            j -= 1;
-        }
+/// The key of `x` whose integer order is `f64::total_cmp`'s order (the transform `total_cmp`
+/// itself applies); its own inverse.
+fn order_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
+fn from_order_key(k: i64) -> f64 {
+    f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
+}
+
+/// The middle one of five keys, by a sorting network of nine compare-exchanges (no branches).
+fn median5(mut w: [i64; 5]) -> i64 {
+    for (i, j) in [
+        (0, 1),
+        (3, 4),
+        (2, 4),
+        (2, 3),
+        (0, 3),
+        (0, 2),
+        (1, 4),
+        (1, 3),
+        (1, 2),
+    ] {
+        let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
+        w[i] = lo;
+        w[j] = hi;
     }
     w[2]
 }
 
-/// The `k`-th smallest element (0-based) of `v` in `f64::total_cmp` order, by selection
-/// (O(n) on average; `v` is reordered). The element a full sort would put at `k`.
-fn kth(v: &mut [f64], k: usize) -> f64 {
-    *v.select_nth_unstable_by(k, f64::total_cmp).1
-}
-
-/// The median of `v` by selection (`v` is reordered); for an even count, the mean of the two
-/// middle elements, as a sort would give.
-fn median(v: &mut [f64]) -> f64 {
-    let n = v.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let upper = kth(v, n / 2);
-    if n % 2 == 1 {
-        upper
-    } else {
-        // After the selection, v[..n / 2] holds the n / 2 smallest: the largest of them is the
-        // lower middle element.
-        let lower = v[..n / 2]
-            .iter()
-            .copied()
-            .max_by(f64::total_cmp)
-            .expect("n >= 2");
-        0.5 * (lower + upper)
-    }
+/// The `k`-th smallest (0-based) of `v` by selection (O(n) on average; `v` is reordered).
+fn kth<T: Ord + Copy>(v: &mut [T], k: usize) -> T {
+    *v.select_nth_unstable(k).1
 }
 
 /// The outlier samples of one channel (0-based), see the module documentation.
 ///
-/// O(n): medians of five by a fixed small sort (each window once; the first and last two
-/// samples share the end windows), the robust scale and the 1 % and 99 % points by selection.
+/// O(n), with the results of full sorts in `f64::total_cmp` order: every value becomes its
+/// integer order key once; the medians of five are a sorting network on keys (each window
+/// once; the first and last two samples share the end windows), the robust scale and the 1 %
+/// and 99 % points are selections on keys.
 pub fn outliers(x: &[f64]) -> Vec<usize> {
     let n = x.len();
     if n < 5 {
         return Vec::new();
     }
-    let window = |lo: usize| median5([x[lo], x[lo + 1], x[lo + 2], x[lo + 3], x[lo + 4]]);
+    let mut keys: Vec<i64> = x.iter().map(|&v| order_key(v)).collect();
+    let window = |lo: usize| from_order_key(median5(keys[lo..lo + 5].try_into().unwrap()));
     let first = window(0);
     let last = window(n - 5);
     let r: Vec<f64> = (0..n)
@@ -105,19 +103,28 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
             x[i] - m
         })
         .collect();
-    let mut buf: Vec<f64> = r.iter().map(|v| v.abs()).collect();
-    let s = 1.4826 * median(&mut buf);
-    buf.copy_from_slice(x);
+    // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
+    let mut abs: Vec<u64> = r.iter().map(|v| v.abs().to_bits()).collect();
+    let upper = f64::from_bits(kth(&mut abs, n / 2));
+    let median_abs = if n % 2 == 1 {
+        upper
+    } else {
+        // After the selection abs[..n / 2] holds the n / 2 smallest: the largest of them is
+        // the lower middle element.
+        let lower = f64::from_bits(*abs[..n / 2].iter().max().expect("n >= 5"));
+        0.5 * (lower + upper)
+    };
+    let s = 1.4826 * median_abs;
     let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
     let (k_lo, k_hi) = (index(0.01), index(0.99));
-    let hi = kth(&mut buf, k_hi);
-    // The k_hi smallest are now in buf[..k_hi]: the 1 % point is among them.
+    let hi = kth(&mut keys, k_hi);
+    // The k_hi smallest are now in keys[..k_hi]: the 1 % point is among them.
     let lo = if k_lo < k_hi {
-        kth(&mut buf[..k_hi], k_lo)
+        kth(&mut keys[..k_hi], k_lo)
     } else {
         hi
     };
-    let range = hi - lo;
+    let range = from_order_key(hi) - from_order_key(lo);
     let limit = (SPIKE_SIGMAS * s).max(SPIKE_RANGE_FRACTION * range);
     if limit.is_nan() || limit <= 0.0 {
         return Vec::new();

@@ -145,14 +145,14 @@ fn outliers_by_full_sorts(x: &[f64]) -> Vec<usize> {
 }
 
 #[test]
-fn outliers_by_selection_are_those_of_full_sorts_on_noisy_quantised_spiked_and_short_records() {
+fn outliers_by_selection_are_those_of_full_sorts_on_noisy_quantised_spiked_nan_and_short_records() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(19);
     let mut found = 0;
     for case in 0..600 {
         // Odd and even lengths from the shortest checked record up.
         let n = 5 + (case * 7) % 1500;
         let mut x = noisy_q(n, case as u64);
-        match case % 6 {
+        match case % 7 {
             1 => x.iter_mut().for_each(|v| *v = (*v * 200.0).round() / 200.0),
             2 => {
                 let k = rng.random_range(0..3usize);
@@ -170,6 +170,10 @@ fn outliers_by_selection_are_those_of_full_sorts_on_noisy_quantised_spiked_and_s
                 let i = rng.random_range(0..n);
                 x[i] = -0.0;
                 x[(i + 1) % n] = 0.0;
+            }
+            6 => {
+                let i = rng.random_range(0..n);
+                x[i] = if case % 2 == 0 { f64::NAN } else { -f64::NAN };
             }
             _ => {}
         }
