@@ -51,19 +51,32 @@ fn from_order_key(k: i64) -> f64 {
     f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
 }
 
+/// A sorting network of five (Knuth, TAOCP 5.3.4): nine compare-exchanges.
+const NETWORK5: [(usize, usize); 9] = [
+    (0, 1),
+    (3, 4),
+    (2, 4),
+    (2, 3),
+    (0, 3),
+    (0, 2),
+    (1, 4),
+    (1, 3),
+    (1, 2),
+];
+
 /// The middle one of five keys, by a sorting network of nine compare-exchanges (no branches).
 fn median5(mut w: [i64; 5]) -> i64 {
-    for (i, j) in [
-        (0, 1),
-        (3, 4),
-        (2, 4),
-        (2, 3),
-        (0, 3),
-        (0, 2),
-        (1, 4),
-        (1, 3),
-        (1, 2),
-    ] {
+    for (i, j) in NETWORK5 {
+        let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
+        w[i] = lo;
+        w[j] = hi;
+    }
+    w[2]
+}
+
+/// [`median5`]'s network on floats without NaN (`f64::min`/`max`: no branches, vectorisable).
+fn median5_f64(mut w: [f64; 5]) -> f64 {
+    for (i, j) in NETWORK5 {
         let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
         w[i] = lo;
         w[j] = hi;
@@ -88,23 +101,31 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
         return Vec::new();
     }
     let mut keys: Vec<i64> = x.iter().map(|&v| order_key(v)).collect();
-    let window = |lo: usize| from_order_key(median5(keys[lo..lo + 5].try_into().unwrap()));
-    let first = window(0);
-    let last = window(n - 5);
-    let r: Vec<f64> = (0..n)
-        .map(|i| {
-            let m = if i <= 2 {
-                first
-            } else if i >= n - 3 {
-                last
-            } else {
-                window(i - 2)
-            };
-            x[i] - m
-        })
-        .collect();
+    // |r_i| of every sample, window k = i - 2 clamped to the record.
+    let abs_r = |med: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (x[i] - med[i.saturating_sub(2).min(n - 5)]).abs())
+            .collect()
+    };
+    let r_abs: Vec<f64> = if x.iter().any(|v| v.is_nan()) {
+        abs_r(
+            &(0..n - 4)
+                .map(|k| from_order_key(median5(keys[k..k + 5].try_into().unwrap())))
+                .collect::<Vec<_>>(),
+        )
+    } else {
+        // Without NaN, f64 order is total_cmp's but for the sign of zero: the median is the
+        // same number (a zero of either sign gives the same |x - m|), so the window medians
+        // run as a float network the compiler vectorises.
+        let windows = x.iter().zip(&x[1..]).zip(&x[2..]).zip(&x[3..]).zip(&x[4..]);
+        abs_r(
+            &windows
+                .map(|((((&a, &b), &c), &d), &e)| median5_f64([a, b, c, d, e]))
+                .collect::<Vec<_>>(),
+        )
+    };
     // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
-    let mut abs: Vec<u64> = r.iter().map(|v| v.abs().to_bits()).collect();
+    let mut abs: Vec<u64> = r_abs.iter().map(|v| v.to_bits()).collect();
     let upper = f64::from_bits(kth(&mut abs, n / 2));
     let median_abs = if n % 2 == 1 {
         upper
@@ -129,7 +150,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
     if limit.is_nan() || limit <= 0.0 {
         return Vec::new();
     }
-    let bad: Vec<usize> = (0..n).filter(|&i| r[i].abs() > limit).collect();
+    let bad: Vec<usize> = (0..n).filter(|&i| r_abs[i] > limit).collect();
     // Many "outliers" are the signal's own character (a coarsely quantised channel, noise
     // comparable to its range), not isolated faults.
     if bad.len() > MAX_OUTLIER_FRACTION_COUNT.max((MAX_OUTLIER_FRACTION * n as f64) as usize) {
