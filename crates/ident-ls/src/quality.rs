@@ -74,10 +74,12 @@ fn median5(mut w: [i64; 5]) -> i64 {
     w[2]
 }
 
-/// [`median5`]'s network on floats without NaN (`f64::min`/`max`: no branches, vectorisable).
+/// [`median5`]'s network on floats without NaN, by plain comparisons (one `minsd`/`maxsd`
+/// each: `f64::min`'s NaN rules cost four instructions per exchange and are not needed here).
 fn median5_f64(mut w: [f64; 5]) -> f64 {
     for (i, j) in NETWORK5 {
-        let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
+        let (a, b) = (w[i], w[j]);
+        let (lo, hi) = (if b < a { b } else { a }, if b < a { a } else { b });
         w[i] = lo;
         w[j] = hi;
     }
