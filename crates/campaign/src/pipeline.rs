@@ -13,6 +13,7 @@ use fcs_law::{simulate_closed_loop, ClosedLoopRun};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 /// What every case of a campaign shares: the trim and the reference linear model.
 #[derive(Debug, Clone)]
@@ -94,14 +95,45 @@ pub fn airframe_divergence(plan: &Plan, e: &crate::CampaignError) -> Option<Stri
 }
 
 /// The airframe's responses to the validation tests, with their phugoid fit (`None` when the
-/// campaign does not validate): what every case's validation compares with.
+/// campaign does not validate): what every case's validation compares with. Computed once per
+/// process per (aircraft, trim, test plan): a later campaign on the same trimmed airframe and
+/// plan (Table 1's extra rows, each method of `cargo xtask table1 --methods all`) gets a copy
+/// of the first one's.
 pub fn airframe_tests(plan: &Plan, r: &Reference) -> Result<Option<TestResponses>> {
     Ok(match &plan.validation {
-        Some(_) => {
-            Some(simulate_airframe_tests(&r.trim, &r.test_plan)?.with_phugoid_fit(&r.test_plan)?)
-        }
+        Some(_) => Some(cached_airframe_tests(&r.trim, &r.test_plan)?),
         None => None,
     })
+}
+
+/// How many (trimmed airframe, test plan) responses the process keeps; the oldest goes first.
+const AIRFRAME_TESTS_KEPT: usize = 8;
+
+/// The responses computed so far, by trimmed airframe (the aircraft with its trim) and plan.
+static AIRFRAME_TESTS: Mutex<Vec<(Trim, TestPlan, TestResponses)>> = Mutex::new(Vec::new());
+
+fn airframe_tests_cache() -> MutexGuard<'static, Vec<(Trim, TestPlan, TestResponses)>> {
+    // The cache holds only finished entries: one left by a panicking thread is still whole.
+    AIRFRAME_TESTS
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+}
+
+fn cached_airframe_tests(trim: &Trim, test_plan: &TestPlan) -> Result<TestResponses> {
+    let same = |(t, p, _): &&(Trim, TestPlan, TestResponses)| t == trim && p == test_plan;
+    if let Some((_, _, tests)) = airframe_tests_cache().iter().find(same) {
+        return Ok(tests.clone());
+    }
+    // Computed outside the lock (150 s of simulation and a fit); errors are not kept.
+    let tests = simulate_airframe_tests(trim, test_plan)?.with_phugoid_fit(test_plan)?;
+    let mut cache = airframe_tests_cache();
+    if !cache.iter().any(|e| same(&e)) {
+        if cache.len() == AIRFRAME_TESTS_KEPT {
+            cache.remove(0);
+        }
+        cache.push((trim.clone(), *test_plan, tests.clone()));
+    }
+    Ok(tests)
 }
 
 /// One parameter in a case report.
@@ -538,4 +570,31 @@ pub fn design(plan: &Plan) -> Result<spectral::Design> {
         ..defaults
     };
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_airframe_tests_of_one_trim_and_plan_are_computed_once_per_process_and_equal_a_fresh_run()
+    {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../configs/campaigns/table1.toml");
+        let plan = crate::load_campaign(&path).unwrap();
+        let r = reference_without_tests(&plan).unwrap();
+        let first = airframe_tests(&plan, &r).unwrap().unwrap();
+        let second = airframe_tests(&plan, &r).unwrap().unwrap();
+        let fresh = simulate_airframe_tests(&r.trim, &r.test_plan)
+            .unwrap()
+            .with_phugoid_fit(&r.test_plan)
+            .unwrap();
+        assert_eq!(first, fresh);
+        assert_eq!(second, fresh);
+        let entries = airframe_tests_cache()
+            .iter()
+            .filter(|(t, p, _)| *t == r.trim && *p == r.test_plan)
+            .count();
+        assert_eq!(entries, 1);
+    }
 }
