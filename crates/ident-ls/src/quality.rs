@@ -93,10 +93,10 @@ fn kth<T: Ord + Copy>(v: &mut [T], k: usize) -> T {
 
 /// The outlier samples of one channel (0-based), see the module documentation.
 ///
-/// O(n), with the results of full sorts in `f64::total_cmp` order: every value becomes its
-/// integer order key once; the medians of five are a sorting network on keys (each window
-/// once; the first and last two samples share the end windows), the robust scale and the 1 %
-/// and 99 % points are selections on keys.
+/// O(n), with the results of full sorts in `f64::total_cmp` order: the median of each
+/// five-sample window once (the first and last two samples share the end windows), by a
+/// sorting network on the floats (on their integer order keys when the channel has a NaN);
+/// the robust scale and the 1 % and 99 % points by selections on integer keys.
 pub fn outliers(x: &[f64]) -> Vec<usize> {
     let n = x.len();
     if n < 5 {
