@@ -40,43 +40,119 @@ pub const MAX_RELATIVE_STD_ERROR: f64 = 0.5;
 /// Smallest R^2 of an equation before its fit is warned of.
 pub const MIN_R_SQUARED: f64 = 0.5;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        return f64::NAN;
+/// The key of `x` whose integer order is `f64::total_cmp`'s order (the transform `total_cmp`
+/// itself applies); its own inverse.
+fn order_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ ((((b >> 63) as u64) >> 1) as i64)
+}
+
+fn from_order_key(k: i64) -> f64 {
+    f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
+}
+
+/// A sorting network of five (Knuth, TAOCP 5.3.4): nine compare-exchanges.
+const NETWORK5: [(usize, usize); 9] = [
+    (0, 1),
+    (3, 4),
+    (2, 4),
+    (2, 3),
+    (0, 3),
+    (0, 2),
+    (1, 4),
+    (1, 3),
+    (1, 2),
+];
+
+/// The middle one of five keys, by a sorting network of nine compare-exchanges (no branches).
+fn median5(mut w: [i64; 5]) -> i64 {
+    for (i, j) in NETWORK5 {
+        let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
+        w[i] = lo;
+        w[j] = hi;
     }
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+    w[2]
+}
+
+/// [`median5`]'s network on floats without NaN, by plain comparisons (one `minsd`/`maxsd`
+/// each: `f64::min`'s NaN rules cost four instructions per exchange and are not needed here).
+fn median5_f64(mut w: [f64; 5]) -> f64 {
+    for (i, j) in NETWORK5 {
+        let (a, b) = (w[i], w[j]);
+        let (lo, hi) = (if b < a { b } else { a }, if b < a { a } else { b });
+        w[i] = lo;
+        w[j] = hi;
     }
+    w[2]
+}
+
+/// The `k`-th smallest (0-based) of `v` by selection (O(n) on average; `v` is reordered).
+fn kth<T: Ord + Copy>(v: &mut [T], k: usize) -> T {
+    *v.select_nth_unstable(k).1
 }
 
 /// The outlier samples of one channel (0-based), see the module documentation.
+///
+/// O(n), with the results of full sorts in `f64::total_cmp` order: the median of each
+/// five-sample window once (the first and last two samples share the end windows), by a
+/// sorting network on the floats (on their integer order keys when the channel has a NaN);
+/// the robust scale and the 1 % and 99 % points by selections on integer keys.
 pub fn outliers(x: &[f64]) -> Vec<usize> {
     let n = x.len();
     if n < 5 {
         return Vec::new();
     }
-    let mut r = vec![0.0; n];
-    let mut w = [0.0; 5];
-    for i in 0..n {
-        let lo = i.saturating_sub(2).min(n - 5);
-        w.copy_from_slice(&x[lo..lo + 5]);
-        r[i] = x[i] - median(&mut w);
-    }
-    let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
-    let s = 1.4826 * median(&mut abs);
-    let mut sorted = x.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let p = |q: f64| sorted[((q * (n - 1) as f64).round() as usize).min(n - 1)];
-    let range = p(0.99) - p(0.01);
+    let mut keys: Vec<i64> = x.iter().map(|&v| order_key(v)).collect();
+    // |r_i| of every sample, window k = i - 2 clamped to the record.
+    let abs_r = |med: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (x[i] - med[i.saturating_sub(2).min(n - 5)]).abs())
+            .collect()
+    };
+    let r_abs: Vec<f64> = if x.iter().any(|v| v.is_nan()) {
+        abs_r(
+            &(0..n - 4)
+                .map(|k| from_order_key(median5(keys[k..k + 5].try_into().unwrap())))
+                .collect::<Vec<_>>(),
+        )
+    } else {
+        // Without NaN, f64 order is total_cmp's but for the sign of zero: the median is the
+        // same number (a zero of either sign gives the same |x - m|), so the window medians
+        // run as a float network the compiler vectorises.
+        let windows = x.iter().zip(&x[1..]).zip(&x[2..]).zip(&x[3..]).zip(&x[4..]);
+        abs_r(
+            &windows
+                .map(|((((&a, &b), &c), &d), &e)| median5_f64([a, b, c, d, e]))
+                .collect::<Vec<_>>(),
+        )
+    };
+    // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
+    let mut abs: Vec<u64> = r_abs.iter().map(|v| v.to_bits()).collect();
+    let upper = f64::from_bits(kth(&mut abs, n / 2));
+    let median_abs = if n % 2 == 1 {
+        upper
+    } else {
+        // After the selection abs[..n / 2] holds the n / 2 smallest: the largest of them is
+        // the lower middle element.
+        let lower = f64::from_bits(*abs[..n / 2].iter().max().expect("n >= 5"));
+        0.5 * (lower + upper)
+    };
+    let s = 1.4826 * median_abs;
+    let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
+    let (k_lo, k_hi) = (index(0.01), index(0.99));
+    let hi = kth(&mut keys, k_hi);
+    // The k_hi smallest are now in keys[..k_hi]: the 1 % point is among them.
+    let lo = if k_lo < k_hi {
+        kth(&mut keys[..k_hi], k_lo)
+    } else {
+        hi
+    };
+    let range = from_order_key(hi) - from_order_key(lo);
     let limit = (SPIKE_SIGMAS * s).max(SPIKE_RANGE_FRACTION * range);
     if limit.is_nan() || limit <= 0.0 {
         return Vec::new();
     }
-    let bad: Vec<usize> = (0..n).filter(|&i| r[i].abs() > limit).collect();
+    let bad: Vec<usize> = (0..n).filter(|&i| r_abs[i] > limit).collect();
     // Many "outliers" are the signal's own character (a coarsely quantised channel, noise
     // comparable to its range), not isolated faults.
     if bad.len() > MAX_OUTLIER_FRACTION_COUNT.max((MAX_OUTLIER_FRACTION * n as f64) as usize) {
