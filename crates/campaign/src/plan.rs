@@ -204,7 +204,7 @@ pub fn channel_name(c: aero_model::Channel) -> &'static str {
 }
 
 impl Plan {
-    /// The same campaign with the sensor noise of channel `name` ([`channel_name`]) only,
+    /// The same campaign with the sensor noise of channel `name` (`airspeed`, `alpha`, `q`, ...) only,
     /// every other channel noise-free: which sensor's noise makes which error.
     ///
     /// # Errors
