@@ -572,12 +572,12 @@ pub fn design(plan: &Plan) -> Result<spectral::Design> {
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
 }
 
-/// The peak angle-of-attack excursion of one case's noise-free flight, `max |alpha(t) -
-/// alpha(0)|`, rad: the disturbance budget inputs are compared at.
-///
-/// # Errors
-/// The flight diverging.
-pub fn alpha_excursion_rad(plan: &Plan, r: &Reference, case: &CasePlan) -> Result<f64> {
+/// One case flown without sensor noise: the loaded excitation and the closed-loop run.
+fn fly_noise_free(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+) -> Result<(Vec<f64>, ClosedLoopRun)> {
     let mut loaded = vec![0.0; case.samples];
     case.excitation
         .sample_into(plan.sample_rate_hz, &mut loaded);
@@ -588,6 +588,16 @@ pub fn alpha_excursion_rad(plan: &Plan, r: &Reference, case: &CasePlan) -> Resul
         plan.dt_s(),
         &NoiseModel::none(),
     )?;
+    Ok((loaded, run))
+}
+
+/// The peak angle-of-attack excursion of one case's noise-free flight, `max |alpha(t) -
+/// alpha(0)|`, rad: the disturbance budget inputs are compared at.
+///
+/// # Errors
+/// The flight diverging.
+pub fn alpha_excursion_rad(plan: &Plan, r: &Reference, case: &CasePlan) -> Result<f64> {
+    let (_, run) = fly_noise_free(plan, r, case)?;
     let a = &run.truth.alpha_rad;
     let a0 = a.first().copied().unwrap_or(0.0);
     Ok(a.iter().fold(0.0f64, |m, v| m.max((v - a0).abs())))
@@ -639,16 +649,7 @@ pub fn predicted_scatter(
     r: &Reference,
     case: &CasePlan,
 ) -> Result<BTreeMap<String, PredictedParameter>> {
-    let mut loaded = vec![0.0; case.samples];
-    case.excitation
-        .sample_into(plan.sample_rate_hz, &mut loaded);
-    let run = simulate_closed_loop(
-        &r.trim,
-        &plan.law,
-        &loaded,
-        plan.dt_s(),
-        &NoiseModel::none(),
-    )?;
+    let (loaded, run) = fly_noise_free(plan, r, case)?;
     let coefficients = plan
         .identification
         .equations

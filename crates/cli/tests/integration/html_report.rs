@@ -64,6 +64,14 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
         })
         .sum();
     assert!(svgs >= 2);
+    // Every figure of a case renders: its texts inside the canvas, and (with a browser) data
+    // drawn (one case's figures, to keep the browser runs few).
+    for e in std::fs::read_dir(out.join("row01")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) == Some("svg") {
+            crate::rendered::check_svg_figure(&p, 5, 100);
+        }
+    }
     assert_eq!(page.matches("<figure>").count(), svgs);
     assert_eq!(page.matches("<svg").count(), svgs);
     assert!(!page.contains("<?xml") && !page.contains("<script") && !page.contains("src=\""));
