@@ -477,6 +477,7 @@ pub fn fly_and_identify(
         );
     }
     out.warnings.extend(est.warnings.iter().cloned());
+    out.warnings.extend(est.tangent_warnings(&rc));
     match est.to_linear_model_with_notes(&rc) {
         Ok((model, notes)) => {
             out.warnings.extend(notes);

@@ -77,9 +77,9 @@ pub fn validate_against_record(
         Some(p) => crate::plan::load_tolerances(p)?,
         None => ToleranceSet::ccar60(),
     };
-    Ok(ccar60_validate::validate_against_record(
-        &model, &rec, &tol,
-    )?)
+    let mut v = ccar60_validate::validate_against_record(&model, &rec, &tol)?;
+    v.notes.extend(est.tangent_warnings(&rc));
+    Ok(v)
 }
 
 /// The reference condition of a record: its first sample (alpha, theta, az, axk, elevator), the

@@ -104,7 +104,38 @@ enum Row {
     M,
 }
 
+/// How many coloured standard errors a tangent may differ from its parameter before
+/// [`Estimates::tangent_warnings`] says so.
+pub const TANGENT_SHIFT_SE: f64 = 2.0;
+
 impl Estimates {
+    /// Warnings for the parameters whose tangent at `reference` ([`Self::tangent_parameters`])
+    /// differs from the parameter itself by more than [`TANGENT_SHIFT_SE`] of its coloured
+    /// standard errors: the equation's expression terms bend its slope there, so the
+    /// parameter alone is not the derivative at the reference condition (the linear model
+    /// and a comparison with a linearisation use the tangent). Silent otherwise: a selected
+    /// `alpha^2` in absolute alpha can move `M_alpha` at trim far more than its scatter.
+    pub fn tangent_warnings(&self, reference: &ReferenceCondition) -> Vec<String> {
+        let mut out = Vec::new();
+        for (name, tangent) in self.tangent_parameters(reference) {
+            let Some(p) = self.get(&name) else { continue };
+            let se = p.std_error_colored;
+            let shift = (tangent - p.estimate).abs();
+            if se.is_finite() && shift.is_finite() && shift > TANGENT_SHIFT_SE * se {
+                let n_se = if se > 0.0 {
+                    format!("{:.1} standard errors", shift / se)
+                } else {
+                    "its standard error is zero".to_string()
+                };
+                out.push(format!(
+                    "{name}: the equation's expression terms move its slope at the reference condition from {:.4e} (the parameter) to {tangent:.4e} ({n_se}); the linear model uses the slope, and the parameter alone is not the derivative at the reference",
+                    p.estimate
+                ));
+            }
+        }
+        out
+    }
+
     /// The tangent of each equation at `reference`, by the names of its state and input
     /// parameters (`M_alpha`, `Z_de`, ...): the parameter plus the partial derivatives of the
     /// equation's expression regressors there times their parameters (`M_alpha + 2 M_alpha^2

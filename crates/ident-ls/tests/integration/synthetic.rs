@@ -469,6 +469,15 @@ fn expression_terms_enter_the_linear_model_as_their_tangent_at_the_reference() {
             .all(|n| !n.starts_with("M_") || n.contains("not estimated")),
         "{notes:?}"
     );
+    // The slopes the expression terms bend (M_alpha, M_de) are warned about, the others not.
+    let warned = est.tangent_warnings(&reference(&t));
+    for name in ["M_alpha", "M_de"] {
+        assert!(
+            warned.iter().any(|w| w.starts_with(&format!("{name}: "))),
+            "{name}: {warned:?}"
+        );
+    }
+    assert!(!warned.iter().any(|w| w.starts_with("M_q")), "{warned:?}");
     let want_a = m_a + 2.0 * m_a2 * alpha0 + m_ade * de0 + m_h;
     let want_b = m_de + m_ade * alpha0;
     assert!(
