@@ -478,6 +478,7 @@ pub fn fly_and_identify(
     }
     out.warnings.extend(est.warnings.iter().cloned());
     out.warnings.extend(est.tangent_warnings(&rc));
+    out.warnings.extend(fed_back_products(plan, &est.structure));
     match est.to_linear_model_with_notes(&rc) {
         Ok((model, notes)) => {
             out.warnings.extend(notes);
@@ -571,6 +572,47 @@ pub fn design(plan: &Plan) -> Result<spectral::Design> {
         ..defaults
     };
     Ok(spectral::design(&r.trim, &plan.law, &opts)?)
+}
+
+/// Warnings for the selected candidate terms that multiply the elevator by another signal
+/// while a control law feeds the airplane's motion back into the elevator: in closed loop
+/// the elevator follows that motion, so such a product can stand for the law's correlation
+/// (an `alpha*elevator` for an `alpha^2`) rather than for aerodynamics.
+fn fed_back_products(
+    plan: &Plan,
+    structure: &[ident_ls::structure::EquationStructure],
+) -> Vec<String> {
+    if matches!(plan.law, fcs_law::ControlLaw::OpenLoop) {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for st in structure {
+        let Some(spec) = plan
+            .identification
+            .structure
+            .iter()
+            .find(|s| s.equation == st.equation)
+        else {
+            continue;
+        };
+        for label in &st.selected {
+            let Some(ident_ls::Regressor::Expr(e)) =
+                spec.candidates.iter().find(|c| c.short_name() == label)
+            else {
+                continue;
+            };
+            let names = e.expr.names();
+            let elevator = |n: &&str| matches!(ident_ls::Signal::parse(n), Ok(Signal::Elevator));
+            if names.iter().any(elevator) && !names.iter().all(elevator) {
+                out.push(format!(
+                    "equation `{}`: the selected term `{label}` multiplies the elevator by a signal the `{}` law feeds back into it; in closed loop the elevator follows the airplane's motion, so the term may stand for that correlation rather than for aerodynamics (docs/large-amplitude-discussion.md)",
+                    st.equation,
+                    plan.law.name()
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// One case flown without sensor noise: the loaded excitation and the closed-loop run.
@@ -699,6 +741,30 @@ pub fn predicted_scatter(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_selected_product_with_the_fed_back_elevator_is_a_closed_loop_warning() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../configs/campaigns/large-amplitude.toml");
+        let mut plan = crate::load_campaign(&path).unwrap();
+        let chose = |labels: &[&str]| {
+            vec![ident_ls::structure::EquationStructure {
+                equation: "Z".into(),
+                selected: labels.iter().map(|l| l.to_string()).collect(),
+                steps: Vec::new(),
+            }]
+        };
+        let w = fed_back_products(&plan, &chose(&["alpha", "alpha*elevator"]));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("`alpha*elevator`") && w[0].contains("`fbw` law"),
+            "{w:?}"
+        );
+        // A term without the elevator, or no law feeding back: nothing to say.
+        assert!(fed_back_products(&plan, &chose(&["alpha^2"])).is_empty());
+        plan.law = fcs_law::ControlLaw::OpenLoop;
+        assert!(fed_back_products(&plan, &chose(&["alpha*elevator"])).is_empty());
+    }
 
     #[test]
     fn the_airframe_tests_of_one_trim_and_plan_are_computed_once_per_process_and_equal_a_fresh_run()
