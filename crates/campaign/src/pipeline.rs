@@ -605,7 +605,7 @@ fn fed_back_products(
             let elevator = |n: &&str| matches!(ident_ls::Signal::parse(n), Ok(Signal::Elevator));
             if names.iter().any(elevator) && !names.iter().all(elevator) {
                 out.push(format!(
-                    "equation `{}`: the selected term `{label}` multiplies the elevator by a signal the `{}` law feeds back into it; in closed loop the elevator follows the airplane's motion, so the term may stand for that correlation rather than for aerodynamics (docs/large-amplitude-discussion.md)",
+                    "equation `{}`: the selected term `{label}` multiplies the elevator by another signal while the `{}` law moves the elevator with the airplane's motion; in closed loop the elevator follows that motion, so the term may stand for that correlation rather than for aerodynamics (docs/large-amplitude-discussion.md)",
                     st.equation,
                     plan.law.name()
                 ));

@@ -95,6 +95,10 @@ pub struct RowJson {
     /// bias from the noise in the regressors (`ident_ls::scatter`), beside
     /// `ours_pct[..].mean`. Empty for methods other than `ls`.
     pub predicted_mean_pct: BTreeMap<String, f64>,
+    /// Why the row has no prediction, when `predicted_scatter` failed on its noise-free
+    /// flight (the prediction columns are then empty; the Monte Carlo is unaffected).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prediction_error: Option<String>,
 }
 
 /// One of the paper's conclusions, evaluated on our numbers.
@@ -298,36 +302,38 @@ pub fn reproduce(
     // (std %, noise-free error %), relative to the parameter's reference value as the
     // Monte Carlo's relative errors are.
     type Pct = BTreeMap<String, f64>;
-    let predicted = |c: &crate::plan::CasePlan, cs: &[&CaseSummary]| -> (Pct, Pct, Pct) {
-        if !equation_error {
-            return Default::default();
-        }
-        let Ok(pr) = crate::pipeline::predicted_scatter(plan, &reference, c) else {
-            return Default::default();
-        };
-        let mut out: (Pct, Pct, Pct) = Default::default();
-        for p in TABLE1_PARAMS {
-            let (Some(reference), Some(x)) = (
-                cs.first()
-                    .and_then(|c| c.parameters.get(p))
-                    .and_then(|q| q.reference),
-                pr.get(p),
-            ) else {
-                continue;
+    let predicted =
+        |c: &crate::plan::CasePlan, cs: &[&CaseSummary]| -> (Pct, Pct, Pct, Option<String>) {
+            if !equation_error {
+                return Default::default();
+            }
+            let pr = match crate::pipeline::predicted_scatter(plan, &reference, c) {
+                Ok(pr) => pr,
+                Err(e) => return (Pct::new(), Pct::new(), Pct::new(), Some(e.to_string())),
             };
-            out.0
-                .insert(p.to_string(), 100.0 * x.std_error / reference.abs());
-            out.1.insert(
-                p.to_string(),
-                100.0 * (x.noise_free - reference) / reference,
-            );
-            out.2.insert(
-                p.to_string(),
-                100.0 * (x.noise_free + x.bias - reference) / reference,
-            );
-        }
-        out
-    };
+            let mut out: (Pct, Pct, Pct, Option<String>) = Default::default();
+            for p in TABLE1_PARAMS {
+                let (Some(reference), Some(x)) = (
+                    cs.first()
+                        .and_then(|c| c.parameters.get(p))
+                        .and_then(|q| q.reference),
+                    pr.get(p),
+                ) else {
+                    continue;
+                };
+                out.0
+                    .insert(p.to_string(), 100.0 * x.std_error / reference.abs());
+                out.1.insert(
+                    p.to_string(),
+                    100.0 * (x.noise_free - reference) / reference,
+                );
+                out.2.insert(
+                    p.to_string(),
+                    100.0 * (x.noise_free + x.bias - reference) / reference,
+                );
+            }
+            out
+        };
     let mut rows = Vec::new();
     for (i, (name, cs)) in group(&report).iter().enumerate() {
         let pr = &paper.table1.row[i];
@@ -336,7 +342,8 @@ pub fn reproduce(
             .zip(&pr.relative_error_pct)
             .map(|(p, v)| (p.to_string(), *v))
             .collect();
-        let (predicted_std, noise_free_pct, predicted_mean_pct) = predicted(&plan.cases[i], cs);
+        let (predicted_std, noise_free_pct, predicted_mean_pct, prediction_error) =
+            predicted(&plan.cases[i], cs);
         rows.push(RowJson {
             name: name.to_string(),
             extra: None,
@@ -346,6 +353,7 @@ pub fn reproduce(
             bound_std_pct: bound(&plan.cases[i]),
             noise_free_pct,
             predicted_mean_pct,
+            prediction_error,
         });
     }
     // Beyond the paper: the closed-loop-band sweep and a multisine over that band, at row
@@ -357,7 +365,8 @@ pub fn reproduce(
             "multisine",
             "multisine-alpha",
         ])) {
-            let (predicted_std, noise_free_pct, predicted_mean_pct) = predicted(case, cs);
+            let (predicted_std, noise_free_pct, predicted_mean_pct, prediction_error) =
+                predicted(case, cs);
             rows.push(RowJson {
                 name: name.to_string(),
                 extra: Some(kind),
@@ -367,6 +376,7 @@ pub fn reproduce(
                 bound_std_pct: bound(case),
                 noise_free_pct,
                 predicted_mean_pct,
+                prediction_error,
             });
         }
     }

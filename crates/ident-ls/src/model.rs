@@ -984,6 +984,37 @@ pub fn build_regression(
     )
 }
 
+/// Every equation's regression as [`estimate`] solves it (derived signals, mid-sample
+/// records, differentiation, fixed parameters moved to the output), and the reference
+/// airspeed used: the one path that [`estimate`] and [`crate::scatter::predict`] share.
+pub(crate) fn free_regressions(
+    manoeuvres: &[Manoeuvre],
+    spec: &EstimationSpec,
+) -> Result<(Vec<FreeRegression>, Option<f64>), IdentError> {
+    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
+    let needed = needed_signals(spec);
+    let prepared = manoeuvres
+        .iter()
+        .map(|m| Prepared::new(m, &spec.differentiation, &needed))
+        .collect::<Result<Vec<_>, _>>()?;
+    let v0 = reference_airspeed(manoeuvres, spec);
+    let regressions = spec
+        .equations
+        .iter()
+        .map(|eq| {
+            build_regression_prepared(
+                &prepared,
+                eq,
+                v0,
+                spec.aircraft.as_ref(),
+                &spec.differentiation,
+            )
+            .map(|r| r.without_fixed(&spec.parameters.fixed))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((regressions, v0))
+}
+
 /// Equation-error least-squares estimation of every equation of `spec` from the stacked
 /// `manoeuvres`.
 ///
@@ -1030,26 +1061,12 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     if manoeuvres.is_empty() {
         return Err(IdentError::Spec("no manoeuvres to estimate from".into()));
     }
-    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
-    let needed = needed_signals(spec);
-    let prepared = manoeuvres
-        .iter()
-        .map(|m| Prepared::new(m, &spec.differentiation, &needed))
-        .collect::<Result<Vec<_>, _>>()?;
-    let v0 = reference_airspeed(manoeuvres, spec);
+    let (regressions, v0) = free_regressions(manoeuvres, spec)?;
     let mut parameters = Vec::new();
     let mut equations = Vec::new();
     let mut warnings = Vec::new();
     let mut solutions = Vec::new();
-    for eq in &spec.equations {
-        let reg = build_regression_prepared(
-            &prepared,
-            eq,
-            v0,
-            spec.aircraft.as_ref(),
-            &spec.differentiation,
-        )?;
-        let reg = reg.without_fixed(&spec.parameters.fixed);
+    for (eq, reg) in spec.equations.iter().zip(regressions) {
         let sol = least_squares_segments(
             reg.regression.h.as_ref(),
             &reg.regression.z,

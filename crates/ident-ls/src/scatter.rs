@@ -58,10 +58,7 @@
 
 use crate::data::Manoeuvre;
 use crate::error::IdentError;
-use crate::model::{
-    build_regression_prepared, check_spec, needed_signals, reference_airspeed, EstimationSpec,
-    FreeRegression, Prepared,
-};
+use crate::model::{check_spec, reference_airspeed, EstimationSpec, FreeRegression};
 use crate::units::Signal;
 
 /// The predicted scatter of one equation's estimates.
@@ -325,26 +322,7 @@ fn build_all(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
 ) -> Result<Vec<FreeRegression>, IdentError> {
-    let manoeuvres = &*crate::data::equation_error_records(manoeuvres, spec)?;
-    let needed = needed_signals(spec);
-    let prepared = manoeuvres
-        .iter()
-        .map(|m| Prepared::new(m, &spec.differentiation, &needed))
-        .collect::<Result<Vec<_>, _>>()?;
-    let v0 = reference_airspeed(manoeuvres, spec);
-    spec.equations
-        .iter()
-        .map(|eq| {
-            build_regression_prepared(
-                &prepared,
-                eq,
-                v0,
-                spec.aircraft.as_ref(),
-                &spec.differentiation,
-            )
-            .map(|r| r.without_fixed(&spec.parameters.fixed))
-        })
-        .collect()
+    crate::model::free_regressions(manoeuvres, spec).map(|(r, _)| r)
 }
 
 fn column_mut<'a>(m: &'a mut Manoeuvre, name: &str) -> Option<&'a mut Vec<f64>> {

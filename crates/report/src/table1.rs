@@ -109,6 +109,11 @@ pub fn markdown(
     let _ = writeln!(s, "### Predicted and Monte Carlo scatter\n");
     let _ = writeln!(s, "Standard deviation of the relative error, %: predicted for the campaign's own estimator (the first-order scatter of equation-error least squares from the sensor noise, on the row's noise-free flight: `ident_ls::scatter`), then the scatter over the seeds of our estimates (MC), and their ratio (MC / predicted). The prediction is first order in the noise; bias is not scatter and is in the table above.\n");
     ratio_table(&mut s, t, |r| &r.predicted_std_pct);
+    for r in &t.rows {
+        if let Some(e) = &r.prediction_error {
+            let _ = writeln!(s, "\nNo prediction for {}: {e}", r.name);
+        }
+    }
     let _ = writeln!(s, "\nBias is not scatter: the relative error of the estimate from the row's noise-free flight (the model's and the method's error alone) then the predicted mean (the noise-free error plus the second-order errors-in-variables bias of `ident_ls::scatter`: noise in a regressor pulls its coefficient towards zero), beside the mean over the seeds. The bias grows as the inverse square of the excitation amplitude; where it is comparable with the scatter, the first-order prediction above is no longer the whole scatter either.\n");
     let _ = write!(s, "| row |");
     for p in TABLE1_PARAMS {

@@ -71,6 +71,7 @@ fn row(worst: f64, extra: Option<&'static str>) -> RowJson {
         bound_std_pct: BTreeMap::new(),
         noise_free_pct: BTreeMap::new(),
         predicted_mean_pct: BTreeMap::new(),
+        prediction_error: None,
     }
 }
 
