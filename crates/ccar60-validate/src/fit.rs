@@ -54,6 +54,12 @@ const DRIFT_PATIENCE: usize = 15;
 /// A climb to this factor above the lowest `omega T` since the path went below the floor
 /// counts as recovering (restarts the count of [`DRIFT_PATIENCE`]); smaller rises are jitter.
 const DRIFT_CLIMB: f64 = 2.0;
+/// A climb must also exceed the lowest `omega T` by this much (a hundredth of the floor) to
+/// count as recovering: a path that has fallen to `omega T ~ 1e-6` (an unstable model's
+/// divergence, which no sinusoid fits) doubles and halves from step to step, and by the ratio
+/// alone each doubling restarted the count, so such a fit ran to the 200-iteration cap (one
+/// model of Table 1 did, 200 of the 303 iterations of a run's 13 fits).
+const DRIFT_JITTER: f64 = 0.01 * DRIFT_OMEGA_T;
 #[cfg(test)]
 thread_local! {
     /// Iterations of the last fit on this thread (for the tests of the stop rule).
@@ -723,7 +729,7 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
         let counts = match rule {
             DriftRule::SinceAboveFloor => {
                 low = low.min(trial[1]);
-                trial[1] < DRIFT_OMEGA_T && trial[1] < DRIFT_CLIMB * low
+                trial[1] < DRIFT_OMEGA_T && trial[1] < DRIFT_CLIMB * low + DRIFT_JITTER
             }
             #[cfg(test)]
             DriftRule::ConsecutiveFalling => trial[1] < DRIFT_OMEGA_T && trial[1] < u[1],
@@ -895,7 +901,18 @@ mod tests {
             let t: Vec<f64> = (0..m).map(|k| k as f64 * dt).collect();
             let noise = [0.0, 0.0, 0.01, 0.05][i % 4];
             let (c0, c1) = (rng.random_range(-1.0..1.0), rng.random_range(-0.02..0.02));
-            let y: Vec<f64> = if i % 3 == 2 {
+            let y: Vec<f64> = if i % 6 == 5 {
+                // an unstable model's divergence: a growing exponential (up to e^25 over the
+                // record) and a slower one, no cycle
+                let (r1, r2) = (
+                    rng.random_range(1.0..25.0) / span,
+                    rng.random_range(-2.0..2.0) / span,
+                );
+                let (a1, a2) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                t.iter()
+                    .map(|&x| a1 * (r1 * x).exp() + a2 * (r2 * x).exp() + c0 + c1 * x)
+                    .collect()
+            } else if i % 3 == 2 {
                 let (r1, r2) = (
                     rng.random_range(0.2..8.0) / span,
                     rng.random_range(0.2..8.0) / span,
@@ -952,6 +969,18 @@ mod tests {
         );
         eprintln!("{fits} fits, {rejected} rejected; iterations: old rule {old_iterations}, new {new_iterations}");
         assert!(new_iterations < old_iterations);
+    }
+
+    #[test]
+    fn a_diverging_record_without_a_cycle_is_rejected_well_before_the_iteration_cap() {
+        let mut worst = 0;
+        for (i, (t, y)) in drift_records().iter().enumerate().skip(5).step_by(6) {
+            let fit = fit_with(t, y, DriftRule::SinceAboveFloor);
+            assert!(fit.is_err(), "record {i}: {fit:?}");
+            worst = worst.max(LAST_ITERATIONS.get());
+        }
+        // the patience after reaching the floor, plus the descent to it
+        assert!(worst <= 60, "{worst} iterations");
     }
 
     #[test]
