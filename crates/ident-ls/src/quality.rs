@@ -102,7 +102,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
     if n < 5 {
         return Vec::new();
     }
-    let mut keys: Vec<i64> = x.iter().map(|&v| order_key(v)).collect();
+    let order_keys = || -> Vec<i64> { x.iter().map(|&v| order_key(v)).collect() };
     // |r_i| of every sample, window k = i - 2 clamped to the record.
     let abs_r = |med: &[f64]| -> Vec<f64> {
         (0..n)
@@ -110,6 +110,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
             .collect()
     };
     let r_abs: Vec<f64> = if x.iter().any(|v| v.is_nan()) {
+        let keys = order_keys();
         abs_r(
             &(0..n - 4)
                 .map(|k| from_order_key(median5(keys[k..k + 5].try_into().unwrap())))
@@ -126,6 +127,22 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
                 .collect::<Vec<_>>(),
         )
     };
+    // The limit is at least SPIKE_SIGMAS s (`f64::max` of a number and NaN is the number), so
+    // when no |r| exceeds that no sample is an outlier, whatever the range. The common case
+    // (noise alone) is settled here without a selection: `s >= t * 1.4826` once more than
+    // half the |r| are at least `t` (both middle elements are then at least `t`; a NaN counts
+    // as below, which can only send a record on to the full computation).
+    let largest = r_abs.iter().fold(0.0f64, |a, &v| a.max(v));
+    if largest == 0.0 {
+        return Vec::new();
+    }
+    let mut t = largest / (SPIKE_SIGMAS * 1.4826);
+    while SPIKE_SIGMAS * (1.4826 * t) < largest {
+        t = t.next_up();
+    }
+    if r_abs.iter().filter(|&&v| v >= t).count() > n / 2 {
+        return Vec::new();
+    }
     // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
     let mut abs: Vec<u64> = r_abs.iter().map(|v| v.to_bits()).collect();
     let upper = f64::from_bits(kth(&mut abs, n / 2));
@@ -138,6 +155,11 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
         0.5 * (lower + upper)
     };
     let s = 1.4826 * median_abs;
+    // The same test with the exact `s`, before the two selections of the 1 % and 99 % points.
+    if largest <= SPIKE_SIGMAS * s {
+        return Vec::new();
+    }
+    let mut keys = order_keys();
     let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
     let (k_lo, k_hi) = (index(0.01), index(0.99));
     let hi = kth(&mut keys, k_hi);
