@@ -496,9 +496,11 @@ pub struct Estimates {
     /// differentiated.
     #[cfg_attr(feature = "serde", serde(default))]
     pub derivatives: Vec<crate::diff::DerivativeUsed>,
-    /// Output error (the linear engine): the measured and the simulated output each equation
-    /// was fitted through, all records stacked in order; empty for the other methods, whose
-    /// fits are the `output` and `residuals` of [`Estimates::solutions`].
+    /// Output error (the linear and the nonlinear engine) and filter error: the measured
+    /// output each equation was fitted through and the model's (simulated, or for filter
+    /// error the filter's one-step prediction), all records stacked in order; empty for the
+    /// regression methods, whose fits are the `output` and `residuals` of
+    /// [`Estimates::solutions`].
     #[cfg_attr(feature = "serde", serde(skip))]
     pub output_fits: Vec<OutputFit>,
 }
@@ -513,8 +515,12 @@ pub struct OutputFit {
     pub output: String,
     /// The measured output, all records stacked (SI units, rad).
     pub measured: Vec<f64>,
-    /// The model's simulated output at the same samples.
+    /// The model's output at the same samples: simulated, or with `one_step_prediction` the
+    /// filter's prediction from the previous sample (filter error; a record's first sample,
+    /// where the filter starts from the measurement, is the measurement).
     pub model: Vec<f64>,
+    /// True when `model` is a one-step prediction (filter error), not a simulation.
+    pub one_step_prediction: bool,
 }
 
 impl Estimates {

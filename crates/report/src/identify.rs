@@ -465,6 +465,8 @@ struct FitSeries<'a> {
     r_squared: f64,
     measured: &'a [f64],
     model: Vec<f64>,
+    /// The legend of `model` ("model", or "one-step prediction" for filter error).
+    model_label: &'static str,
 }
 
 /// The fits to plot: equation error's solutions (output and `output - residual`), or output
@@ -485,6 +487,7 @@ fn fit_series<'a>(est: &'a Estimates, total: usize) -> Vec<FitSeries<'a>> {
                         .zip(&sol.residuals)
                         .map(|(z, e)| z - e)
                         .collect(),
+                    model_label: "model",
                 });
                 continue;
             }
@@ -497,6 +500,11 @@ fn fit_series<'a>(est: &'a Estimates, total: usize) -> Vec<FitSeries<'a>> {
                     r_squared: eq.r_squared,
                     measured: &f.measured,
                     model: f.model.clone(),
+                    model_label: if f.one_step_prediction {
+                        "one-step prediction"
+                    } else {
+                        "model"
+                    },
                 });
             }
         }
@@ -524,8 +532,9 @@ fn short_name(name: &str) -> &str {
 ///   `parameter,unit,estimate,std_error,std_error_colored,normalised_lower,normalised_upper`
 ///   (fixed parameters with no bar).
 ///
-/// Methods without time-domain fits (FTR, the nonlinear and filter-error output error) give
-/// only `estimates`; a method with no parameters, nothing.
+/// Output error (linear and nonlinear) plots the simulated output; filter error the filter's
+/// one-step prediction (so its residual is the innovation). FTR, without a time-domain fit,
+/// gives only `estimates`; a method with no parameters, nothing.
 pub fn fit_figures(
     loaded: &LoadedIdent,
     est: &Estimates,
@@ -587,7 +596,7 @@ pub fn fit_figures(
                         &fit.measured[range.clone()],
                     ))
                     .series(Series::dashed(
-                        "model",
+                        fit.model_label,
                         &m.t_s,
                         &fit.model[range.clone()],
                     )),

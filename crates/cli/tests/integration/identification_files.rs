@@ -438,3 +438,86 @@ fn identify_plots_of_a_frequency_domain_method_write_the_estimates_only_and_say_
     names.sort();
     assert_eq!(names, ["estimates.csv", "estimates.svg"]);
 }
+
+/// `configs/attas/attas-oe.toml` written beside its data with `extra` appended.
+fn attas_oe_variant(dir: &Path, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("configs/attas/attas-oe.toml"))
+        .unwrap()
+        .replace(
+            "../../tests/data/attas/",
+            &format!("{}/", repo().join("tests/data/attas").display()),
+        );
+    let file = dir.join("attas-variant.toml");
+    std::fs::write(&file, format!("{text}\n{extra}\n")).unwrap();
+    file
+}
+
+#[test]
+fn identify_plots_of_the_nonlinear_output_error_show_its_simulated_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    // estimated initial states run the nonlinear engine (campaign::method::needs_nonlinear)
+    let file = attas_oe_variant(dir.path(), "[output_error]\ninitial_states = \"estimated\"");
+    let plots = dir.path().join("nl");
+    let stdout = identify_plots(&file, &plots, None);
+    assert!(!stdout.contains("no fit plots"), "{stdout}");
+    let loaded = campaign::ident::load(&file).unwrap();
+    assert!(campaign::method::needs_nonlinear(&loaded.spec));
+    let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
+    check_fit_files(&plots, "Z", samples, "alpha");
+    check_fit_files(&plots, "M", samples, "q");
+    // the measured column is the recorded alpha, and the model a simulation close to it
+    let (_, rows) = read_plot_csv(&plots.join("fit-Z.csv"));
+    let alpha = loaded.manoeuvres[0]
+        .signal(ident_ls::Signal::Alpha)
+        .expect("alpha");
+    for (r, a) in rows.iter().zip(alpha) {
+        assert!((num(&r[2]) - a).abs() < 1e-12, "{r:?} vs {a}");
+    }
+    let rms = |k: usize| {
+        (rows.iter().map(|r| num(&r[k]).powi(2)).sum::<f64>() / rows.len() as f64).sqrt()
+    };
+    let (alpha_rms, residual_rms) = (rms(2), rms(4));
+    assert!(
+        residual_rms < 0.2 * alpha_rms,
+        "{residual_rms} vs {alpha_rms}"
+    );
+    crate::rendered::check_svg_figure(&plots.join("fit-Z.svg"), 10, 2000);
+}
+
+#[test]
+fn identify_plots_of_filter_error_show_the_one_step_prediction_and_its_innovation() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = attas_oe_variant(dir.path(), "");
+    let plots = dir.path().join("fe");
+    let stdout = identify_plots(&file, &plots, Some("filter-error"));
+    assert!(!stdout.contains("no fit plots"), "{stdout}");
+    let loaded = campaign::ident::load(&file).unwrap();
+    let samples: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
+    for (eq, state) in [("Z", "alpha"), ("M", "q")] {
+        let (h, rows) = read_plot_csv(&plots.join(format!("fit-{eq}.csv")));
+        assert_eq!(h, ["manoeuvre", "t_s", "measured", "model", "residual"]);
+        assert_eq!(rows.len(), samples);
+        // each record starts at its measurement: a zero innovation at its first sample only
+        let mut start = 0;
+        for m in &loaded.manoeuvres {
+            assert_eq!(num(&rows[start][4]), 0.0, "{eq}: {:?}", rows[start]);
+            assert!(rows[start + 1..start + m.len()]
+                .iter()
+                .any(|r| num(&r[4]) != 0.0));
+            start += m.len();
+        }
+        let svg = std::fs::read_to_string(plots.join(format!("fit-{eq}.svg"))).unwrap();
+        let texts = crate::rendered::text_contents(&svg);
+        assert!(
+            texts.iter().any(|t| t == "one-step prediction"),
+            "{texts:?}"
+        );
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.contains(&format!("(output {state})"))),
+            "{texts:?}"
+        );
+        crate::rendered::check_svg_figure(&plots.join(format!("fit-{eq}.svg")), 10, 2000);
+    }
+}

@@ -841,6 +841,7 @@ fn assemble(
             output: state_name(*s).to_string(),
             measured: (0..solver.nt).map(|k| solver.y[k * nx + row]).collect(),
             model: (0..solver.nt).map(|k| ev.ysim[k * nx + row]).collect(),
+            one_step_prediction: false,
         })
         .collect();
     let mut off = 0;

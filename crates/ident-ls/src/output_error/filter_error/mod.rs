@@ -566,6 +566,36 @@ fn assemble(
         fit.condition_number = cond;
         fit.max_lag = 0;
     }
+    // Measured against the filter's one-step prediction `y - e`; each record's first sample,
+    // where the filter starts from the measurement, predicts the measurement.
+    let output_fits = equations
+        .iter()
+        .zip(&prob.states)
+        .enumerate()
+        .map(|(row, (eq, s))| {
+            let (mut measured, mut model) = (Vec::new(), Vec::new());
+            let mut off = 0;
+            for rec in &prob.records {
+                for i in 0..rec.n {
+                    let y = rec.y[i * nx + row];
+                    measured.push(y);
+                    model.push(if i == 0 {
+                        y
+                    } else {
+                        y - e[(off + i - 1) * nx + row]
+                    });
+                }
+                off += rec.n - 1;
+            }
+            crate::model::OutputFit {
+                equation: eq.name.clone(),
+                output: state_name(*s).to_string(),
+                measured,
+                model,
+                one_step_prediction: true,
+            }
+        })
+        .collect();
     let mut warnings = relaxed.warnings.clone();
     if !relaxed.converged {
         warnings.push(format!(
@@ -598,7 +628,7 @@ fn assemble(
             eigenvalues: eigenvalues.iter().map(|&(re, im)| [re, im]).collect(),
             structure: Vec::new(),
             derivatives: Vec::new(),
-            output_fits: Vec::new(),
+            output_fits,
         },
         states: prob
             .states

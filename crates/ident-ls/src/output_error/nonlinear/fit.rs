@@ -407,6 +407,7 @@ pub(super) fn fit(p: &mut Problem<'_>, opts: &NlOptions) -> Result<NlFit, IdentE
     let mut initial_states = Vec::with_capacity(p.recs.len());
     let mut initial_state_std_errors = Vec::new();
     let mut simulated = Vec::with_capacity(p.recs.len());
+    let mut measured = Vec::with_capacity(p.recs.len());
     let mut off = 0;
     for (r, rec) in p.recs.iter().enumerate() {
         initial_states.push(p.x0_of(&rx.phi, r).to_vec());
@@ -417,6 +418,11 @@ pub(super) fn fit(p: &mut Problem<'_>, opts: &NlOptions) -> Result<NlFit, IdentE
         simulated.push(
             (0..rec.n)
                 .map(|k| rx.ysim[(off + k) * ny..(off + k + 1) * ny].to_vec())
+                .collect(),
+        );
+        measured.push(
+            (0..rec.n)
+                .map(|k| p.y[(off + k) * ny..(off + k + 1) * ny].to_vec())
                 .collect(),
         );
         off += rec.n;
@@ -433,6 +439,7 @@ pub(super) fn fit(p: &mut Problem<'_>, opts: &NlOptions) -> Result<NlFit, IdentE
         initial_states,
         initial_state_std_errors,
         simulated,
+        measured,
         condition_number,
         warnings,
     })

@@ -197,6 +197,8 @@ pub struct NlFit {
     pub initial_state_std_errors: Vec<Vec<f64>>,
     /// Simulated outputs `[record][sample][output]`.
     pub simulated: Vec<Vec<Vec<f64>>>,
+    /// The measured outputs the fit matched, `[record][sample][output]` (as `simulated`).
+    pub measured: Vec<Vec<Vec<f64>>>,
     /// Condition number of the column-scaled whitened sensitivity matrix at the solution.
     pub condition_number: f64,
     /// Not converged, a parameter at a bound, a coloured-variance fallback.

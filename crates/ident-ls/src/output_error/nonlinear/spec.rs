@@ -227,6 +227,16 @@ pub fn model_of_spec(
     Ok((model, records, opts, notes))
 }
 
+/// The output whose state derivative (or observation) uses the equation `name`.
+fn matched_output(model: &NlModel, fit: &NlFit, name: &str) -> Option<usize> {
+    model
+        .states
+        .iter()
+        .chain(&model.observations)
+        .filter(|(_, e)| e.names().contains(&name))
+        .find_map(|(n, _)| fit.outputs.iter().position(|o| o == n))
+}
+
 /// The nonlinear output error of `spec` (see the module documentation), as [`Estimates`]:
 /// the parameters in model order (fixed ones with `fixed` and NaN standard errors), one
 /// [`EquationFit`] per equation with the fit of the output its state gives (R^2 and RMS of
@@ -258,13 +268,7 @@ pub fn estimate_nonlinear(
         .equations
         .iter()
         .map(|eq| {
-            // The output whose state derivative (or observation) uses this equation.
-            let k = model
-                .states
-                .iter()
-                .chain(&model.observations)
-                .filter(|(_, e)| e.names().contains(&eq.name.as_str()))
-                .find_map(|(n, _)| fit.outputs.iter().position(|o| o == n));
+            let k = matched_output(&model, &fit, &eq.name);
             EquationFit {
                 name: eq.name.clone(),
                 output: eq.output.clone(),
@@ -283,6 +287,24 @@ pub fn estimate_nonlinear(
         .collect();
     let mut warnings = notes;
     warnings.extend(fit.warnings.iter().cloned());
+    // Each equation's matched output (the first one its state or observation gives).
+    let output_fits = spec
+        .equations
+        .iter()
+        .filter_map(|eq| {
+            let k = matched_output(&model, &fit, &eq.name)?;
+            let stacked = |v: &[Vec<Vec<f64>>]| -> Vec<f64> {
+                v.iter().flat_map(|r| r.iter().map(|y| y[k])).collect()
+            };
+            Some(crate::model::OutputFit {
+                equation: eq.name.clone(),
+                output: fit.outputs[k].clone(),
+                measured: stacked(&fit.measured),
+                model: stacked(&fit.simulated),
+                one_step_prediction: false,
+            })
+        })
+        .collect();
     let est = Estimates {
         parameters,
         equations,
@@ -293,7 +315,7 @@ pub fn estimate_nonlinear(
         eigenvalues: Vec::new(),
         structure: Vec::new(),
         derivatives: Vec::new(),
-        output_fits: Vec::new(),
+        output_fits,
     };
     Ok((est, fit))
 }
