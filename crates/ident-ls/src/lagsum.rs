@@ -158,25 +158,80 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
             continue;
         }
         // Bins 0 and n/2 appear once in the full spectrum, the others twice (conjugate pairs).
-        let weight = |f: usize| if f == 0 || 2 * f == n { 1.0 } else { 2.0 };
+        // The weight (1 or 2, a power of two) is folded into the kernel: `(w c) k` and
+        // `c (w k)` are the same double.
+        let weighted: Vec<f64> = kern
+            .iter()
+            .enumerate()
+            .map(|(f, k)| {
+                if f == 0 || 2 * f == n {
+                    k.re
+                } else {
+                    2.0 * k.re
+                }
+            })
+            .collect();
         let scale = 1.0 / n as f64;
         for a in 0..p {
             let ha = &spectra[a * bins..(a + 1) * bins];
-            for c in a..p {
-                let hc = &spectra[c * bins..(c + 1) * bins];
-                let mut acc = 0.0;
-                for f in 0..bins {
-                    let cross = ha[f].re * hc[f].re + ha[f].im * hc[f].im;
-                    acc += weight(f) * cross * kern[f].re;
+            // Up to four columns at once, each with its own accumulator summed in bin order
+            // (the sums of one column at a time, with the additions of four independent
+            // chains interleaved instead of waiting on one).
+            let mut c0 = a;
+            while c0 < p {
+                let width = (p - c0).min(4);
+                let col = |j: usize| &spectra[(c0 + j) * bins..(c0 + j + 1) * bins];
+                let mut acc = [0.0f64; 4];
+                match width {
+                    4 => {
+                        acc = weighted_cross_sums::<4>(
+                            ha,
+                            [col(0), col(1), col(2), col(3)],
+                            &weighted,
+                        )
+                    }
+                    3 => acc[..3].copy_from_slice(&weighted_cross_sums::<3>(
+                        ha,
+                        [col(0), col(1), col(2)],
+                        &weighted,
+                    )),
+                    2 => acc[..2].copy_from_slice(&weighted_cross_sums::<2>(
+                        ha,
+                        [col(0), col(1)],
+                        &weighted,
+                    )),
+                    _ => acc[0] = weighted_cross_sums::<1>(ha, [col(0)], &weighted)[0],
                 }
-                mid[a * p + c] += acc * scale;
-                if c != a {
-                    mid[c * p + a] += acc * scale;
+                for (j, &v) in acc.iter().enumerate().take(width) {
+                    let c = c0 + j;
+                    mid[a * p + c] += v * scale;
+                    if c != a {
+                        mid[c * p + a] += v * scale;
+                    }
                 }
+                c0 += width;
             }
         }
     }
     mid
+}
+
+/// `sum_f Re(a_f conj(c_f)) w_f` for `W` columns `c` at once, each summed in bin order.
+#[inline(always)]
+fn weighted_cross_sums<const W: usize>(
+    a: &[Complex<f64>],
+    c: [&[Complex<f64>]; W],
+    w: &[f64],
+) -> [f64; W] {
+    let mut acc = [0.0f64; W];
+    for f in 0..a.len() {
+        let (h, wf) = (a[f], w[f]);
+        for j in 0..W {
+            let cross = h.re * c[j][f].re + h.im * c[j][f].im;
+            acc[j] += cross * wf;
+        }
+    }
+    acc
 }
 
 /// Cross lag products of several channels (each of the segments' total length):
