@@ -125,8 +125,9 @@ impl EquationScatter {
 ///
 /// # Errors
 /// Those of [`crate::estimate`] on the noise-free record (a missing signal, collinear
-/// regressors, too few samples), a noise standard deviation that is negative or not finite
-/// (naming the channel), or no manoeuvre.
+/// regressors, too few samples), a noise standard deviation that is negative or not finite,
+/// or a noise on a channel that no record has and that is not a known [`Signal`] (each
+/// naming the channel), or no manoeuvre. A known signal that the records lack is skipped.
 pub fn predict(
     manoeuvres: &[Manoeuvre],
     spec: &EstimationSpec,
@@ -140,6 +141,16 @@ pub fn predict(
         if !(s.is_finite() && *s >= 0.0) {
             return Err(IdentError::Spec(format!(
                 "sensor noise of `{name}`: standard deviation {s} must be a finite number >= 0"
+            )));
+        }
+        // A known signal the records lack adds nothing (a campaign passes every sensor's
+        // noise); a name that is neither is a typo, never silently dropped.
+        if manoeuvres.iter().all(|m| m.column(name).is_none()) && Signal::parse(name).is_err() {
+            let mut known: Vec<&str> = manoeuvres[0].names();
+            known.sort_unstable();
+            return Err(IdentError::Spec(format!(
+                "sensor noise of `{name}`: no record has that channel and it is not a known signal (the records have: {})",
+                known.join(", ")
             )));
         }
     }

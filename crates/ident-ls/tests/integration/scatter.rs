@@ -200,6 +200,25 @@ fn a_noise_that_is_not_a_number_is_an_input_error_naming_the_channel() {
 }
 
 #[test]
+fn a_noise_on_an_unknown_channel_is_an_input_error_naming_it_and_a_known_absent_one_is_skipped() {
+    let m = record(false);
+    let typo = vec![("alhpa".to_string(), 0.01)];
+    let e = predict(&[m.clone()], &spec(), &typo)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`alhpa`") && e.contains("alpha"), "{e}");
+    // theta is a known signal this record lacks: no error, the same prediction as without it
+    let mut with_nz = noise();
+    with_nz.push(("theta".to_string(), 0.5));
+    assert!(m.column("theta").is_none());
+    let a = predict(&[m.clone()], &spec(), &noise()).unwrap();
+    let b = predict(&[m], &spec(), &with_nz).unwrap();
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.std_error, y.std_error);
+    }
+}
+
+#[test]
 fn predicted_bias_from_a_noisy_regressor_matches_the_monte_carlo_mean_shift() {
     // Alpha measured with 0.1 deg of noise: errors in variables pull Z_alpha towards zero by
     // a few per cent (the formula is the leading term in the noise-to-signal variance ratio,
