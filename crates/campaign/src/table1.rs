@@ -293,7 +293,8 @@ pub fn reproduce(
     let bound = |c: &crate::plan::CasePlan| -> BTreeMap<String, f64> {
         let mut u = vec![0.0; c.samples];
         c.excitation.sample_into(plan.sample_rate_hz, &mut u);
-        spectral::accuracy::predict(&reference.linear, &plan.law, 0.05, &u, dt, noise)
+        let tau_s = plan.aircraft.actuator.time_constant_s;
+        spectral::accuracy::predict(&reference.linear, &plan.law, tau_s, &u, dt, noise)
             .map(|p| p.relative_std_error_pct.into_iter().collect())
             .unwrap_or_default()
     };

@@ -726,10 +726,13 @@ pub fn design(
     let (ranking, runs, band) = rank_signals(
         trim, law, options, &modes, &range, duration_s, &sized, &mut notes,
     )?;
-    let cl_band = closed_loop_band(&lin, law, &modes, &range, options, &mut notes);
+    // The linear closed loop of steps 5-6 with the airplane's own actuator lag.
+    let tau_s = trim.airframe.aircraft.actuator.time_constant_s;
+    let cl_band = closed_loop_band(&lin, law, tau_s, &modes, &range, options, &mut notes);
     let candidates = predicted_accuracy(
         &lin,
         law,
+        tau_s,
         options,
         &modes,
         &range,
@@ -786,6 +789,7 @@ pub fn design(
 fn predicted_accuracy(
     lin: &LinearModel,
     law: &ControlLaw,
+    tau_s: f64,
     options: &DesignOptions,
     modes: &DesignModes,
     range: &FrequencyRange,
@@ -904,10 +908,9 @@ fn predicted_accuracy(
         ));
     }
     let target = options.alpha_excursion_deg;
-    let tau = 0.05;
     let mut out = Vec::new();
     for (kind, description, u, peak_factor) in inputs {
-        match crate::accuracy::predict(lin, law, tau, &u, dt, options.noise_std_rad) {
+        match crate::accuracy::predict(lin, law, tau_s, &u, dt, options.noise_std_rad) {
             Ok(p) if p.alpha_excursion_deg > 0.0 => {
                 let k = p.alpha_excursion_deg / target;
                 out.push(Candidate {
@@ -953,15 +956,17 @@ fn worst_bound(c: &Candidate) -> (f64, String) {
 
 /// Eq. 14 on the closed loop ([`ClosedLoopBand`]); `None` (with a note) when the closed loop
 /// has no oscillatory short period or the band is empty.
+#[allow(clippy::too_many_arguments)]
 fn closed_loop_band(
     lin: &LinearModel,
     law: &ControlLaw,
+    tau_s: f64,
     modes: &DesignModes,
     range: &FrequencyRange,
     options: &DesignOptions,
     notes: &mut Vec<String>,
 ) -> Option<ClosedLoopBand> {
-    let cl = fcs_law::ClosedLoopLinear::new(lin, law, 0.05);
+    let cl = fcs_law::ClosedLoopLinear::new(lin, law, tau_s);
     let Some(sp) = cl.short_period() else {
         notes.push(format!(
             "closed-loop band: the closed loop under the {} law has no oscillatory short period below 10 rad/s; only the paper's band is designed",

@@ -299,11 +299,34 @@ fn other_campaign_laws_work_and_bad_options_are_rejected() {
 }
 
 #[test]
+fn the_closed_loop_band_uses_the_airplanes_own_actuator_lag() {
+    let law = ControlLaw::Fbw(FbwGains::default());
+    let mut slow = airliner().clone();
+    slow.airframe.aircraft.actuator.time_constant_s = 0.2;
+    let d = design(&slow, &law, &DesignOptions::default()).unwrap();
+    let lin = linearise(&slow).unwrap();
+    let want = fcs_law::ClosedLoopLinear::new(&lin, &law, 0.2)
+        .short_period()
+        .unwrap();
+    let b = d.closed_loop_band.unwrap();
+    assert_eq!(b.short_period_rad_s, want.omega_rad_s);
+    // a lag four times the research airliner's moves the closed-loop short period
+    let usual = fbw_design().closed_loop_band.as_ref().unwrap();
+    assert!(
+        (b.short_period_rad_s - usual.short_period_rad_s).abs() > 1e-3,
+        "{} vs {}",
+        b.short_period_rad_s,
+        usual.short_period_rad_s
+    );
+}
+
+#[test]
 fn the_closed_loop_band_follows_the_short_period_the_law_makes() {
     let d = fbw_design();
     let lin = linearise(airliner()).unwrap();
     let law = ControlLaw::Fbw(FbwGains::default());
-    let cl = fcs_law::ClosedLoopLinear::new(&lin, &law, 0.05);
+    let tau_s = airliner().airframe.aircraft.actuator.time_constant_s;
+    let cl = fcs_law::ClosedLoopLinear::new(&lin, &law, tau_s);
     let sp = cl.short_period().unwrap();
     let b = d.closed_loop_band.unwrap();
     assert_eq!(b.short_period_rad_s, sp.omega_rad_s);
