@@ -125,7 +125,7 @@ fn structure(
     }
     let md = report::structure_study::markdown(&study, &command);
     if write {
-        std::fs::write(root.join("docs/large-amplitude.md"), &md)
+        write_atomic(&root.join("docs/large-amplitude.md"), md.as_bytes())
             .context("writing docs/large-amplitude.md")?;
     }
     if json {
@@ -186,7 +186,7 @@ fn table1(
         } else {
             format!("{stem}-{}.md", out.method)
         };
-        std::fs::write(root.join("docs").join(&name), &md)
+        write_atomic(&root.join("docs").join(&name), md.as_bytes())
             .with_context(|| format!("writing docs/{name}"))?;
     }
     if json {
@@ -217,8 +217,7 @@ fn figures(write: bool, case: &str) -> anyhow::Result<()> {
         if write {
             std::fs::create_dir_all(&dir).context("creating docs/figures")?;
             let path = dir.join(&f.path);
-            std::fs::write(&path, &f.bytes)
-                .with_context(|| format!("writing {}", path.display()))?;
+            write_atomic(&path, &f.bytes).with_context(|| format!("writing {}", path.display()))?;
             println!("wrote docs/figures/{}", f.path.display());
         } else if f.path == Path::new("README.md") {
             print!("{}", String::from_utf8_lossy(&f.bytes));
@@ -235,7 +234,7 @@ fn methods_all(seeds: u64, write: bool) -> anyhow::Result<()> {
     let (md, text) = report::table1::every_method(&plan, &paper, seeds, &per_method);
     print!("{text}");
     if write {
-        std::fs::write(root.join("docs/table1-methods.md"), md)
+        write_atomic(&root.join("docs/table1-methods.md"), md.as_bytes())
             .context("writing docs/table1-methods.md")?;
     }
     Ok(())
@@ -308,4 +307,16 @@ fn main() -> ExitCode {
             }
         },
     }
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it and a rename, so an
+/// interrupted run leaves the old file or the new one, never a truncated one.
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".xtask-tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
