@@ -196,7 +196,7 @@ enum RecordsArg {
 enum PlotsArg {
     /// No plot.
     None,
-    /// validation.svg, time_histories.svg and spectra.svg per case.
+    /// validation-TEST.svg per test, time_histories.svg and spectra.svg per case.
     Svg,
 }
 

@@ -59,12 +59,38 @@ fn open_page(s: &mut String, title: &str) {
 /// The style sheet of every page (inline: the page needs no other file).
 const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1400px}pre{background:#f6f6f6;padding:0.8em;overflow-x:auto;font-size:13px}section{border-top:1px solid #ccc;margin-top:2em}svg{max-width:100%;height:auto;display:block;margin:1em 0}table{border-collapse:collapse;margin:0.8em 0;font-size:14px}th,td{border:1px solid #bbb;padding:0.25em 0.6em}th{background:#eee}tbody tr:nth-child(even){background:#f8f8f8}blockquote{border-left:4px solid #d55e00;margin:0.6em 0;padding:0 0.8em;background:#fff6ee}code{font-size:90%}";
 
-/// The figures, each a `<figure>` with the SVG inline and its file name as caption.
+/// The figures, each a `<figure>` with the SVG inline and its file name as caption, its id
+/// `fig-` and the file name (letters, digits, `-` and `_` kept, others `-`); more than one
+/// figure is preceded by an index (`<ul class="figures">`) linking to each.
 fn figures(s: &mut String, svgs: &[(String, String)]) {
+    let id = |name: &str| -> String {
+        let mut out = String::from("fig-");
+        out.extend(name.chars().map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        }));
+        out
+    };
+    if svgs.len() > 1 {
+        let _ = writeln!(s, "<ul class=\"figures\">");
+        for (name, _) in svgs {
+            let _ = writeln!(
+                s,
+                "<li><a href=\"#{}\">{}</a></li>",
+                escape(&id(name)),
+                escape(name)
+            );
+        }
+        let _ = writeln!(s, "</ul>");
+    }
     for (name, svg) in svgs {
         let _ = writeln!(
             s,
-            "<figure>\n{}\n<figcaption>{}</figcaption>\n</figure>",
+            "<figure id=\"{}\">\n{}\n<figcaption>{}</figcaption>\n</figure>",
+            escape(&id(name)),
             inline_svg(svg),
             escape(name)
         );

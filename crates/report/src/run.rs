@@ -332,7 +332,8 @@ pub enum RecordFormat {
 pub enum PlotFormat {
     /// No plot.
     None,
-    /// `validation.svg` (when validated), `time_histories.svg`, `spectra.svg`.
+    /// `validation-TEST.svg` per test (when validated, [`validation_figures`]),
+    /// `time_histories.svg`, `spectra.svg`.
     #[default]
     Svg,
 }
@@ -376,7 +377,12 @@ pub fn case_files(
             v.render_markdown(),
         ));
         if plots {
-            files.extend(validation_figure(&d.join("validation.svg"), &o.name, v)?);
+            files.extend(validation_figures(
+                d,
+                &o.name,
+                v,
+                "reference (research airplane)",
+            )?);
         }
     }
     if plots {
@@ -438,7 +444,150 @@ fn time_history_figure(
     OutputFile::svg(path, &fig)
 }
 
-/// Fig. 10-style overlays: reference against identified model, tolerance band shaded (none
+/// The CCAR-60 test a validation trace belongs to, from its name: `phugoid`,
+/// `short period` or `record` (a flight record's comparison); any other name is its own test.
+pub fn trace_test(trace_name: &str) -> &str {
+    ["phugoid", "short period", "record"]
+        .into_iter()
+        .find(|t| {
+            trace_name == *t
+                || trace_name
+                    .strip_prefix(t)
+                    .is_some_and(|r| r.starts_with(' '))
+        })
+        .unwrap_or(trace_name)
+}
+
+/// The file name of a test's validation sheet: `validation-TEST.svg`, the test's name in
+/// lower case with every run of other characters than letters and digits turned into `-`
+/// (`validation-short-period.svg`).
+pub fn validation_file_name(test: &str) -> String {
+    let mut slug = String::new();
+    for c in test.chars() {
+        if c.is_ascii_alphanumeric() {
+            slug.push(c.to_ascii_lowercase());
+        } else if !slug.ends_with('-') && !slug.is_empty() {
+            slug.push('-');
+        }
+    }
+    let slug = slug.trim_end_matches('-');
+    format!(
+        "validation-{}.svg",
+        if slug.is_empty() { "test" } else { slug }
+    )
+}
+
+/// The worst point of `tr` outside its tolerance band: `(t, model value, label)` at the
+/// largest `|model - reference| - tolerance` when that is positive (none for a trace without
+/// a band, or entirely inside it). The label reads
+/// `fails: |error| 2.31 > 1.543 deg/s at t = 4.2 s`.
+pub fn worst_exceedance(tr: &ccar60_validate::Trace) -> Option<(f64, f64, String)> {
+    if !(tr.tolerance > 0.0) {
+        return None;
+    }
+    let mut worst: Option<(usize, f64)> = None;
+    for (i, ((t, r), m)) in tr.t_s.iter().zip(&tr.reference).zip(&tr.model).enumerate() {
+        let excess = (m - r).abs() - tr.tolerance;
+        if !(t.is_finite() && excess.is_finite()) || excess <= 0.0 {
+            continue;
+        }
+        if worst.is_none_or(|(_, w)| excess > w) {
+            worst = Some((i, excess));
+        }
+    }
+    let (i, _) = worst?;
+    let err = (tr.model[i] - tr.reference[i]).abs();
+    Some((
+        tr.t_s[i],
+        tr.model[i],
+        format!(
+            "fails: |error| {} > {} {} at t = {} s",
+            short_number(err),
+            short_number(tr.tolerance),
+            tr.unit,
+            short_number(tr.t_s[i])
+        ),
+    ))
+}
+
+/// One validation sheet per CCAR-60 test ([`trace_test`]: the phugoid, the short period, a
+/// flight record's comparison), each `dir/validation-TEST.svg` ([`validation_file_name`]):
+/// the test's traces, reference (labelled `reference`) against identified model, tolerance
+/// bands shaded, and in each panel the worst point outside the band marked
+/// ([`worst_exceedance`]). Tests in the order of their first trace; none without traces.
+pub fn validation_figures(
+    dir: &Path,
+    name: &str,
+    v: &ccar60_validate::Validation,
+    reference: &str,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let mut tests: Vec<(&str, Vec<&ccar60_validate::Trace>)> = Vec::new();
+    for tr in &v.traces {
+        let t = trace_test(&tr.name);
+        match tests.iter_mut().find(|(n, _)| *n == t) {
+            Some((_, trs)) => trs.push(tr),
+            None => tests.push((t, vec![tr])),
+        }
+    }
+    let mut files = Vec::new();
+    for (test, traces) in tests {
+        let title = format!(
+            "{name}: {test} ({}), {} vs identified model",
+            v.tolerances,
+            reference.split(" (").next().unwrap_or(reference)
+        );
+        let path = dir.join(validation_file_name(test));
+        files.extend(overlay_figure(&path, title, &traces, reference)?);
+    }
+    Ok(files)
+}
+
+/// The panels of `traces` (one each) under `title`; none without traces.
+fn overlay_figure(
+    path: &Path,
+    title: String,
+    traces: &[&ccar60_validate::Trace],
+    reference: &str,
+) -> Result<Option<OutputFile>, ReportError> {
+    let bands: Vec<(Vec<f64>, Vec<f64>)> = traces
+        .iter()
+        .map(|tr| {
+            (
+                tr.reference.iter().map(|x| x - tr.tolerance).collect(),
+                tr.reference.iter().map(|x| x + tr.tolerance).collect(),
+            )
+        })
+        .collect();
+    let mut fig = Figure::new(title);
+    for (tr, (lo, hi)) in traces.iter().zip(&bands) {
+        let mut p = Panel::new(
+            tr.name.clone(),
+            "t / s",
+            format!("{} / {}", tr.name, tr.unit),
+        )
+        .series(Series::solid(reference, &tr.t_s, &tr.reference))
+        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
+        if tr.tolerance > 0.0 {
+            p = p.band(Band::new(
+                format!("tolerance ±{} {}", short_number(tr.tolerance), tr.unit),
+                &tr.t_s,
+                lo,
+                hi,
+            ));
+        }
+        if let Some((t, y, label)) = worst_exceedance(tr) {
+            p = p.marker(t, y, label);
+        }
+        fig = fig.panel(p);
+    }
+    if fig.panels.is_empty() {
+        return Ok(None);
+    }
+    OutputFile::svg(path, &fig).map(Some)
+}
+
+/// Fig. 10-style overlays of every test on one sheet (the paper's figure): reference against
+/// identified model, tolerance band shaded, the worst point outside each band marked (none
 /// when the validation kept no traces).
 pub fn validation_figure(
     path: &Path,
@@ -456,43 +605,13 @@ pub fn validation_figure_of(
     v: &ccar60_validate::Validation,
     reference: &str,
 ) -> Result<Option<OutputFile>, ReportError> {
-    let bands: Vec<(Vec<f64>, Vec<f64>)> = v
-        .traces
-        .iter()
-        .map(|tr| {
-            (
-                tr.reference.iter().map(|x| x - tr.tolerance).collect(),
-                tr.reference.iter().map(|x| x + tr.tolerance).collect(),
-            )
-        })
-        .collect();
-    let mut fig = Figure::new(format!(
+    let title = format!(
         "{name}: validation ({}), {} vs identified model",
         v.tolerances,
         reference.split(" (").next().unwrap_or(reference)
-    ));
-    for (tr, (lo, hi)) in v.traces.iter().zip(&bands) {
-        let mut p = Panel::new(
-            tr.name.clone(),
-            "t / s",
-            format!("{} / {}", tr.name, tr.unit),
-        )
-        .series(Series::solid(reference, &tr.t_s, &tr.reference))
-        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
-        if tr.tolerance > 0.0 {
-            p = p.band(Band::new(
-                format!("tolerance ±{} {}", short_number(tr.tolerance), tr.unit),
-                &tr.t_s,
-                lo,
-                hi,
-            ));
-        }
-        fig = fig.panel(p);
-    }
-    if fig.panels.is_empty() {
-        return Ok(None);
-    }
-    OutputFile::svg(path, &fig).map(Some)
+    );
+    let traces: Vec<&ccar60_validate::Trace> = v.traces.iter().collect();
+    overlay_figure(path, title, &traces, reference)
 }
 
 /// Parameter values by name across the cases of a report (used by xtask).

@@ -33,7 +33,8 @@ fn inline_figures(files: &[report::OutputFile]) -> Vec<(String, String)> {
 }
 
 /// Identifies and validates one case ([`campaign::validate::validate_campaign_case`]);
-/// with `plots` writes the overlays (`validation.svg`) and the page of both (`report.html`,
+/// with `plots` writes one overlay sheet per test (`validation-phugoid.svg`,
+/// `validation-short-period.svg`, [`report::run::validation_figures`]) and the page of both (`report.html`,
 /// [`report::html::validate_page`]) into that directory. A failed
 /// validation is a [`FailedVerdict`] unless `no_fail`.
 pub fn case(
@@ -47,14 +48,18 @@ pub fn case(
     let v = campaign::validate::validate_campaign_case(&plan, case)?;
     if let Some(dir) = plots {
         create_dir(dir)?;
-        let fig =
-            report::run::validation_figure(Path::new("validation.svg"), &v.case, &v.validation)?;
+        let figs = report::run::validation_figures(
+            Path::new(""),
+            &v.case,
+            &v.validation,
+            "reference (research airplane)",
+        )?;
         let page = report::html::validate_page(
             &format!("case {}", v.id),
             &report::validate::case_markdown(&v),
-            &inline_figures(fig.as_slice()),
+            &inline_figures(&figs),
         );
-        write_files(dir, fig.as_slice())?;
+        write_files(dir, &figs)?;
         write_files(dir, &[report::OutputFile::new("report.html", page)])?;
     }
     let passed = v.validation.passed;
@@ -85,18 +90,14 @@ pub fn against(
             || flight.display().to_string(),
             |f| f.to_string_lossy().into_owned(),
         );
-        let fig = report::run::validation_figure_of(
-            Path::new("validation.svg"),
-            &title,
-            &v,
-            "measured (flight record)",
-        )?;
+        let figs =
+            report::run::validation_figures(Path::new(""), &title, &v, "measured (flight record)")?;
         let page = report::html::validate_page(
             &title,
             &report::validate::against_record_markdown(ident, flight, &v),
-            &inline_figures(fig.as_slice()),
+            &inline_figures(&figs),
         );
-        write_files(dir, fig.as_slice())?;
+        write_files(dir, &figs)?;
         write_files(dir, &[report::OutputFile::new("report.html", page)])?;
     }
     let passed = v.passed;

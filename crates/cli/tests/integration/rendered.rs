@@ -1,5 +1,6 @@
 //! Rendered-image checks of the figures the commands write: every `<text>` of an SVG inside
-//! its canvas (from the SVG's own coordinates, with a generous estimate of the text's width),
+//! its canvas (from the SVG's own coordinates, in its `viewBox`, the text's width measured
+//! with the font the figures are laid out with, DejaVu Sans, `report::plot::text_width`),
 //! and, when the machine has a browser (`/usr/bin/chromium`, Debian's package), a screenshot
 //! of the SVG or page decoded (PNG, by miniz_oxide) and counted: it must have coloured pixels
 //! (the data lines: axes, grid and text are grey), not only a white canvas.
@@ -14,19 +15,49 @@ fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     Some(&tag[k..end])
 }
 
-/// The canvas size of an SVG document (`width`, `height` of its `<svg>` element).
-pub fn svg_size(svg: &str) -> (f64, f64) {
+/// The `<svg>` element's tag text.
+fn svg_tag(svg: &str) -> &str {
     let k = svg.find("<svg").expect("no <svg element");
-    let tag = &svg[k..k + svg[k..].find('>').unwrap()];
+    &svg[k..k + svg[k..].find('>').unwrap()]
+}
+
+/// The displayed size of an SVG document (`width`, `height` of its `<svg>` element).
+pub fn svg_size(svg: &str) -> (f64, f64) {
+    let tag = svg_tag(svg);
     let w = attr(tag, "width").unwrap().parse().unwrap();
     let h = attr(tag, "height").unwrap().parse().unwrap();
     (w, h)
 }
 
-/// Every `<text>` element of `svg` as `(x, y, font size, anchor, rotated, content)`, the
-/// point moved by `dy` (`em`: font sizes, `ex`: half of one) onto the baseline (a label
-/// turned by 270 degrees: along x).
-fn texts(svg: &str) -> Vec<(f64, f64, f64, String, bool, String)> {
+/// The drawing coordinates' extent of an SVG document: its `viewBox` (origin 0, 0), else its
+/// displayed size.
+pub fn svg_view_box(svg: &str) -> (f64, f64) {
+    match attr(svg_tag(svg), "viewBox") {
+        Some(vb) => {
+            let v: Vec<f64> = vb.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            assert_eq!(v.len(), 4, "viewBox {vb:?}");
+            assert_eq!((v[0], v[1]), (0.0, 0.0), "viewBox {vb:?} not at the origin");
+            (v[2], v[3])
+        }
+        None => svg_size(svg),
+    }
+}
+
+/// One `<text>` element: its baseline point (moved by `dy`; `em`: font sizes, `ex`: half of
+/// one; a label turned by 270 degrees: along x), font size, anchor, rotation, weight and
+/// content (entities as written).
+struct SvgText {
+    x: f64,
+    y: f64,
+    font_size: f64,
+    anchor: String,
+    rotated: bool,
+    bold: bool,
+    content: String,
+}
+
+/// Every `<text>` element of `svg`.
+fn texts(svg: &str) -> Vec<SvgText> {
     let mut out = Vec::new();
     let mut rest = svg;
     while let Some(k) = rest.find("<text") {
@@ -48,45 +79,61 @@ fn texts(svg: &str) -> Vec<(f64, f64, f64, String, bool, String)> {
         let rotated = attr(tag, "transform").is_some_and(|t| t.contains("rotate"));
         // Turned by 270 degrees, the text's "down" (its dy) is the canvas's +x.
         let (dx, dy) = if rotated { (dy, 0.0) } else { (0.0, dy) };
-        out.push((
-            num("x").unwrap_or(0.0) + dx,
-            num("y").unwrap_or(0.0) + dy,
-            fs,
-            attr(tag, "text-anchor").unwrap_or("start").to_string(),
+        out.push(SvgText {
+            x: num("x").unwrap_or(0.0) + dx,
+            y: num("y").unwrap_or(0.0) + dy,
+            font_size: fs,
+            anchor: attr(tag, "text-anchor").unwrap_or("start").to_string(),
             rotated,
+            bold: attr(tag, "font-weight") == Some("bold"),
             content,
-        ));
+        });
         rest = &rest[close..];
     }
     out
 }
 
-/// The number of characters a text shows (entities count as one).
-fn shown_chars(s: &str) -> usize {
-    let mut n = 0;
-    let mut in_entity = false;
-    for c in s.chars() {
-        match c {
-            '&' => in_entity = true,
-            ';' if in_entity => {
-                in_entity = false;
-                n += 1
-            }
-            _ if in_entity => {}
-            _ => n += 1,
-        }
+/// The text an SVG text's content shows: the XML entities replaced by their characters.
+pub fn unescape(s: &str) -> String {
+    let mut out = String::new();
+    let mut rest = s;
+    while let Some(k) = rest.find('&') {
+        out.push_str(&rest[..k]);
+        let Some(end) = rest[k..].find(';') else {
+            out.push_str(&rest[k..]);
+            return out;
+        };
+        let entity = &rest[k + 1..k + end];
+        let c = match entity {
+            "amp" => Some('&'),
+            "lt" => Some('<'),
+            "gt" => Some('>'),
+            "quot" => Some('"'),
+            "apos" => Some('\''),
+            e if e.starts_with("#x") => u32::from_str_radix(&e[2..], 16)
+                .ok()
+                .and_then(char::from_u32),
+            e if e.starts_with('#') => e[1..].parse().ok().and_then(char::from_u32),
+            _ => None,
+        };
+        out.push(c.unwrap_or('\u{fffd}'));
+        rest = &rest[k + end + 1..];
     }
-    n
+    out.push_str(rest);
+    out
 }
 
-/// Asserts that every text of `svg` lies inside its canvas, its width taken as 0.55 of the
-/// font size per character (sans-serif averages about 0.5); returns how many texts there are.
+/// Asserts that every text of `svg` lies inside its canvas (the `viewBox`, to within 1
+/// displayed pixel), its width measured with DejaVu Sans at its font size and weight (the
+/// font the figures are laid out with); returns how many texts there are.
 pub fn assert_text_inside_canvas(svg: &str, name: &str) -> usize {
-    let (w, h) = svg_size(svg);
+    let (w, h) = svg_view_box(svg);
+    let scale = w / svg_size(svg).0;
     let all = texts(svg);
-    for (x, y, fs, anchor, rotated, content) in &all {
-        let len = 0.55 * fs * shown_chars(content) as f64;
-        let (before, after) = match anchor.as_str() {
+    for t in &all {
+        let (x, y, fs, rotated, content) = (&t.x, &t.y, t.font_size, &t.rotated, &t.content);
+        let len = report::plot::text_width(&unescape(content), fs, t.bold);
+        let (before, after) = match t.anchor.as_str() {
             "middle" => (len / 2.0, len / 2.0),
             "end" => (len, 0.0),
             _ => (0.0, len),
@@ -97,10 +144,10 @@ pub fn assert_text_inside_canvas(svg: &str, name: &str) -> usize {
         } else {
             (x - before, x + after, w)
         };
-        let slack = 2.0;
+        let slack = scale;
         assert!(
             lo >= -slack && hi <= extent + slack,
-            "{name}: text {content:?} at ({x}, {y}), about {len:.0} px long, leaves the {w} x {h} canvas"
+            "{name}: text {content:?} at ({x}, {y}), {len:.0} units long, leaves the {w} x {h} canvas"
         );
         // Across the text: a baseline's glyphs reach 0.8 of the font size above it and 0.2
         // below (a rotated label: its x, the glyphs' top towards -x).
@@ -119,7 +166,7 @@ pub fn assert_text_inside_canvas(svg: &str, name: &str) -> usize {
 
 /// The contents of every `<text>` of `svg`.
 pub fn text_contents(svg: &str) -> Vec<String> {
-    texts(svg).into_iter().map(|t| t.5).collect()
+    texts(svg).into_iter().map(|t| t.content).collect()
 }
 
 /// A decoded 8-bit RGB or RGBA PNG: width, height, channels, pixels row by row.

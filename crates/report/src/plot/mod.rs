@@ -7,8 +7,15 @@
 //! legend in a column to the right of the plot (the same width in every panel, so that stacked
 //! panels share their x-axis alignment).
 //!
-//! Text is written as plain SVG `<text>` elements (font family `sans-serif`); no font files are
-//! read, so rendering never fails for lack of fonts.
+//! Text is written as plain SVG `<text>` elements in the family `DejaVu Sans, sans-serif`; its
+//! width is measured with DejaVu Sans, embedded in the crate ([`text_width`]), and plotters
+//! lays labels out with the same font (its `ab_glyph` feature), so titles, axis labels,
+//! legends, category names and marker labels fit their room or are shortened with an
+//! ellipsis by measurement. No system font is read, so rendering never fails for lack of fonts.
+//!
+//! Coordinates are sub-pixel: the figure is drawn at 4 drawing units per pixel and shown at
+//! its nominal `width_px` by the SVG's `viewBox` (`<svg width="960" height="680"
+//! viewBox="0 0 3840 2720">`), so lines step by a quarter pixel.
 //!
 //! Data handling, documented so that a plot can be read without the code:
 //! - non-finite points (NaN, ±inf), points with |value| > 1e150, and on a log axis points with
@@ -38,10 +45,13 @@
 //! ```
 
 mod data;
+mod font;
 mod render;
 #[cfg(test)]
 mod tests;
 mod ticks;
+
+pub use font::{fit_text, text_width, FAMILY};
 
 use data::*;
 use render::*;
@@ -148,6 +158,21 @@ pub struct Panel<'a> {
     /// characters); the x range is `-0.5` to `n - 0.5` and no other tick is labelled. Linear
     /// axes only.
     pub categories: Vec<String>,
+    /// Marked points (e.g. the worst point outside a tolerance band), drawn over the lines as
+    /// a red ring with its label beside it (measured and kept inside the plot); a point that
+    /// is not plottable is left out.
+    pub markers: Vec<Marker>,
+}
+
+/// A marked point of a panel: a red ring at (`x`, `y`) with `label` beside it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    /// Abscissa.
+    pub x: f64,
+    /// Ordinate.
+    pub y: f64,
+    /// Text written beside the ring (e.g. `fails: |error| 2.1 > 1.5 deg at t = 3.2 s`).
+    pub label: String,
 }
 
 impl<'a> Panel<'a> {
@@ -180,6 +205,16 @@ impl<'a> Panel<'a> {
     /// Adds a labelled vertical marker.
     pub fn vline(mut self, x: f64, label: impl Into<String>) -> Self {
         self.vlines.push((x, label.into()));
+        self
+    }
+
+    /// Adds a marked point (see [`Panel::markers`]).
+    pub fn marker(mut self, x: f64, y: f64, label: impl Into<String>) -> Self {
+        self.markers.push(Marker {
+            x,
+            y,
+            label: label.into(),
+        });
         self
     }
 
@@ -276,24 +311,35 @@ pub enum PlotError {
     Draw(String),
 }
 
-/// `title` shortened with an ellipsis to fit `width_px` in the 24 px bold title font (0.6 of
-/// the font size per character, an upper bound for sans-serif text that is not all capitals).
+/// `title` shortened with an ellipsis to fit a figure `width_px` wide (less 12 px each side)
+/// in the bold title font, by measurement with the embedded font; in drawing units.
 fn fit_title(title: &str, width_px: u32) -> String {
-    let max = ((width_px.saturating_sub(24)) as f64 / (0.6 * 24.0)) as usize;
-    if title.chars().count() <= max {
-        title.to_string()
-    } else {
-        title
-            .chars()
-            .take(max.saturating_sub(1))
-            .collect::<String>()
-            + "…"
+    fit(
+        title,
+        TITLE_FONT,
+        true,
+        f64::from(px(width_px.saturating_sub(24))),
+    )
+}
+
+/// The drawn SVG with its root element's `width` and `height` set to the displayed size
+/// (the `viewBox` keeps the drawing units).
+fn displayed_size(svg: String, width: u32, height: u32) -> String {
+    let drawn = format!("<svg width=\"{}\" height=\"{}\"", px(width), px(height));
+    match svg.strip_prefix(&drawn) {
+        Some(rest) => format!("<svg width=\"{width}\" height=\"{height}\"{rest}"),
+        None => svg,
     }
 }
 
 /// Renders `fig` as an SVG document (panels stacked vertically).
 pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
     validate(fig)?;
+    if !font::register() {
+        return Err(PlotError::Draw(
+            "the embedded font could not be registered".into(),
+        ));
+    }
     let title_h = if fig.title.is_empty() { 0 } else { TITLE_H };
     let height = title_h + fig.height_px_per_panel * fig.panels.len() as u32;
     let width = fig.width_px;
@@ -301,16 +347,16 @@ pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
 
     let mut buf = String::new();
     {
-        let root = SVGBackend::with_string(&mut buf, (width, height)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (px(width), px(height))).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let body = if title_h > 0 {
-            let (top, body) = root.split_vertically(title_h);
-            let style = TextStyle::from(("sans-serif", 24).into_font().style(FontStyle::Bold))
+            let (top, body) = root.split_vertically(px(title_h));
+            let style = TextStyle::from(font(TITLE_FONT).style(FontStyle::Bold))
                 .pos(Pos::new(HPos::Center, VPos::Center));
             top.draw_text(
                 &fit_title(&fig.title, width),
                 &style,
-                (width as i32 / 2, title_h as i32 / 2),
+                (px(width) as i32 / 2, px(title_h) as i32 / 2),
             )
             .map_err(draw_err)?;
             body
@@ -323,5 +369,5 @@ pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    Ok(displayed_size(buf, width, height))
 }

@@ -403,8 +403,6 @@ fn tick_formatting() {
 
 #[test]
 fn long_legend_labels_are_shortened() {
-    assert_eq!(ellipsize("abcdef", 4), "abc…");
-    assert_eq!(ellipsize("abc", 4), "abc");
     let t = ramp(10, 1.0);
     let long = "x".repeat(300);
     let fig = Figure::new("").panel(Panel::new("p", "t / s", "y").series(Series::solid(
@@ -440,11 +438,159 @@ fn categories_label_their_ticks_by_name_and_fix_the_x_range_around_them() {
     );
     let svg = render_svg(&fig).unwrap();
     let texts = check_xmlish(&svg);
-    for want in ["M_alpha", "M_q", "a_very_long_p…"] {
+    // Three slots of about 250 px: the long name fits its slot and is written whole.
+    for want in ["M_alpha", "M_q", "a_very_long_parameter_name"] {
         assert!(texts.iter().any(|t| t == want), "{want} not in {texts:?}");
     }
     // Only the categories label the x axis: no numeric x tick such as "2" (the y axis
     // ends below 2).
     assert!(!texts.iter().any(|t| t == "2" || t == "2.0"), "{texts:?}");
     assert_eq!(texts.iter().filter(|t| t.as_str() == "M_q").count(), 1);
+}
+
+/// `(font-size, bold, content)` of every `<text>` of `svg`.
+fn text_fonts(svg: &str) -> Vec<(f64, bool, String)> {
+    let mut out = Vec::new();
+    let mut rest = svg;
+    while let Some(k) = rest.find("<text") {
+        let open_end = k + rest[k..].find('>').unwrap();
+        let tag = &rest[k..open_end];
+        let close = open_end + rest[open_end..].find("</text>").unwrap();
+        let fs_at = tag.find("font-size=\"").unwrap() + 11;
+        let fs: f64 = tag[fs_at..fs_at + tag[fs_at..].find('"').unwrap()]
+            .parse()
+            .unwrap();
+        out.push((
+            fs,
+            tag.contains("font-weight=\"bold\""),
+            rest[open_end + 1..close].trim().to_string(),
+        ));
+        rest = &rest[close..];
+    }
+    out
+}
+
+#[test]
+fn text_width_is_the_embedded_fonts_advance_sum() {
+    // DejaVu Sans: the space advances 651 of 2048 units, "M" 1767, at 2048 px one unit each.
+    assert!((text_width(" ", 2048.0, false) - 651.0).abs() < 1e-9);
+    assert!((text_width("M", 2048.0, false) - 1767.0).abs() < 1e-9);
+    // Linear in the size, wider in bold, proportional (an "i" is narrower than an "M").
+    let w = text_width("pitch rate / deg/s", 16.0, false);
+    assert!((text_width("pitch rate / deg/s", 32.0, false) - 2.0 * w).abs() < 1e-9);
+    assert!(text_width("pitch rate / deg/s", 16.0, true) > w);
+    assert!(text_width("iiii", 16.0, false) < 0.5 * text_width("MMMM", 16.0, false));
+    assert_eq!(text_width("", 16.0, false), 0.0);
+}
+
+#[test]
+fn fit_text_keeps_what_fits_and_ellipsises_the_rest_by_measurement() {
+    assert_eq!(fit_text("short", 16.0, false, 100.0), "short");
+    let long = "a rather long panel title that cannot fit";
+    let fitted = fit_text(long, 16.0, false, 120.0);
+    assert!(
+        fitted.ends_with('…') && fitted.len() < long.len(),
+        "{fitted}"
+    );
+    assert!(text_width(&fitted, 16.0, false) <= 120.0);
+    // The longest such prefix: one more character would not fit.
+    let kept = fitted.trim_end_matches('…');
+    let next = &long[..kept.len() + 1];
+    assert!(text_width(&format!("{next}…"), 16.0, false) > 120.0 || next.ends_with(' '));
+    // Nothing fits: the ellipsis alone, no panic.
+    assert_eq!(fit_text(long, 16.0, false, 0.0), "…");
+}
+
+#[test]
+fn a_long_figure_title_is_shortened_to_the_canvas_by_measurement() {
+    let t = ramp(10, 1.0);
+    let title = "row07: 0.1-2.0 rad/s logarithmic sweep of 3 deg for 60 s in a 90 s record, seed 12345, CCAR-60 validation";
+    let fig = Figure::new(title)
+        .size(480, 240)
+        .panel(Panel::new("p", "t / s", "y").series(Series::solid("s", &t, &t)));
+    let svg = render_svg(&fig).unwrap();
+    let (fs, bold, shown) = text_fonts(&svg)
+        .into_iter()
+        .find(|(_, b, c)| *b && c.starts_with("row07"))
+        .expect("title");
+    assert!(bold && shown.ends_with('…'), "{shown}");
+    // In drawing units (4 per pixel): at most the 480 px canvas less 12 px each side.
+    let w = text_width(&shown, fs, true);
+    assert!(w <= 4.0 * (480.0 - 24.0), "{w}");
+    assert!(
+        w > 4.0 * 300.0,
+        "shortened far more than needed: {shown} ({w})"
+    );
+}
+
+#[test]
+fn every_text_names_the_embedded_family_with_a_generic_fallback() {
+    let t = ramp(10, 1.0);
+    let fig =
+        Figure::new("w").panel(Panel::new("p", "t / s", "y").series(Series::solid("s", &t, &t)));
+    let svg = render_svg(&fig).unwrap();
+    let n = count(&svg, "<text");
+    assert!(n > 5);
+    assert_eq!(count(&svg, "font-family=\"DejaVu Sans, sans-serif\""), n);
+}
+
+#[test]
+fn lines_are_drawn_with_sub_pixel_coordinates_shown_at_the_nominal_size() {
+    let t = ramp(500, 0.02);
+    let y: Vec<f64> = t.iter().map(|t| (1.3 * t).sin()).collect();
+    let fig = Figure::new("sub-pixel")
+        .panel(Panel::new("p", "t / s", "y").series(Series::solid("s", &t, &y)));
+    let svg = render_svg(&fig).unwrap();
+    assert!(
+        svg.starts_with("<svg width=\"960\" height=\"360\" viewBox=\"0 0 3840 1440\""),
+        "{:.120}",
+        svg
+    );
+    // The data line's points: most are not on whole displayed pixels (multiples of 4).
+    let pts = svg
+        .split("<polyline")
+        .skip(1)
+        .map(|p| {
+            let p = &p[p.find("points=\"").unwrap() + 8..];
+            &p[..p.find('"').unwrap()]
+        })
+        .max_by_key(|p| p.len())
+        .unwrap();
+    let ys: Vec<i64> = pts
+        .split_whitespace()
+        .map(|p| p.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(ys.len() > 400);
+    let off_grid = ys.iter().filter(|y| *y % 4 != 0).count();
+    assert!(off_grid > ys.len() / 2, "{off_grid} of {}", ys.len());
+}
+
+#[test]
+fn a_marker_is_a_red_ring_with_its_label_inside_the_plot() {
+    let t = ramp(100, 0.1);
+    let y: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+    // At the right edge: the label goes left of the ring and stays inside the canvas.
+    let fig = Figure::new("m").panel(
+        Panel::new("p", "t / s", "y")
+            .series(Series::solid("s", &t, &y))
+            .marker(
+                9.9,
+                9.9f64.sin(),
+                "fails: |error| 2.31 > 1.5 deg/s at t = 9.9 s",
+            )
+            .marker(f64::NAN, 0.0, "never drawn"),
+    );
+    let svg = render_svg(&fig).unwrap();
+    let texts = check_xmlish(&svg);
+    assert!(
+        texts
+            .iter()
+            .any(|s| s == "fails: |error| 2.31 &gt; 1.5 deg/s at t = 9.9 s"),
+        "{texts:?}"
+    );
+    assert!(!texts.iter().any(|s| s == "never drawn"));
+    assert_eq!(count(&svg, "stroke=\"#C80000\""), 1, "one ring");
+    let k = svg.find("fails:").unwrap();
+    let tag = &svg[svg[..k].rfind("<text").unwrap()..k];
+    assert!(tag.contains("text-anchor=\"end\""), "{tag}");
 }
