@@ -659,3 +659,110 @@ mod legend_tests {
         assert_eq!(short_number(2.0), "2");
     }
 }
+
+#[cfg(test)]
+mod validation_sheet_tests {
+    use super::*;
+    use ccar60_validate::{Trace, Validation};
+
+    fn trace(name: &str, unit: &str, tolerance: f64, model_offset_at_2s: f64) -> Trace {
+        let t: Vec<f64> = (0..41).map(|i| i as f64 * 0.1).collect();
+        let reference: Vec<f64> = t.iter().map(|t| (2.0 * t).sin()).collect();
+        let model = t
+            .iter()
+            .zip(&reference)
+            .map(|(t, r)| r + model_offset_at_2s * (-(t - 2.0) * (t - 2.0) * 20.0).exp())
+            .collect();
+        Trace {
+            name: name.into(),
+            unit: unit.into(),
+            t_s: t,
+            reference,
+            model,
+            tolerance,
+        }
+    }
+
+    fn validation(traces: Vec<Trace>) -> Validation {
+        Validation {
+            tolerances: "CCAR-60".into(),
+            passed: false,
+            checks: Vec::new(),
+            traces,
+            channels: Vec::new(),
+            notes: Vec::new(),
+            phugoid: None,
+        }
+    }
+
+    #[test]
+    fn traces_belong_to_the_test_their_name_starts_with() {
+        assert_eq!(trace_test("phugoid airspeed"), "phugoid");
+        assert_eq!(trace_test("short period pitch rate"), "short period");
+        assert_eq!(trace_test("record angle of attack"), "record");
+        assert_eq!(trace_test("phugoidal"), "phugoidal");
+        assert_eq!(trace_test("something else"), "something else");
+        assert_eq!(
+            validation_file_name("short period"),
+            "validation-short-period.svg"
+        );
+        assert_eq!(validation_file_name("a / b"), "validation-a-b.svg");
+        assert_eq!(validation_file_name("?"), "validation-test.svg");
+    }
+
+    #[test]
+    fn the_worst_point_outside_the_band_is_found_and_labelled() {
+        // Out by 3 at t = 2 s against a band of ±1: the excess peaks there.
+        let tr = trace("short period pitch rate", "deg/s", 1.0, 3.0);
+        let (t, y, label) = worst_exceedance(&tr).expect("out of band");
+        assert!((t - 2.0).abs() < 1e-12, "{t}");
+        assert!((y - tr.model[20]).abs() < 1e-12);
+        assert_eq!(label, "fails: |error| 3 > 1 deg/s at t = 2 s");
+        // Inside its band, or without a band: nothing to mark.
+        assert!(worst_exceedance(&trace("short period pitch rate", "deg/s", 4.0, 3.0)).is_none());
+        assert!(worst_exceedance(&trace("phugoid airspeed", "m/s", 0.0, 3.0)).is_none());
+    }
+
+    #[test]
+    fn one_sheet_per_test_with_the_failing_point_marked_on_its_panel() {
+        let v = validation(vec![
+            trace("phugoid airspeed", "m/s", 0.0, 0.0),
+            trace("phugoid pitch angle", "deg", 0.0, 0.0),
+            trace("short period pitch rate", "deg/s", 1.0, 3.0),
+            trace("short period normal acceleration", "g", 0.1, 0.05),
+        ]);
+        let files = validation_figures(Path::new("row01"), "row01", &v, "reference").unwrap();
+        let names: Vec<String> = files.iter().map(|f| f.path.display().to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "row01/validation-phugoid.svg",
+                "row01/validation-short-period.svg"
+            ]
+        );
+        let text = |i: usize| String::from_utf8(files[i].bytes.clone()).unwrap();
+        let (phugoid, short) = (text(0), text(1));
+        assert!(phugoid.contains(">phugoid airspeed<") && !phugoid.contains("short period"));
+        assert!(short.contains("row01: short period (CCAR-60), reference vs identified model"));
+        assert!(!phugoid.contains("fails:"));
+        assert_eq!(
+            short
+                .matches("fails: |error| 3 &gt; 1 deg/s at t = 2 s")
+                .count(),
+            1
+        );
+        assert_eq!(
+            short.matches("fails:").count(),
+            1,
+            "the a_z trace is inside its band"
+        );
+        // Each sheet is as tall as its panels: 2 x 320 px and the title.
+        assert!(short.starts_with("<svg width=\"960\" height=\"680\""));
+        // No traces: no sheet.
+        assert!(
+            validation_figures(Path::new(""), "x", &validation(Vec::new()), "reference")
+                .unwrap()
+                .is_empty()
+        );
+    }
+}

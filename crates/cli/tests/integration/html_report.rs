@@ -72,7 +72,7 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
             crate::rendered::check_svg_figure(&p, 5, 100);
         }
     }
-    assert_eq!(page.matches("<figure>").count(), svgs);
+    assert_eq!(page.matches("<figure id=\"fig-").count(), svgs);
     assert_eq!(page.matches("<svg").count(), svgs);
     assert!(!page.contains("<?xml") && !page.contains("<script") && !page.contains("src=\""));
     // With --plots none there are no figures, and the page still lists the cases.
@@ -117,20 +117,55 @@ fn validate_plots(args: &[&str], dir: &std::path::Path) -> String {
     std::fs::read_to_string(dir.join("report.html")).unwrap()
 }
 
-/// The page of `validate --plots`: self-contained, its figure inline, its tables rendered.
-fn check_validate_page(page: &str, dir: &std::path::Path, title: &str) {
+/// The page of `validate --plots`: self-contained, one sheet per test (`sheets`, file names)
+/// written, rendered (texts inside the canvas, data drawn) and inline, linked from the
+/// page's index of figures when there are several; its tables rendered. Returns the sheets'
+/// SVG texts.
+fn check_validate_page(
+    page: &str,
+    dir: &std::path::Path,
+    title: &str,
+    sheets: &[&str],
+) -> Vec<String> {
     assert!(page.starts_with("<!DOCTYPE html>"));
     assert!(
         page.contains(&format!("<title>aeroid validate: {title}</title>")),
         "{page:.400}"
     );
-    let svg = std::fs::read_to_string(dir.join("validation.svg")).unwrap();
-    let k = svg.find("<svg").unwrap();
-    assert!(page.contains(&svg[k..]), "validation.svg is not inline");
-    assert_eq!(page.matches("<svg").count(), 1);
+    let mut written: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    written.sort();
+    let mut want: Vec<String> = sheets.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(written, want, "one sheet per test");
+    let mut svgs = Vec::new();
+    for name in sheets {
+        let svg = std::fs::read_to_string(dir.join(name)).unwrap();
+        let k = svg.find("<svg").unwrap();
+        assert!(page.contains(&svg[k..]), "{name} is not inline");
+        if sheets.len() > 1 {
+            assert!(
+                page.contains(&format!(
+                    "<a href=\"#fig-{}\">{name}</a>",
+                    name.replace('.', "-")
+                )),
+                "{name} not in the index"
+            );
+        }
+        // One test per sheet: at most a few panels, not the 960 x 2920 px of all of them.
+        let (_, h) = crate::rendered::svg_size(&svg);
+        assert!(h <= 4.0 * 320.0 + 40.0, "{name} is {h} px tall");
+        crate::rendered::check_svg_figure(&dir.join(name), 5, 100);
+        svgs.push(svg);
+    }
+    assert_eq!(page.matches("<svg").count(), sheets.len());
     assert!(page.contains("<th>Subject</th>") && page.contains("<th>Result</th>"));
     assert!(!page.contains("<?xml") && !page.contains("<script") && !page.contains("src=\""));
     assert!(!page.contains("|---|"));
+    svgs
 }
 
 #[test]
@@ -148,8 +183,21 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
         ],
         &against,
     );
-    check_validate_page(&page, &against, "attas_elv2.csv");
+    let sheets = check_validate_page(
+        &page,
+        &against,
+        "attas_elv2.csv",
+        &["validation-record.svg"],
+    );
     assert!(page.contains("<td>FAIL</td>"), "{page:.3000}");
+    // The failing point is marked: a ring and its label at the worst point outside a band.
+    let texts = crate::rendered::text_contents(&sheets[0]);
+    let fails: Vec<&String> = texts
+        .iter()
+        .filter(|t| t.starts_with("fails: |error| "))
+        .collect();
+    assert!(!fails.is_empty(), "no failing point marked in {texts:?}");
+    assert!(fails.iter().all(|t| t.contains(" at t = ")), "{fails:?}");
     assert!(page.contains(">Theil U</th>") && page.contains("<td>pitch rate</td>"));
     // A campaign case against the research airplane.
     let case = d.path().join("case");
@@ -162,7 +210,14 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
         ],
         &case,
     );
-    check_validate_page(&page, &case, "case row02");
+    let sheets = check_validate_page(
+        &page,
+        &case,
+        "case row02",
+        &["validation-phugoid.svg", "validation-short-period.svg"],
+    );
+    assert!(sheets[0].contains(">phugoid pitch angle<") && !sheets[0].contains("short period"));
+    assert!(sheets[1].contains(">short period pitch rate<") && !sheets[1].contains(">phugoid"));
     assert!(page.contains("<td>pass</td>"), "{page:.3000}");
     assert!(page.contains("<h2>Case <code>row02</code>"), "{page:.600}");
     if let Some(img) = crate::rendered::screenshot(&case.join("report.html"), 1200, 1600) {
