@@ -155,9 +155,10 @@ fn check_validate_page(
                 "{name} not in the index"
             );
         }
-        // One test per sheet: at most a few panels, not the 960 x 2920 px of all of them.
+        // One test per sheet: at most its six traces' panels (a flight record's comparison),
+        // not the 960 x 2920 px of every test's.
         let (_, h) = crate::rendered::svg_size(&svg);
-        assert!(h <= 4.0 * 320.0 + 40.0, "{name} is {h} px tall");
+        assert!(h <= 6.0 * 320.0 + 40.0, "{name} is {h} px tall");
         crate::rendered::check_svg_figure(&dir.join(name), 5, 100);
         svgs.push(svg);
     }
