@@ -217,8 +217,23 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
         "case row02",
         &["validation-phugoid.svg", "validation-short-period.svg"],
     );
-    assert!(sheets[0].contains(">phugoid pitch angle<") && !sheets[0].contains("short period"));
-    assert!(sheets[1].contains(">short period pitch rate<") && !sheets[1].contains(">phugoid"));
+    let (phugoid, short) = (
+        crate::rendered::text_contents(&sheets[0]),
+        crate::rendered::text_contents(&sheets[1]),
+    );
+    assert!(
+        phugoid.iter().any(|t| t == "phugoid pitch angle"),
+        "{phugoid:?}"
+    );
+    assert!(
+        !phugoid.iter().any(|t| t.starts_with("short period")),
+        "{phugoid:?}"
+    );
+    assert!(
+        short.iter().any(|t| t == "short period pitch rate"),
+        "{short:?}"
+    );
+    assert!(!short.iter().any(|t| t.starts_with("phugoid")), "{short:?}");
     assert!(page.contains("<td>pass</td>"), "{page:.3000}");
     assert!(page.contains("<h2>Case <code>row02</code>"), "{page:.600}");
     if let Some(img) = crate::rendered::screenshot(&case.join("report.html"), 1200, 1600) {

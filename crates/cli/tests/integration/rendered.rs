@@ -345,3 +345,37 @@ pub fn check_svg_figure(path: &Path, min_texts: usize, min_coloured: usize) {
         );
     }
 }
+
+#[test]
+fn design_plots_render_every_figure_with_its_text_inside_the_canvas() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(crate::support::BIN)
+        .current_dir(crate::support::repo())
+        .args(["design", "configs/campaigns/table1.toml", "--plots"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    crate::support::assert_success(&out);
+    let mut n = 0;
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) == Some("svg") {
+            check_svg_figure(&p, 5, 100);
+            n += 1;
+        }
+    }
+    assert!(n >= 5, "{n} figures");
+}
+
+#[test]
+fn a_text_past_the_canvas_edge_fails_the_check_by_its_measured_width() {
+    // 100 units wide at 4 units per pixel; "MMMM" at font-size 20 is 69 units long.
+    let svg = |x: f64| {
+        format!(
+            "<svg width=\"25\" height=\"25\" viewBox=\"0 0 100 100\"><text x=\"{x}\" y=\"50\" font-size=\"20\">MMMM</text></svg>"
+        )
+    };
+    assert_eq!(assert_text_inside_canvas(&svg(30.0), "fits"), 1);
+    let past = std::panic::catch_unwind(|| assert_text_inside_canvas(&svg(40.0), "past"));
+    assert!(past.is_err(), "69 units from x = 40 end at 109 > 100 + 4");
+}
