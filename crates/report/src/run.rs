@@ -742,8 +742,13 @@ mod validation_sheet_tests {
         );
         let text = |i: usize| String::from_utf8(files[i].bytes.clone()).unwrap();
         let (phugoid, short) = (text(0), text(1));
-        assert!(phugoid.contains(">phugoid airspeed<") && !phugoid.contains("short period"));
+        assert!(
+            phugoid.contains("phugoid airspeed\n</text>"),
+            "{phugoid:.2000}"
+        );
+        assert!(!phugoid.contains("short period"));
         assert!(short.contains("row01: short period (CCAR-60), reference vs identified model"));
+        assert!(!short.contains("phugoid"));
         assert!(!phugoid.contains("fails:"));
         assert_eq!(
             short
