@@ -482,7 +482,7 @@ pub fn validation_file_name(test: &str) -> String {
 /// a band, or entirely inside it). The label reads
 /// `fails: |error| 2.31 > 1.543 deg/s at t = 4.2 s`.
 pub fn worst_exceedance(tr: &ccar60_validate::Trace) -> Option<(f64, f64, String)> {
-    if !(tr.tolerance > 0.0) {
+    if tr.tolerance.is_nan() || tr.tolerance <= 0.0 {
         return None;
     }
     let mut worst: Option<(usize, f64)> = None;
