@@ -332,7 +332,8 @@ pub enum RecordFormat {
 pub enum PlotFormat {
     /// No plot.
     None,
-    /// `validation.svg` (when validated), `time_histories.svg`, `spectra.svg`.
+    /// `validation-TEST.svg` per test (when validated, [`validation_figures`]),
+    /// `time_histories.svg`, `spectra.svg`.
     #[default]
     Svg,
 }
@@ -376,7 +377,12 @@ pub fn case_files(
             v.render_markdown(),
         ));
         if plots {
-            files.extend(validation_figure(&d.join("validation.svg"), &o.name, v)?);
+            files.extend(validation_figures(
+                d,
+                &o.name,
+                v,
+                "reference (research airplane)",
+            )?);
         }
     }
     if plots {
@@ -438,7 +444,150 @@ fn time_history_figure(
     OutputFile::svg(path, &fig)
 }
 
-/// Fig. 10-style overlays: reference against identified model, tolerance band shaded (none
+/// The CCAR-60 test a validation trace belongs to, from its name: `phugoid`,
+/// `short period` or `record` (a flight record's comparison); any other name is its own test.
+pub fn trace_test(trace_name: &str) -> &str {
+    ["phugoid", "short period", "record"]
+        .into_iter()
+        .find(|t| {
+            trace_name == *t
+                || trace_name
+                    .strip_prefix(t)
+                    .is_some_and(|r| r.starts_with(' '))
+        })
+        .unwrap_or(trace_name)
+}
+
+/// The file name of a test's validation sheet: `validation-TEST.svg`, the test's name in
+/// lower case with every run of other characters than letters and digits turned into `-`
+/// (`validation-short-period.svg`).
+pub fn validation_file_name(test: &str) -> String {
+    let mut slug = String::new();
+    for c in test.chars() {
+        if c.is_ascii_alphanumeric() {
+            slug.push(c.to_ascii_lowercase());
+        } else if !slug.ends_with('-') && !slug.is_empty() {
+            slug.push('-');
+        }
+    }
+    let slug = slug.trim_end_matches('-');
+    format!(
+        "validation-{}.svg",
+        if slug.is_empty() { "test" } else { slug }
+    )
+}
+
+/// The worst point of `tr` outside its tolerance band: `(t, model value, label)` at the
+/// largest `|model - reference| - tolerance` when that is positive (none for a trace without
+/// a band, or entirely inside it). The label reads
+/// `fails: |error| 2.31 > 1.543 deg/s at t = 4.2 s`.
+pub fn worst_exceedance(tr: &ccar60_validate::Trace) -> Option<(f64, f64, String)> {
+    if tr.tolerance.is_nan() || tr.tolerance <= 0.0 {
+        return None;
+    }
+    let mut worst: Option<(usize, f64)> = None;
+    for (i, ((t, r), m)) in tr.t_s.iter().zip(&tr.reference).zip(&tr.model).enumerate() {
+        let excess = (m - r).abs() - tr.tolerance;
+        if !(t.is_finite() && excess.is_finite()) || excess <= 0.0 {
+            continue;
+        }
+        if worst.is_none_or(|(_, w)| excess > w) {
+            worst = Some((i, excess));
+        }
+    }
+    let (i, _) = worst?;
+    let err = (tr.model[i] - tr.reference[i]).abs();
+    Some((
+        tr.t_s[i],
+        tr.model[i],
+        format!(
+            "fails: |error| {} > {} {} at t = {} s",
+            short_number(err),
+            short_number(tr.tolerance),
+            tr.unit,
+            short_number(tr.t_s[i])
+        ),
+    ))
+}
+
+/// One validation sheet per CCAR-60 test ([`trace_test`]: the phugoid, the short period, a
+/// flight record's comparison), each `dir/validation-TEST.svg` ([`validation_file_name`]):
+/// the test's traces, reference (labelled `reference`) against identified model, tolerance
+/// bands shaded, and in each panel the worst point outside the band marked
+/// ([`worst_exceedance`]). Tests in the order of their first trace; none without traces.
+pub fn validation_figures(
+    dir: &Path,
+    name: &str,
+    v: &ccar60_validate::Validation,
+    reference: &str,
+) -> Result<Vec<OutputFile>, ReportError> {
+    let mut tests: Vec<(&str, Vec<&ccar60_validate::Trace>)> = Vec::new();
+    for tr in &v.traces {
+        let t = trace_test(&tr.name);
+        match tests.iter_mut().find(|(n, _)| *n == t) {
+            Some((_, trs)) => trs.push(tr),
+            None => tests.push((t, vec![tr])),
+        }
+    }
+    let mut files = Vec::new();
+    for (test, traces) in tests {
+        let title = format!(
+            "{name}: {test} ({}), {} vs identified model",
+            v.tolerances,
+            reference.split(" (").next().unwrap_or(reference)
+        );
+        let path = dir.join(validation_file_name(test));
+        files.extend(overlay_figure(&path, title, &traces, reference)?);
+    }
+    Ok(files)
+}
+
+/// The panels of `traces` (one each) under `title`; none without traces.
+fn overlay_figure(
+    path: &Path,
+    title: String,
+    traces: &[&ccar60_validate::Trace],
+    reference: &str,
+) -> Result<Option<OutputFile>, ReportError> {
+    let bands: Vec<(Vec<f64>, Vec<f64>)> = traces
+        .iter()
+        .map(|tr| {
+            (
+                tr.reference.iter().map(|x| x - tr.tolerance).collect(),
+                tr.reference.iter().map(|x| x + tr.tolerance).collect(),
+            )
+        })
+        .collect();
+    let mut fig = Figure::new(title);
+    for (tr, (lo, hi)) in traces.iter().zip(&bands) {
+        let mut p = Panel::new(
+            tr.name.clone(),
+            "t / s",
+            format!("{} / {}", tr.name, tr.unit),
+        )
+        .series(Series::solid(reference, &tr.t_s, &tr.reference))
+        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
+        if tr.tolerance > 0.0 {
+            p = p.band(Band::new(
+                format!("tolerance ±{} {}", short_number(tr.tolerance), tr.unit),
+                &tr.t_s,
+                lo,
+                hi,
+            ));
+        }
+        if let Some((t, y, label)) = worst_exceedance(tr) {
+            p = p.marker(t, y, label);
+        }
+        fig = fig.panel(p);
+    }
+    if fig.panels.is_empty() {
+        return Ok(None);
+    }
+    OutputFile::svg(path, &fig).map(Some)
+}
+
+/// Fig. 10-style overlays of every test on one sheet (the paper's figure): reference against
+/// identified model, tolerance band shaded, the worst point outside each band marked (none
 /// when the validation kept no traces).
 pub fn validation_figure(
     path: &Path,
@@ -456,43 +605,13 @@ pub fn validation_figure_of(
     v: &ccar60_validate::Validation,
     reference: &str,
 ) -> Result<Option<OutputFile>, ReportError> {
-    let bands: Vec<(Vec<f64>, Vec<f64>)> = v
-        .traces
-        .iter()
-        .map(|tr| {
-            (
-                tr.reference.iter().map(|x| x - tr.tolerance).collect(),
-                tr.reference.iter().map(|x| x + tr.tolerance).collect(),
-            )
-        })
-        .collect();
-    let mut fig = Figure::new(format!(
+    let title = format!(
         "{name}: validation ({}), {} vs identified model",
         v.tolerances,
         reference.split(" (").next().unwrap_or(reference)
-    ));
-    for (tr, (lo, hi)) in v.traces.iter().zip(&bands) {
-        let mut p = Panel::new(
-            tr.name.clone(),
-            "t / s",
-            format!("{} / {}", tr.name, tr.unit),
-        )
-        .series(Series::solid(reference, &tr.t_s, &tr.reference))
-        .series(Series::dashed("identified model", &tr.t_s, &tr.model));
-        if tr.tolerance > 0.0 {
-            p = p.band(Band::new(
-                format!("tolerance ±{} {}", short_number(tr.tolerance), tr.unit),
-                &tr.t_s,
-                lo,
-                hi,
-            ));
-        }
-        fig = fig.panel(p);
-    }
-    if fig.panels.is_empty() {
-        return Ok(None);
-    }
-    OutputFile::svg(path, &fig).map(Some)
+    );
+    let traces: Vec<&ccar60_validate::Trace> = v.traces.iter().collect();
+    overlay_figure(path, title, &traces, reference)
 }
 
 /// Parameter values by name across the cases of a report (used by xtask).
@@ -538,5 +657,117 @@ mod legend_tests {
         assert_eq!(short_number(1500.0), "1500");
         assert_eq!(short_number(0.0012345), "0.001234");
         assert_eq!(short_number(2.0), "2");
+    }
+}
+
+#[cfg(test)]
+mod validation_sheet_tests {
+    use super::*;
+    use ccar60_validate::{Trace, Validation};
+
+    fn trace(name: &str, unit: &str, tolerance: f64, model_offset_at_2s: f64) -> Trace {
+        let t: Vec<f64> = (0..41).map(|i| i as f64 * 0.1).collect();
+        let reference: Vec<f64> = t.iter().map(|t| (2.0 * t).sin()).collect();
+        let model = t
+            .iter()
+            .zip(&reference)
+            .map(|(t, r)| r + model_offset_at_2s * (-(t - 2.0) * (t - 2.0) * 20.0).exp())
+            .collect();
+        Trace {
+            name: name.into(),
+            unit: unit.into(),
+            t_s: t,
+            reference,
+            model,
+            tolerance,
+        }
+    }
+
+    fn validation(traces: Vec<Trace>) -> Validation {
+        Validation {
+            tolerances: "CCAR-60".into(),
+            passed: false,
+            checks: Vec::new(),
+            traces,
+            channels: Vec::new(),
+            notes: Vec::new(),
+            phugoid: None,
+        }
+    }
+
+    #[test]
+    fn traces_belong_to_the_test_their_name_starts_with() {
+        assert_eq!(trace_test("phugoid airspeed"), "phugoid");
+        assert_eq!(trace_test("short period pitch rate"), "short period");
+        assert_eq!(trace_test("record angle of attack"), "record");
+        assert_eq!(trace_test("phugoidal"), "phugoidal");
+        assert_eq!(trace_test("something else"), "something else");
+        assert_eq!(
+            validation_file_name("short period"),
+            "validation-short-period.svg"
+        );
+        assert_eq!(validation_file_name("a / b"), "validation-a-b.svg");
+        assert_eq!(validation_file_name("?"), "validation-test.svg");
+    }
+
+    #[test]
+    fn the_worst_point_outside_the_band_is_found_and_labelled() {
+        // Out by 3 at t = 2 s against a band of ±1: the excess peaks there.
+        let tr = trace("short period pitch rate", "deg/s", 1.0, 3.0);
+        let (t, y, label) = worst_exceedance(&tr).expect("out of band");
+        assert!((t - 2.0).abs() < 1e-12, "{t}");
+        assert!((y - tr.model[20]).abs() < 1e-12);
+        assert_eq!(label, "fails: |error| 3 > 1 deg/s at t = 2 s");
+        // Inside its band, or without a band: nothing to mark.
+        assert!(worst_exceedance(&trace("short period pitch rate", "deg/s", 4.0, 3.0)).is_none());
+        assert!(worst_exceedance(&trace("phugoid airspeed", "m/s", 0.0, 3.0)).is_none());
+    }
+
+    #[test]
+    fn one_sheet_per_test_with_the_failing_point_marked_on_its_panel() {
+        let v = validation(vec![
+            trace("phugoid airspeed", "m/s", 0.0, 0.0),
+            trace("phugoid pitch angle", "deg", 0.0, 0.0),
+            trace("short period pitch rate", "deg/s", 1.0, 3.0),
+            trace("short period normal acceleration", "g", 0.1, 0.05),
+        ]);
+        let files = validation_figures(Path::new("row01"), "row01", &v, "reference").unwrap();
+        let names: Vec<String> = files.iter().map(|f| f.path.display().to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "row01/validation-phugoid.svg",
+                "row01/validation-short-period.svg"
+            ]
+        );
+        let text = |i: usize| String::from_utf8(files[i].bytes.clone()).unwrap();
+        let (phugoid, short) = (text(0), text(1));
+        assert!(
+            phugoid.contains("phugoid airspeed\n</text>"),
+            "{phugoid:.2000}"
+        );
+        assert!(!phugoid.contains("short period"));
+        assert!(short.contains("row01: short period (CCAR-60), reference vs identified model"));
+        assert!(!short.contains("phugoid"));
+        assert!(!phugoid.contains("fails:"));
+        assert_eq!(
+            short
+                .matches("fails: |error| 3 &gt; 1 deg/s at t = 2 s")
+                .count(),
+            1
+        );
+        assert_eq!(
+            short.matches("fails:").count(),
+            1,
+            "the a_z trace is inside its band"
+        );
+        // Each sheet is as tall as its panels: 2 x 320 px and the title.
+        assert!(short.starts_with("<svg width=\"960\" height=\"680\""));
+        // No traces: no sheet.
+        assert!(
+            validation_figures(Path::new(""), "x", &validation(Vec::new()), "reference")
+                .unwrap()
+                .is_empty()
+        );
     }
 }
