@@ -12,6 +12,7 @@
 
 use crate::aircraft::Aircraft;
 use crate::atmosphere::{density, G0_MPS2};
+use crate::fastmath;
 
 /// Number of states of the nonlinear model.
 pub const N_STATES: usize = 5;
@@ -104,16 +105,61 @@ pub struct Airframe {
     pub thrust: ThrustSetting,
     /// sin and cos of the thrust angle (fixed; kept to spare them in every evaluation).
     thrust_angle_sin_cos: (f64, f64),
+    /// The thrust law's exponent, classified once (kept to spare the test in every evaluation).
+    thrust_power: ThrustPower,
+}
+
+/// How `r^n` of the thrust law is computed; each arm gives the bits `r.powi(n)` (compiler-rt's
+/// `__powidf2`: `r` for 1, `r * r` for 2, `1 / r` for -1, `1` for 0) or `r.powf(n)` would.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ThrustPower {
+    Zero,
+    One,
+    Two,
+    MinusOne,
+    Int(i32),
+    Real(f64),
+}
+
+impl ThrustPower {
+    fn of(n: f64) -> Self {
+        // integer exponents (the usual -1, 0, 1, 2) by multiplication: 5x cheaper than powf
+        if n == n.trunc() && n.abs() <= 8.0 {
+            match n as i32 {
+                0 => ThrustPower::Zero,
+                1 => ThrustPower::One,
+                2 => ThrustPower::Two,
+                -1 => ThrustPower::MinusOne,
+                i => ThrustPower::Int(i),
+            }
+        } else {
+            ThrustPower::Real(n)
+        }
+    }
+
+    #[inline]
+    fn apply(self, r: f64) -> f64 {
+        match self {
+            ThrustPower::Zero => 1.0,
+            ThrustPower::One => r,
+            ThrustPower::Two => r * r,
+            ThrustPower::MinusOne => 1.0 / r,
+            ThrustPower::Int(i) => r.powi(i),
+            ThrustPower::Real(n) => r.powf(n),
+        }
+    }
 }
 
 impl Airframe {
     /// Creates the model of `aircraft` with throttle `thrust`.
     pub fn new(aircraft: Aircraft, thrust: ThrustSetting) -> Self {
         let thrust_angle_sin_cos = aircraft.propulsion.thrust_angle_rad.sin_cos();
+        let thrust_power = ThrustPower::of(aircraft.propulsion.thrust_speed_exponent);
         Airframe {
             aircraft,
             thrust,
             thrust_angle_sin_cos,
+            thrust_power,
         }
     }
 
@@ -121,21 +167,25 @@ impl Airframe {
     #[inline]
     pub fn thrust_n(&self, airspeed_mps: f64) -> f64 {
         let r = (airspeed_mps / self.thrust.airspeed_trim_mps).max(1e-6);
-        let n = self.aircraft.propulsion.thrust_speed_exponent;
-        // integer exponents (the usual -1, 0, 1, 2) by repeated multiplication: 5x cheaper
-        let f = if n == n.trunc() && n.abs() <= 8.0 {
-            r.powi(n as i32)
-        } else {
-            r.powf(n)
-        };
-        self.thrust.thrust_trim_n * f
+        self.thrust.thrust_trim_n * self.thrust_power.apply(r)
     }
 
     /// Evaluates the equations of motion at state `x` and elevator `de_rad`.
+    ///
+    /// The sines and cosines and the density come from [`fastmath`] (polynomials within
+    /// 1 and 10 ulp of libm on the flight envelope, libm outside it); trim's residual uses the
+    /// libm forms.
     #[inline]
     pub fn evaluate(&self, x: &State, de_rad: f64) -> Evaluation {
         let thrust = self.thrust_n(x.airspeed_mps);
-        evaluate_core(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
+        evaluate_core::<true>(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
+    }
+
+    /// [`Airframe::evaluate`] with libm's `sin_cos` and `pow` (the reference the fast
+    /// evaluation is tested against).
+    pub fn evaluate_libm(&self, x: &State, de_rad: f64) -> Evaluation {
+        let thrust = self.thrust_n(x.airspeed_mps);
+        evaluate_core::<false>(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
     }
 
     /// One fixed-step 4th-order Runge-Kutta step with the elevator held (zero-order hold).
@@ -181,7 +231,7 @@ pub(crate) fn evaluate_with_thrust(
     de_rad: f64,
     thrust_n: f64,
 ) -> Evaluation {
-    evaluate_core(
+    evaluate_core::<false>(
         ac,
         x,
         de_rad,
@@ -190,8 +240,10 @@ pub(crate) fn evaluate_with_thrust(
     )
 }
 
+/// The equations of motion; `FAST` takes the sines, cosines and density from [`fastmath`],
+/// otherwise from libm.
 #[inline]
-fn evaluate_core(
+fn evaluate_core<const FAST: bool>(
     ac: &Aircraft,
     x: &State,
     de_rad: f64,
@@ -204,13 +256,21 @@ fn evaluate_core(
     let a = &ac.aero;
     let v = x.airspeed_mps;
     let alpha = x.alpha_rad;
-    let rho = density(x.altitude_m);
+    let rho = if FAST {
+        fastmath::density(x.altitude_m)
+    } else {
+        density(x.altitude_m)
+    };
     let qbar = 0.5 * rho * v * v;
     let qs = qbar * s;
     let k_hat = c / (2.0 * v);
     let q_hat = x.q_rad_s * k_hat;
     let gamma = x.theta_rad - alpha;
-    let (sin_a, cos_a) = alpha.sin_cos();
+    let (sin_a, cos_a) = if FAST {
+        fastmath::sin_cos(alpha)
+    } else {
+        alpha.sin_cos()
+    };
     // sin/cos of alpha + eps from those of alpha and of the (constant) thrust angle
     let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
 
@@ -219,7 +279,11 @@ fn evaluate_core(
     let drag = qs * cd;
     let cl_no_ad = cl_static + a.cl_q * q_hat;
     // m V alphadot (1 + qS cl_ad k_hat / (m V)) = -T sin - qS cl_no_ad + m g cos(gamma) + m V q
-    let (sin_g, cos_g) = gamma.sin_cos();
+    let (sin_g, cos_g) = if FAST {
+        fastmath::sin_cos(gamma)
+    } else {
+        gamma.sin_cos()
+    };
     let rhs = -thrust_n * sin_ae - qs * cl_no_ad + m * G0_MPS2 * cos_g + m * v * x.q_rad_s;
     let alphadot = rhs / (m * v + qs * a.cl_alphadot * k_hat);
     let ad_hat = alphadot * k_hat;

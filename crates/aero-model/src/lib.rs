@@ -29,6 +29,7 @@ pub mod aircraft;
 pub mod atmosphere;
 pub mod dynamics;
 pub mod error;
+pub mod fastmath;
 pub mod linear;
 pub mod matrix;
 pub mod modes;
