@@ -107,6 +107,23 @@ pub struct Airframe {
     thrust_angle_sin_cos: (f64, f64),
     /// The thrust law's exponent, classified once (kept to spare the test in every evaluation).
     thrust_power: ThrustPower,
+    /// Constants of [`Airframe::evaluate`], computed once.
+    hoisted: Hoisted,
+}
+
+/// The constant factors of the fast evaluation ([`Airframe::evaluate`]), from the aircraft
+/// and throttle given to [`Airframe::new`] (like the thrust angle's sine and cosine: an
+/// airframe is built by `new`, its public fields are not changed afterwards).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hoisted {
+    m: f64,
+    inv_m: f64,
+    mg: f64,
+    s: f64,
+    half_c: f64,
+    c_over_iyy: f64,
+    offset_over_iyy: f64,
+    inv_v_trim: f64,
 }
 
 /// How `r^n` of the thrust law is computed; each arm gives the bits `r.powi(n)` (compiler-rt's
@@ -155,15 +172,29 @@ impl Airframe {
     pub fn new(aircraft: Aircraft, thrust: ThrustSetting) -> Self {
         let thrust_angle_sin_cos = aircraft.propulsion.thrust_angle_rad.sin_cos();
         let thrust_power = ThrustPower::of(aircraft.propulsion.thrust_speed_exponent);
+        let m = aircraft.mass.mass_kg;
+        let iyy = aircraft.mass.iyy_kg_m2;
+        let hoisted = Hoisted {
+            m,
+            inv_m: 1.0 / m,
+            mg: m * G0_MPS2,
+            s: aircraft.geometry.wing_area_m2,
+            half_c: 0.5 * aircraft.geometry.mean_chord_m,
+            c_over_iyy: aircraft.geometry.mean_chord_m / iyy,
+            offset_over_iyy: aircraft.propulsion.thrust_offset_m / iyy,
+            inv_v_trim: 1.0 / thrust.airspeed_trim_mps,
+        };
         Airframe {
             aircraft,
             thrust,
             thrust_angle_sin_cos,
             thrust_power,
+            hoisted,
         }
     }
 
-    /// Thrust at airspeed `v`, N.
+    /// Thrust at airspeed `v`, N (the libm form's; [`Airframe::evaluate`] multiplies by
+    /// `1/V_trim` instead of dividing by `V_trim`).
     #[inline]
     pub fn thrust_n(&self, airspeed_mps: f64) -> f64 {
         let r = (airspeed_mps / self.thrust.airspeed_trim_mps).max(1e-6);
@@ -172,26 +203,91 @@ impl Airframe {
 
     /// Evaluates the equations of motion at state `x` and elevator `de_rad`.
     ///
-    /// The sines and cosines and the density come from [`fastmath`] (polynomials within
-    /// 1 and 10 ulp of libm on the flight envelope, libm outside it); trim's residual uses the
-    /// libm forms.
+    /// The same equations as [`Airframe::evaluate_libm`], in the form issue 19 made cheap:
+    /// the sines and cosines and the density come from [`fastmath`] (polynomials within 1 and
+    /// 10 ulp of libm on the flight envelope, libm outside it); the constants `1/m`, `m g`,
+    /// `c/2`, `c/Iyy`, `z_T/Iyy`, `1/V_trim` are computed once per airframe, so an evaluation
+    /// divides twice (`1/V` and `alphadot`) instead of eight times. Each change moves a result
+    /// by rounding only: the test `fastmath::fast_evaluation_agrees_with_the_libm_one` bounds
+    /// the difference to the libm form at 1e-13 relative. Trim's residual uses the libm form.
     #[inline]
     pub fn evaluate(&self, x: &State, de_rad: f64) -> Evaluation {
-        let thrust = self.thrust_n(x.airspeed_mps);
-        evaluate_core::<true>(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
+        self.evaluate_fast::<true>(x, de_rad)
+    }
+
+    /// The state derivative `[Vdot, alphadot, qdot, thetadot, hdot]` of
+    /// [`Airframe::evaluate`], without the accelerations (what an RK4 stage needs).
+    #[inline]
+    pub fn derivative(&self, x: &State, de_rad: f64) -> [f64; N_STATES] {
+        self.evaluate_fast::<false>(x, de_rad).xdot
+    }
+
+    /// [`Airframe::evaluate`]; with `FULL = false` the accelerations `ax`, `az`, `axk` are
+    /// left zero (not computed).
+    #[inline(always)]
+    fn evaluate_fast<const FULL: bool>(&self, x: &State, de_rad: f64) -> Evaluation {
+        let h = &self.hoisted;
+        let a = &self.aircraft.aero;
+        let v = x.airspeed_mps;
+        let alpha = x.alpha_rad;
+        let r = (v * h.inv_v_trim).max(1e-6);
+        let thrust_n = self.thrust.thrust_trim_n * self.thrust_power.apply(r);
+        let (sin_e, cos_e) = self.thrust_angle_sin_cos;
+        let rho = fastmath::density(x.altitude_m);
+        let qbar = 0.5 * rho * v * v;
+        let qs = qbar * h.s;
+        let k_hat = h.half_c * (1.0 / v);
+        let q_hat = x.q_rad_s * k_hat;
+        let gamma = x.theta_rad - alpha;
+        let (sin_a, cos_a) = fastmath::sin_cos(alpha);
+        let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
+        let cl_static = a.cl0 + a.cl_alpha * alpha + a.cl_alpha2 * alpha * alpha + a.cl_de * de_rad;
+        let cd = a.cd0 + a.cd_k * cl_static * cl_static;
+        let drag = qs * cd;
+        let cl_no_ad = cl_static + a.cl_q * q_hat;
+        let (sin_g, cos_g) = fastmath::sin_cos(gamma);
+        let rhs = -thrust_n * sin_ae - qs * cl_no_ad + h.mg * cos_g + h.m * v * x.q_rad_s;
+        let alphadot = rhs / (h.m * v + qs * a.cl_alphadot * k_hat);
+        let ad_hat = alphadot * k_hat;
+        let cm = a.cm0
+            + a.cm_alpha * alpha
+            + a.cm_alpha2 * alpha * alpha
+            + a.cm_q * q_hat
+            + a.cm_alphadot * ad_hat
+            + a.cm_de * de_rad;
+        let qdot = qs * cm * h.c_over_iyy + thrust_n * h.offset_over_iyy;
+        let axk = (thrust_n * cos_ae - drag) * h.inv_m;
+        let vdot = axk - G0_MPS2 * sin_g;
+        let (ax, az) = if FULL {
+            let lift = qs * (cl_no_ad + a.cl_alphadot * ad_hat);
+            (
+                (thrust_n * cos_e - drag * cos_a + lift * sin_a) * h.inv_m,
+                (-thrust_n * sin_e - drag * sin_a - lift * cos_a) * h.inv_m,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        Evaluation {
+            xdot: [vdot, alphadot, qdot, x.q_rad_s, v * sin_g],
+            ax_mps2: ax,
+            az_mps2: az,
+            axk_mps2: if FULL { axk } else { 0.0 },
+            thrust_n,
+            qbar_pa: qbar,
+        }
     }
 
     /// [`Airframe::evaluate`] with libm's `sin_cos` and `pow` (the reference the fast
     /// evaluation is tested against).
     pub fn evaluate_libm(&self, x: &State, de_rad: f64) -> Evaluation {
         let thrust = self.thrust_n(x.airspeed_mps);
-        evaluate_core::<false>(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
+        evaluate_core(&self.aircraft, x, de_rad, thrust, self.thrust_angle_sin_cos)
     }
 
     /// One fixed-step 4th-order Runge-Kutta step with the elevator held (zero-order hold).
     #[inline]
     pub fn rk4_step(&self, x: &State, de_rad: f64, dt_s: f64) -> State {
-        let k1 = self.evaluate(x, de_rad).xdot;
+        let k1 = self.derivative(x, de_rad);
         self.rk4_step_from(x, de_rad, dt_s, &k1)
     }
 
@@ -200,7 +296,7 @@ impl Airframe {
     #[inline]
     pub fn rk4_step_from(&self, x: &State, de_rad: f64, dt_s: f64, k1: &[f64; N_STATES]) -> State {
         let x0 = x.to_array();
-        let f = |s: &[f64; N_STATES]| self.evaluate(&State::from_array(*s), de_rad).xdot;
+        let f = |s: &[f64; N_STATES]| self.derivative(&State::from_array(*s), de_rad);
         let k1 = *k1;
         let k2 = f(&axpy(&x0, 0.5 * dt_s, &k1));
         let k3 = f(&axpy(&x0, 0.5 * dt_s, &k2));
@@ -231,7 +327,7 @@ pub(crate) fn evaluate_with_thrust(
     de_rad: f64,
     thrust_n: f64,
 ) -> Evaluation {
-    evaluate_core::<false>(
+    evaluate_core(
         ac,
         x,
         de_rad,
@@ -240,10 +336,10 @@ pub(crate) fn evaluate_with_thrust(
     )
 }
 
-/// The equations of motion; `FAST` takes the sines, cosines and density from [`fastmath`],
-/// otherwise from libm.
+/// The equations of motion as written in the module docs, with libm's `sin_cos` and `pow`
+/// (trim's residual and [`Airframe::evaluate_libm`]).
 #[inline]
-fn evaluate_core<const FAST: bool>(
+fn evaluate_core(
     ac: &Aircraft,
     x: &State,
     de_rad: f64,
@@ -256,21 +352,13 @@ fn evaluate_core<const FAST: bool>(
     let a = &ac.aero;
     let v = x.airspeed_mps;
     let alpha = x.alpha_rad;
-    let rho = if FAST {
-        fastmath::density(x.altitude_m)
-    } else {
-        density(x.altitude_m)
-    };
+    let rho = density(x.altitude_m);
     let qbar = 0.5 * rho * v * v;
     let qs = qbar * s;
     let k_hat = c / (2.0 * v);
     let q_hat = x.q_rad_s * k_hat;
     let gamma = x.theta_rad - alpha;
-    let (sin_a, cos_a) = if FAST {
-        fastmath::sin_cos(alpha)
-    } else {
-        alpha.sin_cos()
-    };
+    let (sin_a, cos_a) = alpha.sin_cos();
     // sin/cos of alpha + eps from those of alpha and of the (constant) thrust angle
     let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
 
@@ -279,11 +367,7 @@ fn evaluate_core<const FAST: bool>(
     let drag = qs * cd;
     let cl_no_ad = cl_static + a.cl_q * q_hat;
     // m V alphadot (1 + qS cl_ad k_hat / (m V)) = -T sin - qS cl_no_ad + m g cos(gamma) + m V q
-    let (sin_g, cos_g) = if FAST {
-        fastmath::sin_cos(gamma)
-    } else {
-        gamma.sin_cos()
-    };
+    let (sin_g, cos_g) = gamma.sin_cos();
     let rhs = -thrust_n * sin_ae - qs * cl_no_ad + m * G0_MPS2 * cos_g + m * v * x.q_rad_s;
     let alphadot = rhs / (m * v + qs * a.cl_alphadot * k_hat);
     let ad_hat = alphadot * k_hat;

@@ -164,7 +164,9 @@ fn fast_evaluation_agrees_with_the_libm_one() {
             let scale = b.abs().max(1.0);
             worst = worst.max((a - b).abs() / scale);
         }
-        assert_eq!(fast.thrust_n, exact.thrust_n);
+        assert!((fast.thrust_n - exact.thrust_n).abs() <= 1e-15 * exact.thrust_n);
+        // the RK4 stages' derivative is the evaluation's
+        assert_eq!(af.derivative(&x, de), fast.xdot);
     }
     assert!(worst < 1e-13, "worst relative difference {worst:e}");
 }
