@@ -539,21 +539,44 @@ pub fn fit_figures(
     loaded: &LoadedIdent,
     est: &Estimates,
 ) -> Result<Vec<crate::OutputFile>, ReportError> {
+    let records: Vec<FitRecord<'_>> = loaded
+        .manoeuvres
+        .iter()
+        .map(|m| FitRecord {
+            name: &m.name,
+            t_s: &m.t_s,
+            dt_s: m.dt_s(),
+        })
+        .collect();
+    fit_figures_of(&records, est)
+}
+
+/// One record of [`fit_figures_of`]: its name (the plots label its last path component), its
+/// sample times and its sample interval.
+#[derive(Debug, Clone, Copy)]
+pub struct FitRecord<'a> {
+    /// The record's name (a file path for `identify`, the case's name for `run`).
+    pub name: &'a str,
+    /// Sample times, s.
+    pub t_s: &'a [f64],
+    /// Sample interval, s.
+    pub dt_s: f64,
+}
+
+/// [`fit_figures`] for the records an estimate was made from, stacked in order (the
+/// estimate's residuals have their total length; equations whose samples are not these are
+/// left out): what `aeroid run --out` writes into each case folder.
+pub fn fit_figures_of(
+    records: &[FitRecord<'_>],
+    est: &Estimates,
+) -> Result<Vec<crate::OutputFile>, ReportError> {
     use crate::plot::{Band, Figure, Panel, Series};
     use std::fmt::Write as _;
-    let total: usize = loaded.manoeuvres.iter().map(|m| m.len()).sum();
-    let segments: Vec<usize> = loaded.manoeuvres.iter().map(|m| m.len()).collect();
-    let dt = loaded
-        .manoeuvres
-        .first()
-        .map(|m| m.dt_s())
-        .unwrap_or(f64::NAN);
-    let same_dt = dt.is_finite()
-        && dt > 0.0
-        && loaded
-            .manoeuvres
-            .iter()
-            .all(|m| (m.dt_s() - dt).abs() <= 1e-6 * dt);
+    let total: usize = records.iter().map(|m| m.t_s.len()).sum();
+    let segments: Vec<usize> = records.iter().map(|m| m.t_s.len()).collect();
+    let dt = records.first().map(|m| m.dt_s).unwrap_or(f64::NAN);
+    let same_dt =
+        dt.is_finite() && dt > 0.0 && records.iter().all(|m| (m.dt_s - dt).abs() <= 1e-6 * dt);
     let mut out = Vec::new();
     for fit in fit_series(est, total) {
         let stem = file_stem(fit.equation);
@@ -569,10 +592,10 @@ pub fn fit_figures(
         ));
         let mut csv = String::from("manoeuvre,t_s,measured,model,residual\n");
         let mut start = 0;
-        for m in &loaded.manoeuvres {
-            let n = m.len();
+        for m in records {
+            let n = m.t_s.len();
             let range = start..start + n;
-            let label = short_name(&m.name).to_string();
+            let label = short_name(m.name).to_string();
             for (i, k) in range.clone().enumerate() {
                 csv.push_str(&label.replace([',', '"', '\n'], "_"));
                 csv.push(',');

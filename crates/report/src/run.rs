@@ -349,8 +349,10 @@ pub struct CaseFileOptions {
 
 /// One case's files under `dir/` (the case's directory, [`campaign::run::case_dir`]): the
 /// flight record (unless `opts.records` is `None`), the identification table, the
-/// validation table and its figure (when the case was validated), the time histories and
-/// the spectra (figures unless `opts.plots` is `None`), in the order they are to be written.
+/// validation table and its figures (when the case was validated), the fit figures of the
+/// identification ([`crate::identify::fit_figures_of`]: measured vs model, residual, residual
+/// autocorrelation, estimates, each with its CSV), the time histories and the spectra
+/// (figures unless `opts.plots` is `None`), in the order they are to be written.
 pub fn case_files(
     dir: &str,
     o: &CaseOutcome,
@@ -385,6 +387,23 @@ pub fn case_files(
             )?);
         }
     }
+    if let (true, Some(est)) = (plots, &o.estimates) {
+        // measured against model, the residual and its autocorrelation, the estimates
+        let t = &o.run.measured.t_s;
+        let dt_s = match t.len() {
+            0 | 1 => f64::NAN,
+            n => (t[n - 1] - t[0]) / (n - 1) as f64,
+        };
+        let record = crate::identify::FitRecord {
+            name: &o.id,
+            t_s: t,
+            dt_s,
+        };
+        for mut f in crate::identify::fit_figures_of(&[record], est)? {
+            f.path = d.join(&f.path);
+            files.push(f);
+        }
+    }
     if plots {
         files.push(time_history_figure(&d.join("time_histories.svg"), o, r)?);
         files.extend(crate::spectra::spectra_figure(
@@ -413,6 +432,16 @@ fn time_history_figure(
         .collect();
     let q: Vec<f64> = rec.q_rad_s.iter().map(|v| v.to_degrees()).collect();
     let az: Vec<f64> = rec.az_mps2.clone();
+    let dv: Vec<f64> = rec
+        .airspeed_mps
+        .iter()
+        .map(|v| v - r.trim.state.airspeed_mps)
+        .collect();
+    let theta: Vec<f64> = rec
+        .theta_rad
+        .iter()
+        .map(|v| (v - r.trim.state.theta_rad).to_degrees())
+        .collect();
     let fig = Figure::new(format!("{} (seed {}): virtual flight test", o.name, o.seed))
         .panel(
             Panel::new(
@@ -432,6 +461,17 @@ fn time_history_figure(
                 "q (measured)",
                 t,
                 &q,
+            )),
+        )
+        .panel(
+            Panel::new("pitch attitude", "t / s", "theta - theta_trim / deg")
+                .series(Series::solid("theta (measured)", t, &theta)),
+        )
+        .panel(
+            Panel::new("airspeed", "t / s", "V - V_trim / m/s").series(Series::solid(
+                "V (measured)",
+                t,
+                &dv,
             )),
         )
         .panel(

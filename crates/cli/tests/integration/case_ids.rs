@@ -289,12 +289,14 @@ fn records_none_and_plots_none_leave_out_the_records_and_the_figures_and_nothing
                 .cloned()
                 .collect()
         };
-    let is_csv = |n: &str| n.ends_with(".csv");
-    let is_svg = |n: &str| n.ends_with(".svg");
+    // the records are record.csv; a figure is its SVG and the CSV of the data behind it
+    let is_csv = |n: &str| n.ends_with("record.csv");
+    let is_svg = |n: &str| n.ends_with(".svg") || (n.ends_with(".csv") && !is_csv(n));
     let kept = |f: &[(String, Vec<u8>)]| without(f, &|_| false);
     assert_eq!(kept(&tables), without(&all, &|n| is_csv(n) || is_svg(n)));
     assert_eq!(kept(&records), without(&all, &is_svg));
     assert_eq!(kept(&plots), without(&all, &is_csv));
+    assert!(count(&all, "fit-M.csv") == 3 && count(&records, "fit-M.csv") == 0);
     assert_eq!(count(&tables, "identification.md"), 3);
     assert!(tables.iter().any(|(n, _)| n == "report.json"));
     // Without --out they have nothing to choose: one line, exit 2.

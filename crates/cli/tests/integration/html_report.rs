@@ -72,6 +72,29 @@ fn run_out_writes_one_self_contained_html_page_with_every_case_and_figure() {
             crate::rendered::check_svg_figure(&p, 5, 100);
         }
     }
+    // The case's fit figures have their data beside them: one row per sample of the record,
+    // the model the measured output minus the residual.
+    let record_rows = std::fs::read_to_string(out.join("row01/record.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    let fit = std::fs::read_to_string(out.join("row01/fit-M.csv")).unwrap();
+    let mut lines = fit.lines();
+    assert_eq!(lines.next(), Some("manoeuvre,t_s,measured,model,residual"));
+    let mut rows = 0;
+    for l in lines {
+        let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+        assert!(
+            (v[1] - v[2] - v[3]).abs() <= 1e-9 * (1.0 + v[1].abs()),
+            "{l}"
+        );
+        assert!(l.starts_with("row01,"), "{l}");
+        rows += 1;
+    }
+    assert_eq!(rows + 1, record_rows);
+    assert!(
+        out.join("row01/residual-acf-M.svg").exists() && out.join("row01/estimates.svg").exists()
+    );
     assert_eq!(page.matches("<figure id=\"fig-").count(), svgs);
     assert_eq!(page.matches("<svg").count(), svgs);
     assert!(!page.contains("<?xml") && !page.contains("<script") && !page.contains("src=\""));
