@@ -615,18 +615,18 @@ pub fn fit_figures_of(
                     )
                     .series(Series::solid(
                         "measured",
-                        &m.t_s,
+                        m.t_s,
                         &fit.measured[range.clone()],
                     ))
                     .series(Series::dashed(
                         fit.model_label,
-                        &m.t_s,
+                        m.t_s,
                         &fit.model[range.clone()],
                     )),
                 )
                 .panel(
                     Panel::new(format!("{label}: residual"), "t / s", "residual (SI)")
-                        .series(Series::solid("residual", &m.t_s, &residual[range])),
+                        .series(Series::solid("residual", m.t_s, &residual[range])),
                 );
             start += n;
         }
