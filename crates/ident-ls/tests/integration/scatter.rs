@@ -203,16 +203,16 @@ fn a_noise_that_is_not_a_number_is_an_input_error_naming_the_channel() {
 fn a_noise_on_an_unknown_channel_is_an_input_error_naming_it_and_a_known_absent_one_is_skipped() {
     let m = record(false);
     let typo = vec![("alhpa".to_string(), 0.01)];
-    let e = predict(&[m.clone()], &spec(), &typo)
+    let e = predict(std::slice::from_ref(&m), &spec(), &typo)
         .unwrap_err()
         .to_string();
     assert!(e.contains("`alhpa`") && e.contains("alpha"), "{e}");
     // theta is a known signal this record lacks: no error, the same prediction as without it
-    let mut with_nz = noise();
-    with_nz.push(("theta".to_string(), 0.5));
+    let mut with_theta = noise();
+    with_theta.push(("theta".to_string(), 0.5));
     assert!(m.column("theta").is_none());
-    let a = predict(&[m.clone()], &spec(), &noise()).unwrap();
-    let b = predict(&[m], &spec(), &with_nz).unwrap();
+    let a = predict(std::slice::from_ref(&m), &spec(), &noise()).unwrap();
+    let b = predict(&[m], &spec(), &with_theta).unwrap();
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.std_error, y.std_error);
     }
