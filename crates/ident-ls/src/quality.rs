@@ -209,7 +209,7 @@ pub fn record_warnings(manoeuvres: &[Manoeuvre]) -> Vec<String> {
             let bad = outliers(v);
             if let Some(&i) = bad.first() {
                 out.push(format!(
-                    "record `{}`: signal `{name}` has {} sample(s) that look like spikes or dropouts (first: sample {}, t = {} s, value {:e} in SI); check the data or cut them out with a window",
+                    "record `{}`: signal `{name}` has {} sample(s) that look like spikes or dropouts (first: sample {}, t = {} s, value {:.6e} in SI); check the data or cut them out with a window",
                     m.name,
                     bad.len(),
                     i + 1,
