@@ -68,12 +68,13 @@ def main():
     ap.add_argument("--venv", default=os.path.join(ROOT, "target", "numpy-venv"))
     ap.add_argument("--no-build", action="store_true",
                     help="use the existing release binary")
+    ap.add_argument("--binary", help="time this aeroid binary instead (implies --no-build)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
 
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
-    aeroid = os.path.join(target, "release", "aeroid")
-    if not args.no_build:
+    aeroid = args.binary or os.path.join(target, "release", "aeroid")
+    if not (args.no_build or args.binary):
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "aeroid"], cwd=ROOT,
                        check=True)
     python = ensure_venv(args.venv)
