@@ -169,8 +169,13 @@ fn html_page(
     seeds: u64,
 ) -> anyhow::Result<String> {
     let mut cases = Vec::new();
+    // With several seeds only each case's first seed has its figures inline (the page
+    // would otherwise grow with the seeds: about 1 MB of SVG per case); the others say where
+    // theirs are.
+    let mut inlined = std::collections::BTreeSet::new();
     for c in &summary.cases {
         let anchor = case_dir(&c.id, c.seed, seeds);
+        let inline_figures = inlined.insert(c.id.clone());
         let mut case = report::html::HtmlCase {
             title: format!("{}: {} (seed {})", c.id, c.name, c.seed),
             anchor: anchor.clone(),
@@ -181,6 +186,7 @@ fn html_page(
             Err(_) => Vec::new(),
         };
         files.sort();
+        let mut figures_elsewhere = false;
         for f in files {
             let name = f
                 .file_name()
@@ -188,9 +194,18 @@ fn html_page(
                 .unwrap_or_default();
             match f.extension().and_then(|e| e.to_str()) {
                 Some("md") => case.texts.push((name, std::fs::read_to_string(&f)?)),
-                Some("svg") => case.svgs.push((name, std::fs::read_to_string(&f)?)),
+                Some("svg") if inline_figures => {
+                    case.svgs.push((name, std::fs::read_to_string(&f)?))
+                }
+                Some("svg") => figures_elsewhere = true,
                 _ => {}
             }
+        }
+        if figures_elsewhere {
+            case.texts.push((
+                "figures".into(),
+                format!("The figures of this seed are in `{anchor}/`; the page shows those of the case's first seed."),
+            ));
         }
         cases.push(case);
     }

@@ -264,3 +264,80 @@ fn validate_plots_write_a_self_contained_page_with_the_tables_and_the_overlays()
         assert!(img.coloured_pixels() > 1_000, "no figure drawn?");
     }
 }
+
+#[test]
+fn with_several_seeds_the_page_inlines_each_cases_first_seed_and_points_to_the_others() {
+    let d = tempfile::tempdir().unwrap();
+    two_cases().write_in(d.path());
+    let o = run_in(
+        d.path(),
+        &[
+            "run",
+            "campaign.toml",
+            "--out",
+            "out",
+            "--quiet",
+            "--seeds",
+            "2",
+        ],
+    );
+    support::assert_success(&o);
+    let out = d.path().join("out");
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let mut dirs: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    dirs.sort();
+    assert_eq!(dirs.len(), 4, "{dirs:?}");
+    let svgs_in = |dir: &str| {
+        std::fs::read_dir(out.join(dir))
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .and_then(|x| x.to_str())
+                    == Some("svg")
+            })
+            .count()
+    };
+    // each case's folder of its lowest seed inline, the other pointed to
+    let seed_of = |d: &str| -> (String, u64) {
+        let (id, seed) = d.split_once("_seed").unwrap();
+        (id.to_string(), seed.parse().unwrap())
+    };
+    let mut first: Vec<&String> = Vec::new();
+    let mut second: Vec<&String> = Vec::new();
+    for d in &dirs {
+        let (id, seed) = seed_of(d);
+        let lowest = dirs
+            .iter()
+            .map(|e| seed_of(e))
+            .filter(|(i, _)| *i == id)
+            .map(|(_, s)| s)
+            .min()
+            .unwrap();
+        if seed == lowest {
+            first.push(d);
+        } else {
+            second.push(d);
+        }
+    }
+    assert_eq!((first.len(), second.len()), (2, 2));
+    let inline: usize = first.iter().map(|d| svgs_in(d)).sum();
+    assert!(inline > 0);
+    assert_eq!(page.matches("<svg").count(), inline);
+    for d in second {
+        assert!(svgs_in(d) > 0);
+        assert!(
+            page.contains(&format!(
+                "The figures of this seed are in <code>{d}/</code>"
+            )),
+            "{d}"
+        );
+    }
+}

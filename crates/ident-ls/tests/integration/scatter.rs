@@ -2,7 +2,7 @@
 //! Monte Carlo over noise seeds on the same record.
 
 use ident_ls::scatter::predict;
-use ident_ls::{estimate, EquationSpec, EstimationSpec, Manoeuvre, OutputKind, Regressor, Signal};
+use ident_ls::{estimate, EstimationSpec, Manoeuvre, OutputKind, Signal};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::RngExt;
 use rand::SeedableRng;
@@ -56,27 +56,9 @@ fn record(nonlinear: bool) -> Manoeuvre {
 }
 
 fn spec() -> EstimationSpec {
-    let regs = vec![
-        Regressor::Alpha,
-        Regressor::Q,
-        Regressor::Elevator,
-        Regressor::Bias,
-    ];
     EstimationSpec {
-        equations: vec![
-            EquationSpec {
-                name: "Z".into(),
-                output: OutputKind::AzOverV0,
-                regressors: regs.clone(),
-            },
-            EquationSpec {
-                name: "M".into(),
-                output: OutputKind::Qdot,
-                regressors: regs,
-            },
-        ],
         airspeed_ref_mps: Some(70.0),
-        ..Default::default()
+        ..EstimationSpec::short_period(OutputKind::AzOverV0)
     }
 }
 
