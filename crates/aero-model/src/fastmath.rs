@@ -46,6 +46,46 @@
 use crate::atmosphere::{self, LAPSE_K_PER_M, T0_K, TROPOPAUSE_M};
 use std::sync::LazyLock;
 
+/// Index of the first non-finite value of `v` (NaN or infinite), `None` when all are finite.
+///
+/// The same answer as `v.iter().position(|x| !x.is_finite())`, by a pass the compiler
+/// vectorises: `x * 0` is zero for a finite `x` and NaN otherwise, and a NaN in a sum stays
+/// NaN, so a block of 64 values is scanned element by element only when its sum of `x * 0`
+/// is NaN. The data checks of a record (every column of every record) ran at about four
+/// instructions per value the scalar way (issue 19).
+///
+/// ```
+/// use aero_model::fastmath::first_non_finite;
+/// let mut v = vec![1.0; 300];
+/// assert_eq!(first_non_finite(&v), None);
+/// v[200] = f64::INFINITY;
+/// v[250] = f64::NAN;
+/// assert_eq!(first_non_finite(&v), Some(200));
+/// ```
+pub fn first_non_finite(v: &[f64]) -> Option<usize> {
+    const BLOCK: usize = 64;
+    for (b, chunk) in v.chunks(BLOCK).enumerate() {
+        let mut acc = [0.0f64; 8];
+        let mut lanes = chunk.chunks_exact(8);
+        for c in &mut lanes {
+            for (a, x) in acc.iter_mut().zip(c) {
+                *a += x * 0.0;
+            }
+        }
+        let mut s = acc.iter().sum::<f64>();
+        for x in lanes.remainder() {
+            s += x * 0.0;
+        }
+        if s.is_nan() {
+            return chunk
+                .iter()
+                .position(|x| !x.is_finite())
+                .map(|i| b * BLOCK + i);
+        }
+    }
+    None
+}
+
 /// Upper end of [`sin_cos`]'s polynomial domain, rad (pi/4).
 pub const SIN_COS_DOMAIN_RAD: f64 = std::f64::consts::FRAC_PI_4;
 

@@ -661,7 +661,7 @@ fn check_column(
             reason: format!("{} {noun} but {n} times", col.len()),
         });
     }
-    if let Some(k) = col.iter().position(|v| !v.is_finite()) {
+    if let Some(k) = aero_model::fastmath::first_non_finite(col) {
         return Err(ValidationError::BadData {
             what: what(),
             reason: format!("non-finite value at row {k}"),

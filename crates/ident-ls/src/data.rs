@@ -130,7 +130,7 @@ impl Manoeuvre {
                     format!("{} values but {} time samples", v.len(), t_s.len()),
                 ));
             }
-            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            if let Some(i) = aero_model::fastmath::first_non_finite(v) {
                 return Err(IdentError::data(
                     &name,
                     Some(sig.name()),
@@ -206,7 +206,7 @@ impl Manoeuvre {
                 ),
             ));
         }
-        if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+        if let Some(i) = aero_model::fastmath::first_non_finite(&values) {
             return Err(IdentError::data(
                 &self.name,
                 Some(name),
@@ -759,7 +759,7 @@ pub fn with_derived<'a>(
                 )),
                 EvalError::Ident(e) => e,
             })?;
-            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            if let Some(i) = aero_model::fastmath::first_non_finite(&values) {
                 return Err(IdentError::data(
                     &m.name,
                     Some(&d.name),

@@ -16,6 +16,8 @@
 
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::{Arc, LazyLock, Mutex};
 
 /// Lag sums of one series shorter than this are summed directly (exact and cheaper).
@@ -46,6 +48,81 @@ fn forward_plan(n: usize) -> Arc<dyn RealToComplex<f64>> {
 
 fn inverse_plan(n: usize) -> Arc<dyn ComplexToReal<f64>> {
     planner().plan_fft_inverse(n)
+}
+
+thread_local! {
+    /// The column spectra of the open [`with_column_spectra_cache`] scope on this thread.
+    static SPECTRA: RefCell<Option<Vec<CachedSpectrum>>> = const { RefCell::new(None) };
+}
+
+/// One column's zero-padded transform, kept with the values it was computed from.
+struct CachedSpectrum {
+    values: Vec<f64>,
+    n: usize,
+    spectrum: Rc<[Complex<f64>]>,
+}
+
+/// Runs `f` with a cache of the column transforms of [`quadratic_forms`] open on this thread:
+/// a column (compared by its bits, over the segment) that an earlier call in the scope
+/// transformed at the same length is not transformed again. The equations of one model share
+/// most regressors (Table 1's X, Z and M use 4, 5 and 5 of the same 5 columns), and their
+/// transforms were about a third of the coloured-residual work (issue 19). A cached transform
+/// is the one the call would compute (the same plan on the same input), so the cache changes
+/// no result, only the work. Scopes nest (the inner one is separate); the cache is dropped at
+/// the end of the scope, on a panic as well.
+pub fn with_column_spectra_cache<R>(f: impl FnOnce() -> R) -> R {
+    struct Restore(Option<Vec<CachedSpectrum>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            SPECTRA.with(|c| *c.borrow_mut() = outer);
+        }
+    }
+    let outer = SPECTRA.with(|c| c.borrow_mut().replace(Vec::new()));
+    let _restore = Restore(outer);
+    f()
+}
+
+/// The zero-padded forward transform of `values` on `buf.len()` points, from the open cache
+/// when it holds the same values at that length; `None` when the transform fails.
+fn column_spectrum(
+    values: &[f64],
+    fwd: &dyn RealToComplex<f64>,
+    buf: &mut [f64],
+    scratch: &mut [Complex<f64>],
+) -> Option<Rc<[Complex<f64>]>> {
+    let n = buf.len();
+    let same = |c: &CachedSpectrum| {
+        c.n == n
+            && c.values.len() == values.len()
+            && c.values
+                .iter()
+                .zip(values)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    };
+    let hit = SPECTRA.with(|c| {
+        c.borrow()
+            .as_ref()
+            .and_then(|v| v.iter().find(|e| same(e)).map(|e| e.spectrum.clone()))
+    });
+    if hit.is_some() {
+        return hit;
+    }
+    buf[..values.len()].copy_from_slice(values);
+    buf[values.len()..].iter_mut().for_each(|v| *v = 0.0);
+    let mut spec = fwd.make_output_vec();
+    fwd.process_with_scratch(buf, &mut spec, scratch).ok()?;
+    let spectrum: Rc<[Complex<f64>]> = spec.into();
+    SPECTRA.with(|c| {
+        if let Some(v) = c.borrow_mut().as_mut() {
+            v.push(CachedSpectrum {
+                values: values.to_vec(),
+                n,
+                spectrum: spectrum.clone(),
+            });
+        }
+    });
+    Some(spectrum)
 }
 
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).
@@ -145,18 +222,12 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
             continue;
         }
         let bins = kern.len();
-        let mut spectra = vec![Complex::new(0.0, 0.0); p * bins];
-        let mut failed = false;
-        for (c, spec) in spectra.chunks_exact_mut(bins).enumerate() {
-            buf[..len].copy_from_slice(&cols[c][range.clone()]);
-            buf[len..].iter_mut().for_each(|v| *v = 0.0);
-            failed |= fwd
-                .process_with_scratch(&mut buf, spec, &mut scratch)
-                .is_err();
-        }
-        if failed {
+        let Some(spectra) = (0..p)
+            .map(|c| column_spectrum(&cols[c][range.clone()], &*fwd, &mut buf, &mut scratch))
+            .collect::<Option<Vec<Rc<[Complex<f64>]>>>>()
+        else {
             continue;
-        }
+        };
         // Bins 0 and n/2 appear once in the full spectrum, the others twice (conjugate pairs).
         // The weight (1 or 2, a power of two) is folded into the kernel: `(w c) k` and
         // `c (w k)` are the same double.
@@ -173,14 +244,14 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
             .collect();
         let scale = 1.0 / n as f64;
         for a in 0..p {
-            let ha = &spectra[a * bins..(a + 1) * bins];
+            let ha = &spectra[a][..];
             // Up to four columns at once, each with its own accumulator summed in bin order
             // (the sums of one column at a time, with the additions of four independent
             // chains interleaved instead of waiting on one).
             let mut c0 = a;
             while c0 < p {
                 let width = (p - c0).min(4);
-                let col = |j: usize| &spectra[(c0 + j) * bins..(c0 + j + 1) * bins];
+                let col = |j: usize| &spectra[c0 + j][..bins];
                 let mut acc = [0.0f64; 4];
                 match width {
                     4 => {

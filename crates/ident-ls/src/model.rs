@@ -1072,14 +1072,24 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     let mut equations = Vec::new();
     let mut warnings = Vec::new();
     let mut solutions = Vec::new();
-    for (eq, reg) in spec.equations.iter().zip(regressions) {
-        let sol = least_squares_segments(
-            reg.regression.h.as_ref(),
-            &reg.regression.z,
-            &reg.regression.names,
-            &reg.regression.segments,
-            &eq.name,
-        )?;
+    // The equations share regressor columns: their transforms in the coloured-residual sums
+    // are computed once (`lagsum::with_column_spectra_cache`; no result changes).
+    let solved = crate::lagsum::with_column_spectra_cache(|| {
+        spec.equations
+            .iter()
+            .zip(&regressions)
+            .map(|(eq, reg)| {
+                least_squares_segments(
+                    reg.regression.h.as_ref(),
+                    &reg.regression.z,
+                    &reg.regression.names,
+                    &reg.regression.segments,
+                    &eq.name,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    for ((eq, reg), sol) in spec.equations.iter().zip(regressions).zip(solved) {
         parameters.extend(reg.parameters(&eq.name, &sol));
         if !eq.regressors.contains(&Regressor::Bias) {
             warnings.push(format!(

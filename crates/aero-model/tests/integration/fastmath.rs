@@ -201,3 +201,27 @@ fn thrust_law_is_powi_or_powf_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn first_non_finite_agrees_with_a_scalar_scan_at_every_position_and_kind() {
+    use aero_model::fastmath::first_non_finite;
+    let scalar = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+    for n in [0usize, 1, 7, 8, 63, 64, 65, 129, 1000] {
+        let base: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e300).collect();
+        assert_eq!(first_non_finite(&base), None, "n = {n}");
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..n {
+                let mut v = base.clone();
+                v[k] = bad;
+                // a second bad value later must not be the one reported
+                if k + 3 < n {
+                    v[k + 3] = f64::NAN;
+                }
+                assert_eq!(first_non_finite(&v), scalar(&v), "n = {n}, k = {k}, {bad}");
+                assert_eq!(first_non_finite(&v), Some(k));
+            }
+        }
+    }
+    // the largest finite values: x * 0 stays zero (no overflow to infinity)
+    assert_eq!(first_non_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE]), None);
+}

@@ -276,7 +276,7 @@ fn check_dimensions(
             regressors: names.to_vec(),
         });
     }
-    if z.iter().any(|v| !v.is_finite()) {
+    if aero_model::fastmath::first_non_finite(z).is_some() {
         return Err(IdentError::Numerical(format!(
             "least squares `{equation}`: non-finite output value"
         )));
@@ -298,7 +298,7 @@ fn scaled_columns(
     let cols: Vec<Vec<f64>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
     for (j, nj) in norms.iter_mut().enumerate() {
-        if cols[j].iter().any(|v| !v.is_finite()) {
+        if aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
             return Err(IdentError::Numerical(format!(
                 "least squares `{equation}`: non-finite value in regressor {}",
                 names[j]

@@ -160,3 +160,49 @@ fn cross_quadratic_forms_equal_the_brute_force_sums() {
         }
     }
 }
+
+#[test]
+fn the_column_spectra_cache_changes_no_quadratic_form_bit() {
+    use ident_ls::lagsum::with_column_spectra_cache;
+    // Three "equations" sharing columns in different orders and subsets, two segments, a
+    // kernel long enough for the FFT path, and one equation whose column equals a shared one
+    // in all but one sample (must not be taken from the cache).
+    let a = series(2500, 3);
+    let b = series(2500, 4);
+    let c = series(2500, 5);
+    let mut c_changed = c.clone();
+    c_changed[1700] += 1e-12;
+    let ones = vec![1.0; 2500];
+    let segs = [900, 1600];
+    let acov: Vec<f64> = (0..300).map(|k| (-(k as f64) / 40.0).exp()).collect();
+    let sets: Vec<Vec<Vec<f64>>> = vec![
+        vec![a.clone(), b.clone(), ones.clone()],
+        vec![b.clone(), a.clone(), c.clone(), ones.clone()],
+        vec![c_changed.clone(), a.clone()],
+        vec![a.clone(), b.clone(), ones.clone()],
+    ];
+    let alone: Vec<Vec<f64>> = sets
+        .iter()
+        .map(|cols| quadratic_forms(cols, &acov, &segs))
+        .collect();
+    let cached: Vec<Vec<f64>> = with_column_spectra_cache(|| {
+        sets.iter()
+            .map(|cols| quadratic_forms(cols, &acov, &segs))
+            .collect()
+    });
+    for (x, y) in alone.iter().zip(&cached) {
+        let xb: Vec<u64> = x.iter().map(|v| v.to_bits()).collect();
+        let yb: Vec<u64> = y.iter().map(|v| v.to_bits()).collect();
+        assert_eq!(xb, yb);
+    }
+    // and the changed column really gives a different form (the cache did not alias it)
+    let with_c = quadratic_forms(&[c.clone(), a.clone()], &acov, &segs);
+    assert_ne!(with_c[0], cached[2][0]);
+    // a different kernel length (another transform size) in the same scope is still right
+    let short: Vec<f64> = acov[..20].to_vec();
+    let inside = with_column_spectra_cache(|| {
+        let _ = quadratic_forms(&sets[0], &acov, &segs);
+        quadratic_forms(&sets[0], &short, &segs)
+    });
+    assert_eq!(inside, quadratic_forms(&sets[0], &short, &segs));
+}
