@@ -6,6 +6,7 @@
 //! is the libraries':
 //! `campaign` (files to plans, the pipeline, runs) and `report` (rendering).
 
+mod alloc;
 mod commands;
 mod error;
 mod fsio;
@@ -303,6 +304,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
 }
 
 fn main() -> ExitCode {
+    alloc::tune();
     interrupt::install();
     let cli = match Cli::try_parse() {
         Ok(c) => c,

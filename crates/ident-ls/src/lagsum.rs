@@ -295,7 +295,12 @@ fn weighted_cross_sums<const W: usize>(
     w: &[f64],
 ) -> [f64; W] {
     let mut acc = [0.0f64; W];
-    for f in 0..a.len() {
+    // Every slice cut to the bins first, so that the loop below has no bounds checks (the
+    // same operations in the same order).
+    let n = a.len();
+    let (a, w) = (&a[..n], &w[..n]);
+    let c = c.map(|s| &s[..n]);
+    for f in 0..n {
         let (h, wf) = (a[f], w[f]);
         for j in 0..W {
             let cross = h.re * c[j][f].re + h.im * c[j][f].im;

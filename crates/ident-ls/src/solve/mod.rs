@@ -354,9 +354,14 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
     {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::linalg::qr::no_pivoting::factor;
-        let bs = factor::recommended_block_size::<f64>(n_rows, p + 1)
-            .min(p + 1)
-            .max(1);
+        // Block size 1: faer's unblocked Householder sweep, one reflector applied to the
+        // columns on its right at a time. A regression has a few columns and thousands of
+        // rows; the blocked form (recommended block size p + 1 here) spent most of its work
+        // forming and applying the block reflector through matrix products sized for wide
+        // matrices: 25.2 M instructions for Table 1's 36 regressions against 12.6 M fewer
+        // unblocked (issue 19). The sums run in another order, so the last bits of the
+        // estimates move (within 1e-12 relative on Table 1).
+        let bs = 1;
         let mut q_coeff = Mat::<f64>::zeros(bs, p + 1);
         let mut buf = MemBuffer::new(factor::qr_in_place_scratch::<f64>(
             n_rows,
