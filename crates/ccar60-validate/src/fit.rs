@@ -13,7 +13,7 @@
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). The iteration stops when the step or the gain is negligible, or when the
+//! frequency). The iteration stops when the step (before its cost is evaluated) or the gain is negligible, or when the
 //! frequency has stayed below a tenth of a cycle per record, without climbing back to twice
 //! its lowest value, for fifteen accepted steps: the response does not oscillate (a small rise
 //! below that floor does not restart the count; see `DRIFT_PATIENCE`).
@@ -695,6 +695,7 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
         };
         let (rj, qtb) = (jqr.r, &jqr.qtb);
         let mut accepted = None;
+        let mut converged = false;
         while lambda < 1e16 {
             let sl = lambda.sqrt();
             let cols = [
@@ -706,6 +707,15 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
                 break;
             };
             let step = damped.solution();
+            // A step below the stop rule's size is convergence whether or not it lowers the
+            // cost: at the optimum the cost changes by rounding alone, and raising the damping
+            // until such a step is accepted cost up to 30 solves per fit, most of the fit's
+            // work (issue 19). The result differs from accepting it by that step, at most
+            // 1e-12 relative in (sigma T, omega T).
+            if negligible_step(step, u) {
+                converged = true;
+                break;
+            }
             let trial = [u[0] + step[0], u[1] + step[1]];
             match problem.solve(trial) {
                 Some(s) if s.cost < sol.cost => {
@@ -716,12 +726,14 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
                 _ => lambda *= 4.0,
             }
         }
+        if converged {
+            break;
+        }
         let Some((trial, s, step)) = accepted else {
             break;
         };
         let gain = sol.cost - s.cost;
-        let small_step = step[0].abs() < 1e-12 * (1.0 + u[0].abs())
-            && step[1].abs() < 1e-12 * (1.0 + u[1].abs());
+        let small_step = negligible_step(step, u);
         // Drifting: below the floor and not climbing back (see DRIFT_PATIENCE).
         if trial[1] >= DRIFT_OMEGA_T {
             low = f64::INFINITY;
@@ -833,6 +845,11 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
         amplitude_time_std_s,
         iterations,
     })
+}
+
+/// The stop rule's step size: below `1e-12 (1 + |u|)` in both scaled parameters.
+fn negligible_step(step: [f64; 2], u: [f64; 2]) -> bool {
+    step[0].abs() < 1e-12 * (1.0 + u[0].abs()) && step[1].abs() < 1e-12 * (1.0 + u[1].abs())
 }
 
 #[cfg(test)]

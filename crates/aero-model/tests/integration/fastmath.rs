@@ -223,5 +223,8 @@ fn first_non_finite_agrees_with_a_scalar_scan_at_every_position_and_kind() {
         }
     }
     // the largest finite values: x * 0 stays zero (no overflow to infinity)
-    assert_eq!(first_non_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE]), None);
+    assert_eq!(
+        first_non_finite(&[f64::MAX, -f64::MAX, f64::MIN_POSITIVE]),
+        None
+    );
 }
