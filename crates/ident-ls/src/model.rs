@@ -1073,22 +1073,9 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
     let mut warnings = Vec::new();
     let mut solutions = Vec::new();
     // The equations share regressor columns: their transforms in the coloured-residual sums
-    // are computed once (`lagsum::with_column_spectra_cache`; no result changes).
-    let solved = crate::lagsum::with_column_spectra_cache(|| {
-        spec.equations
-            .iter()
-            .zip(&regressions)
-            .map(|(eq, reg)| {
-                least_squares_segments(
-                    reg.regression.h.as_ref(),
-                    &reg.regression.z,
-                    &reg.regression.names,
-                    &reg.regression.segments,
-                    &eq.name,
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()
-    })?;
+    // are computed once (`lagsum::with_column_spectra_cache`), and equations on the same
+    // regressor matrix share its factorisation (`solve_shared`). No result changes.
+    let solved = crate::lagsum::with_column_spectra_cache(|| solve_shared(spec, &regressions))?;
     for ((eq, reg), sol) in spec.equations.iter().zip(regressions).zip(solved) {
         parameters.extend(reg.parameters(&eq.name, &sol));
         if !eq.regressors.contains(&Regressor::Bias) {
@@ -1118,6 +1105,82 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
         derivatives: Vec::new(),
         output_fits: Vec::new(),
     })
+}
+
+/// The least-squares solution of every equation, in order; equations whose regressor
+/// matrices are the same (names, segments and every value, bit for bit) are solved together
+/// by [`crate::solve::least_squares_shared`], which gives each the solution and the error
+/// [`least_squares_segments`] gives it alone. The first error in equation order is returned.
+fn solve_shared(
+    spec: &EstimationSpec,
+    regressions: &[FreeRegression],
+) -> Result<Vec<LsSolution>, IdentError> {
+    let same = |a: &Regression, b: &Regression| {
+        a.names == b.names
+            && a.segments == b.segments
+            && a.h.nrows() == b.h.nrows()
+            && a.h.ncols() == b.h.ncols()
+            && (0..a.h.ncols()).all(|j| {
+                a.h.col(j)
+                    .iter()
+                    .zip(b.h.col(j).iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            })
+    };
+    // groups[g]: the equations of group g, in order; each group is solved at its first
+    // equation
+    let mut group_of = vec![usize::MAX; regressions.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for i in 0..regressions.len() {
+        let found = groups
+            .iter()
+            .position(|g| same(&regressions[g[0]].regression, &regressions[i].regression));
+        match found {
+            Some(g) => groups[g].push(i),
+            None => groups.push(vec![i]),
+        }
+        group_of[i] = found.unwrap_or(groups.len() - 1);
+    }
+    let mut slots: Vec<Option<Result<LsSolution, IdentError>>> =
+        (0..regressions.len()).map(|_| None).collect();
+    let mut out = Vec::with_capacity(regressions.len());
+    for i in 0..regressions.len() {
+        if slots[i].is_none() {
+            let g = &groups[group_of[i]];
+            let reg = &regressions[g[0]].regression;
+            if g.len() == 1 {
+                slots[i] = Some(least_squares_segments(
+                    reg.h.as_ref(),
+                    &reg.z,
+                    &reg.names,
+                    &reg.segments,
+                    &spec.equations[i].name,
+                ));
+            } else {
+                let zs: Vec<&[f64]> = g
+                    .iter()
+                    .map(|&k| &regressions[k].regression.z[..])
+                    .collect();
+                let names: Vec<&str> = g.iter().map(|&k| spec.equations[k].name.as_str()).collect();
+                let solved = crate::solve::least_squares_shared(
+                    reg.h.as_ref(),
+                    &zs,
+                    &reg.names,
+                    &reg.segments,
+                    &names,
+                )?;
+                for (&k, sol) in g.iter().zip(solved) {
+                    slots[k] = Some(sol);
+                }
+            }
+        }
+        out.push(
+            slots[i]
+                .take()
+                .expect("solved at its group's first equation")?,
+        );
+    }
+    Ok(out)
 }
 
 /// A regression with its fixed parameters moved to the output: `z - sum_f theta_f h_f`

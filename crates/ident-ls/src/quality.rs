@@ -109,7 +109,8 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
             .map(|i| (x[i] - med[i.saturating_sub(2).min(n - 5)]).abs())
             .collect()
     };
-    let r_abs: Vec<f64> = if x.iter().any(|v| v.is_nan()) {
+    // (`fold` rather than `any`: no early exit, so the pass is vectorised)
+    let r_abs: Vec<f64> = if x.iter().fold(false, |a, v| a | v.is_nan()) {
         let keys = order_keys();
         abs_r(
             &(0..n - 4)
@@ -120,19 +121,42 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
         // Without NaN, f64 order is total_cmp's but for the sign of zero: the median is the
         // same number (a zero of either sign gives the same |x - m|), so the window medians
         // run as a float network the compiler vectorises.
+        // |r_i| in one pass: sample i >= 2 against the window centred on it, the first and
+        // last two against the end windows (what `abs_r` computes from the medians, without
+        // storing them).
+        let first = median5_f64(x[..5].try_into().expect("n >= 5"));
+        let last = median5_f64(x[n - 5..].try_into().expect("n >= 5"));
         let windows = x.iter().zip(&x[1..]).zip(&x[2..]).zip(&x[3..]).zip(&x[4..]);
-        abs_r(
-            &windows
-                .map(|((((&a, &b), &c), &d), &e)| median5_f64([a, b, c, d, e]))
-                .collect::<Vec<_>>(),
-        )
+        let mut r = Vec::with_capacity(n);
+        r.extend(x[..2].iter().map(|v| (v - first).abs()));
+        r.extend(
+            windows
+                .zip(&x[2..n - 2])
+                .map(|(((((&a, &b), &c), &d), &e), &xi)| (xi - median5_f64([a, b, c, d, e])).abs()),
+        );
+        r.extend(x[n - 2..].iter().map(|v| (v - last).abs()));
+        r
     };
     // The limit is at least SPIKE_SIGMAS s (`f64::max` of a number and NaN is the number), so
     // when no |r| exceeds that no sample is an outlier, whatever the range. The common case
     // (noise alone) is settled here without a selection: `s >= t * 1.4826` once more than
     // half the |r| are at least `t` (both middle elements are then at least `t`; a NaN counts
     // as below, which can only send a record on to the full computation).
-    let largest = r_abs.iter().fold(0.0f64, |a, &v| a.max(v));
+    // The largest in four lanes (a maximum does not depend on the order; `f64::max` skips NaN
+    // in any order and every |r| is +0 or above).
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = r_abs.chunks_exact(4);
+    for c in &mut chunks {
+        for (l, &v) in lanes.iter_mut().zip(c) {
+            *l = l.max(v);
+        }
+    }
+    let largest = chunks
+        .remainder()
+        .iter()
+        .fold(lanes.iter().fold(0.0f64, |a, &v| a.max(v)), |a, &v| {
+            a.max(v)
+        });
     if largest == 0.0 {
         return Vec::new();
     }

@@ -97,6 +97,30 @@ pub struct Diagnostics {
 }
 
 impl LsSolution {
+    /// An empty solution (a slot [`least_squares_shared`] fills).
+    fn placeholder() -> Self {
+        LsSolution {
+            names: Vec::new(),
+            theta: Vec::new(),
+            std_error: Vec::new(),
+            std_error_colored: Vec::new(),
+            covariance: Vec::new(),
+            covariance_colored: Vec::new(),
+            hth_inv: Vec::new(),
+            residuals: Vec::new(),
+            output: Vec::new(),
+            residual_variance: f64::NAN,
+            residual_rms: f64::NAN,
+            r_squared: f64::NAN,
+            condition_number: f64::NAN,
+            samples: 0,
+            max_lag: 0,
+            lag_truncated: false,
+            colored_fallback: Vec::new(),
+            diagnostics: Diagnostics::default(),
+        }
+    }
+
     /// Index of a parameter by name.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
@@ -338,8 +362,17 @@ fn output_scale(z: &[f64]) -> f64 {
 /// (`p x p`) and `Q'z_s` (column `p`), so one factorisation gives `theta_s = R^-1 Q'z_s`
 /// without forming `Q`. Returns the `(p+1) x (p+1)` upper triangle.
 fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat<f64> {
-    let (n_rows, p) = (z.len(), cols.len());
-    let mut hz = Mat::<f64>::zeros(n_rows, p + 1);
+    augmented_r_many(cols, norms, &[z], &[z_scale])
+}
+
+/// [`augmented_r`] of `[H_s | z_1,s | ... | z_k,s]`: the `(p+k) x (p+k)` upper triangle, whose
+/// column `p + i` holds `Q'z_i,s` in its first `p` rows. The unblocked sweep computes
+/// reflector `j` from column `j` alone and applies it to each column on its right alone, and
+/// reflector `j` touches rows `j..` only; so `R` and the first `p` rows of every output's
+/// column are bit for bit those of the factorisation of `[H_s | z_i,s]` by itself.
+fn augmented_r_many(cols: &[Vec<f64>], norms: &[f64], zs: &[&[f64]], z_scales: &[f64]) -> Mat<f64> {
+    let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
+    let mut hz = Mat::<f64>::zeros(n_rows, p + k);
     for (j, c) in cols.iter().enumerate() {
         let inv = 1.0 / norms[j];
         hz.col_mut(j)
@@ -347,10 +380,12 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
             .zip(c)
             .for_each(|(d, v)| *d = *v * inv);
     }
-    hz.col_mut(p)
-        .iter_mut()
-        .zip(z)
-        .for_each(|(d, v)| *d = *v / z_scale);
+    for (i, (z, z_scale)) in zs.iter().zip(z_scales).enumerate() {
+        hz.col_mut(p + i)
+            .iter_mut()
+            .zip(z.iter())
+            .for_each(|(d, v)| *d = *v / z_scale);
+    }
     {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::linalg::qr::no_pivoting::factor;
@@ -362,10 +397,10 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
         // unblocked (issue 19). The sums run in another order, so the last bits of the
         // estimates move (within 1e-12 relative on Table 1).
         let bs = 1;
-        let mut q_coeff = Mat::<f64>::zeros(bs, p + 1);
+        let mut q_coeff = Mat::<f64>::zeros(bs, (p + k).min(n_rows));
         let mut buf = MemBuffer::new(factor::qr_in_place_scratch::<f64>(
             n_rows,
-            p + 1,
+            p + k,
             bs,
             Par::Seq,
             Default::default(),
@@ -379,7 +414,8 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
         );
     }
     // The upper triangle of hz is R_aug (below it: the Householder vectors).
-    Mat::<f64>::from_fn(p + 1, p + 1, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
+    let size = (p + k).min(n_rows);
+    Mat::<f64>::from_fn(size, p + k, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
 }
 
 /// The condition number of `R` from its singular values; above [`COLLINEAR_CONDITION`] an
@@ -435,9 +471,7 @@ pub(crate) fn qr_solve(
     let r = r_aug.get(..p, ..p);
     let condition_number = checked_condition(r, names, equation)?;
     let r_inv = stats::upper_triangular_inverse(r);
-    let theta: Vec<f64> = (0..p)
-        .map(|j| (j..p).map(|k| r_inv[(j, k)] * r_aug[(k, p)]).sum::<f64>() * z_scale / norms[j])
-        .collect();
+    let theta = theta_of(&r_inv, &r_aug, p, z_scale, &norms);
     Ok(QrSolution {
         theta,
         cols,
@@ -445,6 +479,85 @@ pub(crate) fn qr_solve(
         r_inv,
         condition_number,
     })
+}
+
+/// `theta = D^-1 R^-1 (Q'z_s) s_z` from column `col` of the augmented triangle.
+fn theta_of(
+    r_inv: &Mat<f64>,
+    r_aug: &Mat<f64>,
+    col: usize,
+    z_scale: f64,
+    norms: &[f64],
+) -> Vec<f64> {
+    let p = r_inv.ncols();
+    (0..p)
+        .map(|j| (j..p).map(|k| r_inv[(j, k)] * r_aug[(k, col)]).sum::<f64>() * z_scale / norms[j])
+        .collect()
+}
+
+/// [`least_squares_segments`] of several outputs `zs` on one regressor matrix `h` (the
+/// equations `equations`, in order): one scaling, one factorisation of `[H_s | z_1,s | ...]`,
+/// one condition check and one diagnostics pass, then each output's residuals and statistics.
+/// Each solution is bit for bit the one [`least_squares_segments`] gives for its output alone
+/// (see [`augmented_r_many`]), and so are the errors: a failure of the shared part (a zero or
+/// collinear column) is the first equation's, returned as the outer error; an output's own
+/// failure (its length, a non-finite value) is that equation's entry. Table 1's Z and M
+/// equations share their five regressors (issue 19).
+pub(crate) fn least_squares_shared(
+    h: MatRef<'_, f64>,
+    zs: &[&[f64]],
+    names: &[String],
+    segments: &[usize],
+    equations: &[&str],
+) -> Result<Vec<Result<LsSolution, IdentError>>, IdentError> {
+    assert!(
+        !zs.is_empty() && zs.len() == equations.len(),
+        "one equation per output"
+    );
+    check_dimensions(h, zs[0], names, segments, equations[0])?;
+    let p = h.ncols();
+    let (cols, norms) = scaled_columns(h, names, equations[0])?;
+    // Outputs that fail their own checks stay out of the factorisation.
+    let checks: Vec<Result<(), IdentError>> = zs
+        .iter()
+        .zip(equations)
+        .map(|(z, eq)| check_dimensions(h, z, names, segments, eq))
+        .collect();
+    let good: Vec<usize> = (0..zs.len()).filter(|&i| checks[i].is_ok()).collect();
+    let good_z: Vec<&[f64]> = good.iter().map(|&i| zs[i]).collect();
+    let z_scales: Vec<f64> = good_z.iter().map(|z| output_scale(z)).collect();
+    let r_aug = augmented_r_many(&cols, &norms, &good_z, &z_scales);
+    let r = r_aug.get(..p, ..p);
+    let condition_number = checked_condition(r, names, equations[0])?;
+    let r_inv = stats::upper_triangular_inverse(r);
+    let diagnostics = diagnostics_of_columns(&cols, names);
+    let mut out: Vec<Result<LsSolution, IdentError>> = checks
+        .into_iter()
+        .map(|c| c.map(|()| LsSolution::placeholder()))
+        .collect();
+    for (g, &i) in good.iter().enumerate() {
+        let z = zs[i];
+        let theta = theta_of(&r_inv, &r_aug, p + g, z_scales[g], &norms);
+        let residuals = residuals_of(z, &cols, &theta);
+        let rss = dot(&residuals, &residuals);
+        out[i] = Ok(finish_parts(
+            names,
+            z,
+            Parts {
+                theta,
+                cols: &cols,
+                norms: &norms,
+                r_inv: &r_inv,
+                condition_number,
+                diagnostics: diagnostics.clone(),
+            },
+            residuals,
+            rss,
+            segments,
+            ResidualModel::Colored,
+        ));
+    }
+    Ok(out)
 }
 
 /// Residuals `z - H theta` (`cols` the columns of `H`).
@@ -468,21 +581,55 @@ pub(crate) fn finish(
     segments: &[usize],
     model: ResidualModel,
 ) -> LsSolution {
+    let diagnostics = diagnostics_of_columns(&qr.cols, names);
+    finish_parts(
+        names,
+        z,
+        Parts {
+            theta: qr.theta,
+            cols: &qr.cols,
+            norms: &qr.norms,
+            r_inv: &qr.r_inv,
+            condition_number: qr.condition_number,
+            diagnostics,
+        },
+        residuals,
+        rss,
+        segments,
+        model,
+    )
+}
+
+/// What [`finish_parts`] needs of a QR solution (borrowed where outputs share it).
+struct Parts<'a> {
+    theta: Vec<f64>,
+    cols: &'a [Vec<f64>],
+    norms: &'a [f64],
+    r_inv: &'a Mat<f64>,
+    condition_number: f64,
+    diagnostics: Diagnostics,
+}
+
+/// [`finish`] with the diagnostics computed beforehand.
+fn finish_parts(
+    names: &[String],
+    z: &[f64],
+    qr: Parts<'_>,
+    residuals: Vec<f64>,
+    rss: f64,
+    segments: &[usize],
+    model: ResidualModel,
+) -> LsSolution {
     let n_rows = z.len();
     let fit = stats::FitStatistics::new(z, rss, names.len());
-    let (p_s, hth_inv) = stats::information_inverse(&qr.r_inv, &qr.norms);
+    let (p_s, hth_inv) = stats::information_inverse(qr.r_inv, qr.norms);
     let cov = stats::scaled(&hth_inv, fit.residual_variance);
     let (cov_c, max_lag, lag_truncated) = match model {
-        ResidualModel::Colored => stats::colored_covariance(
-            &qr.cols,
-            &residuals,
-            segments,
-            fit.dof,
-            &p_s,
-            Some(&qr.norms),
-        ),
+        ResidualModel::Colored => {
+            stats::colored_covariance(qr.cols, &residuals, segments, fit.dof, &p_s, Some(qr.norms))
+        }
         ResidualModel::ColoredUnscaled => {
-            stats::colored_covariance(&qr.cols, &residuals, segments, fit.dof, &hth_inv, None)
+            stats::colored_covariance(qr.cols, &residuals, segments, fit.dof, &hth_inv, None)
         }
         ResidualModel::White => (cov.clone(), 0, false),
     };
@@ -497,7 +644,7 @@ pub(crate) fn finish(
         }
         _ => stats::standard_errors(cov.as_ref(), cov_c.as_ref(), names),
     };
-    let diagnostics = diagnostics_of_columns(&qr.cols, names);
+    let diagnostics = qr.diagnostics;
     LsSolution {
         names: names.to_vec(),
         output: z.to_vec(),

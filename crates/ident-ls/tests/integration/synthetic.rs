@@ -509,3 +509,90 @@ fn expression_terms_enter_the_linear_model_as_their_tangent_at_the_reference() {
         1e-7
     ));
 }
+
+/// A record of the default airliner's linear model with deterministic, coloured "noise" on
+/// the derivative outputs (so that the coloured-residual sums take their FFT path).
+fn noisy_airliner_record(n: usize) -> (Manoeuvre, f64) {
+    let lin = linearise(&aero_model::research_trim().unwrap()).unwrap();
+    let v0 = lin.y_ref[Output::Airspeed.index()];
+    let du = elevator(n, 0.02, 1.3);
+    let mut rec = simulate(&lin, -0.03, &du).manoeuvre;
+    for (k, s) in [Signal::Vdot, Signal::Alphadot, Signal::Qdot]
+        .into_iter()
+        .enumerate()
+    {
+        let v = rec.signals.get_mut(&s).unwrap();
+        let mut e = 0.0;
+        for (i, x) in v.iter_mut().enumerate() {
+            let white = ((i as f64 * 12.9898 + k as f64 * 78.233).sin() * 43_758.545).fract();
+            e = 0.95 * e + 1e-3 * (white - 0.5);
+            *x += e;
+        }
+    }
+    (rec, v0)
+}
+
+#[test]
+fn equations_on_one_regressor_matrix_get_the_solutions_they_get_alone() {
+    let (rec, v0) = noisy_airliner_record(3000);
+    let equations = vec![
+        eq("X", OutputKind::Vdot, &[V, Alpha, Theta, De, Bias]),
+        eq("Z", OutputKind::Alphadot, &[V, Alpha, Q, De, Bias]),
+        eq("M", OutputKind::Qdot, &[V, Alpha, Q, De, Bias]),
+        eq("Mq", OutputKind::Qdot, &[Alpha, Q, De, Bias]),
+        eq("Z2", OutputKind::Vdot, &[V, Alpha, Q, De, Bias]),
+    ];
+    let spec = |eqs: Vec<EquationSpec>| EstimationSpec {
+        equations: eqs,
+        airspeed_ref_mps: Some(v0),
+        ..Default::default()
+    };
+    let together = estimate(std::slice::from_ref(&rec), &spec(equations.clone())).unwrap();
+    for (i, e) in equations.iter().enumerate() {
+        let alone = estimate(std::slice::from_ref(&rec), &spec(vec![e.clone()])).unwrap();
+        // every field, every bit (Debug prints the shortest round-trip form of each f64)
+        assert_eq!(
+            format!("{:?}", together.solutions[i]),
+            format!("{:?}", alone.solutions[0]),
+            "equation {}",
+            e.name
+        );
+        assert!(
+            together.solutions[i].max_lag > 12,
+            "the FFT path of the lag sums"
+        );
+    }
+}
+
+#[test]
+fn a_failure_on_shared_regressors_names_the_first_equation_and_an_outputs_own_failure_its_own() {
+    let (mut rec, v0) = noisy_airliner_record(600);
+    let spec = EstimationSpec {
+        equations: vec![
+            eq("Z", OutputKind::Alphadot, &[V, Alpha, Q, De, Bias]),
+            eq("M", OutputKind::Qdot, &[V, Alpha, Q, De, Bias]),
+        ],
+        airspeed_ref_mps: Some(v0),
+        ..Default::default()
+    };
+    // the shared regressor q is all zero: the first equation's error, as when solved alone
+    let mut flat = rec.clone();
+    flat.signals.insert(Signal::Q, vec![0.0; 600]);
+    let e = estimate(&[flat], &spec).unwrap_err().to_string();
+    assert!(e.contains("`Z`") && !e.contains("`M`"), "{e}");
+    // only M's output is unusable: M's error
+    rec.signals.get_mut(&Signal::Qdot).unwrap()[100] = f64::NAN;
+    let e = estimate(&[rec], &spec).unwrap_err();
+    let alone = estimate(
+        &[noisy_airliner_record(600).0].map(|mut m| {
+            m.signals.get_mut(&Signal::Qdot).unwrap()[100] = f64::NAN;
+            m
+        }),
+        &EstimationSpec {
+            equations: vec![spec.equations[1].clone()],
+            ..spec.clone()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.to_string(), alone.to_string());
+}
