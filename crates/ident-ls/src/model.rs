@@ -1108,16 +1108,16 @@ pub fn estimate(manoeuvres: &[Manoeuvre], spec: &EstimationSpec) -> Result<Estim
 }
 
 /// The least-squares solution of every equation, in order; equations whose regressor
-/// matrices are the same (names, segments and every value, bit for bit) are solved together
+/// matrices are the same (segments and every value, bit for bit) are solved together
 /// by [`crate::solve::least_squares_shared`], which gives each the solution and the error
 /// [`least_squares_segments`] gives it alone. The first error in equation order is returned.
 fn solve_shared(
     spec: &EstimationSpec,
     regressions: &[FreeRegression],
 ) -> Result<Vec<LsSolution>, IdentError> {
+    // (the parameter names differ, `Z_alpha` and `M_alpha`: the matrix is what is shared)
     let same = |a: &Regression, b: &Regression| {
-        a.names == b.names
-            && a.segments == b.segments
+        a.segments == b.segments
             && a.h.nrows() == b.h.nrows()
             && a.h.ncols() == b.h.ncols()
             && (0..a.h.ncols()).all(|j| {
@@ -1161,13 +1161,18 @@ fn solve_shared(
                     .iter()
                     .map(|&k| &regressions[k].regression.z[..])
                     .collect();
-                let names: Vec<&str> = g.iter().map(|&k| spec.equations[k].name.as_str()).collect();
+                let names: Vec<&[String]> = g
+                    .iter()
+                    .map(|&k| &regressions[k].regression.names[..])
+                    .collect();
+                let equations: Vec<&str> =
+                    g.iter().map(|&k| spec.equations[k].name.as_str()).collect();
                 let solved = crate::solve::least_squares_shared(
                     reg.h.as_ref(),
                     &zs,
-                    &reg.names,
-                    &reg.segments,
                     &names,
+                    &reg.segments,
+                    &equations,
                 )?;
                 for (&k, sol) in g.iter().zip(solved) {
                     slots[k] = Some(sol);

@@ -506,31 +506,32 @@ fn theta_of(
 pub(crate) fn least_squares_shared(
     h: MatRef<'_, f64>,
     zs: &[&[f64]],
-    names: &[String],
+    names: &[&[String]],
     segments: &[usize],
     equations: &[&str],
 ) -> Result<Vec<Result<LsSolution, IdentError>>, IdentError> {
     assert!(
-        !zs.is_empty() && zs.len() == equations.len(),
-        "one equation per output"
+        !zs.is_empty() && zs.len() == equations.len() && zs.len() == names.len(),
+        "one equation and one name list per output"
     );
-    check_dimensions(h, zs[0], names, segments, equations[0])?;
+    check_dimensions(h, zs[0], names[0], segments, equations[0])?;
     let p = h.ncols();
-    let (cols, norms) = scaled_columns(h, names, equations[0])?;
+    let (cols, norms) = scaled_columns(h, names[0], equations[0])?;
     // Outputs that fail their own checks stay out of the factorisation.
     let checks: Vec<Result<(), IdentError>> = zs
         .iter()
         .zip(equations)
-        .map(|(z, eq)| check_dimensions(h, z, names, segments, eq))
+        .zip(names)
+        .map(|((z, eq), names)| check_dimensions(h, z, names, segments, eq))
         .collect();
     let good: Vec<usize> = (0..zs.len()).filter(|&i| checks[i].is_ok()).collect();
     let good_z: Vec<&[f64]> = good.iter().map(|&i| zs[i]).collect();
     let z_scales: Vec<f64> = good_z.iter().map(|z| output_scale(z)).collect();
     let r_aug = augmented_r_many(&cols, &norms, &good_z, &z_scales);
     let r = r_aug.get(..p, ..p);
-    let condition_number = checked_condition(r, names, equations[0])?;
+    let condition_number = checked_condition(r, names[0], equations[0])?;
     let r_inv = stats::upper_triangular_inverse(r);
-    let diagnostics = diagnostics_of_columns(&cols, names);
+    let (kept, correlation, vif) = column_diagnostics(&cols);
     let mut out: Vec<Result<LsSolution, IdentError>> = checks
         .into_iter()
         .map(|c| c.map(|()| LsSolution::placeholder()))
@@ -541,7 +542,7 @@ pub(crate) fn least_squares_shared(
         let residuals = residuals_of(z, &cols, &theta);
         let rss = dot(&residuals, &residuals);
         out[i] = Ok(finish_parts(
-            names,
+            names[i],
             z,
             Parts {
                 theta,
@@ -549,7 +550,7 @@ pub(crate) fn least_squares_shared(
                 norms: &norms,
                 r_inv: &r_inv,
                 condition_number,
-                diagnostics: diagnostics.clone(),
+                diagnostics: diagnostics_named(&kept, &correlation, &vif, names[i]),
             },
             residuals,
             rss,
@@ -778,6 +779,23 @@ fn column(h: MatRef<'_, f64>, j: usize) -> Vec<f64> {
 }
 
 fn diagnostics_of_columns(cols: &[Vec<f64>], names: &[String]) -> Diagnostics {
+    let (idx, corr, vif) = column_diagnostics(cols);
+    diagnostics_named(&idx, &corr, &vif, names)
+}
+
+/// [`Diagnostics`] from [`column_diagnostics`] with the regressors' names.
+fn diagnostics_named(idx: &[usize], corr: &Mat<f64>, vif: &[f64], names: &[String]) -> Diagnostics {
+    let max_vif = vif.iter().copied().fold(1.0, f64::max);
+    Diagnostics {
+        regressors: idx.iter().map(|&j| names[j].clone()).collect(),
+        correlation: mat_to_rows(corr.as_ref()),
+        vif: vif.to_vec(),
+        max_vif,
+    }
+}
+
+/// The indices of the non-constant columns, their correlation matrix and their VIFs.
+fn column_diagnostics(cols: &[Vec<f64>]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
     let mut idx = Vec::new();
     let mut centred: Vec<Vec<f64>> = Vec::new();
     let mut sds = Vec::new();
@@ -809,13 +827,7 @@ fn diagnostics_of_columns(cols: &[Vec<f64>], names: &[String]) -> Diagnostics {
     } else {
         small_inverse_diagonal(&corr)
     };
-    let max_vif = vif.iter().copied().fold(1.0, f64::max);
-    Diagnostics {
-        regressors: idx.iter().map(|&j| names[j].clone()).collect(),
-        correlation: mat_to_rows(corr.as_ref()),
-        vif,
-        max_vif,
-    }
+    (idx, corr, vif)
 }
 
 /// Diagonal of the inverse of a small symmetric positive-definite matrix (Gauss-Jordan with
