@@ -317,35 +317,16 @@ fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
         nz_g: channel(),
         de_rad: Vec::new(),
     };
-    // Two passes: the state recurrence alone (its latency is the loop's critical path), then
-    // each output over all samples, `c0 x0 + c1 x1 + c2 x2 + c3 x3 + d u` in the order
-    // `LinearModel::output` sums it, so the same bits, in a loop the compiler vectorises
-    // across samples (issue 19).
-    let mut states: [Vec<f64>; 4] = std::array::from_fn(|_| Vec::with_capacity(n));
     let mut x = [0.0; 4];
     for &u in &du {
-        for (s, xi) in states.iter_mut().zip(x) {
-            s.push(xi);
-        }
+        let y = model.output(&x, u);
+        r.airspeed_mps.push(y[Output::Airspeed.index()]);
+        r.alpha_rad.push(y[Output::Alpha.index()]);
+        r.q_rad_s.push(y[Output::Q.index()]);
+        r.theta_rad.push(y[Output::Theta.index()]);
+        r.nz_g.push(y[Output::Nz.index()]);
         x = dm.step(&x, u);
     }
-    let output = |o: Output, out: &mut Vec<f64>| {
-        let (c, d) = (model.c[o.index()], model.d[o.index()]);
-        let [x0, x1, x2, x3] = &states;
-        out.extend(
-            x0.iter()
-                .zip(x1)
-                .zip(x2)
-                .zip(x3)
-                .zip(&du)
-                .map(|((((a, b), e), f), u)| c[0] * a + c[1] * b + c[2] * e + c[3] * f + d * u),
-        );
-    };
-    output(Output::Airspeed, &mut r.airspeed_mps);
-    output(Output::Alpha, &mut r.alpha_rad);
-    output(Output::Q, &mut r.q_rad_s);
-    output(Output::Theta, &mut r.theta_rad);
-    output(Output::Nz, &mut r.nz_g);
     r.de_rad = du;
     r
 }
