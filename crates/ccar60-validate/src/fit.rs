@@ -214,6 +214,41 @@ fn reflect(v: &[f64], vv: f64, col: &mut [f64]) {
     }
 }
 
+/// [`reflect`] of two columns by one reflector, bit for bit: each dot product is still summed
+/// in index order from `-0.0` (where `Sum for f64` starts), but the two sums run in one loop.
+/// A sum in index order is a chain of dependent additions, the fit's bottleneck; two
+/// independent chains side by side take the time of one (issue 19).
+fn reflect2(v: &[f64], vv: f64, a: &mut [f64], b: &mut [f64]) {
+    if vv > 0.0 {
+        let (mut da, mut db) = (-0.0f64, -0.0f64);
+        for ((p, x), y) in v.iter().zip(a.iter()).zip(b.iter()) {
+            da += p * x;
+            db += p * y;
+        }
+        // (a column shorter than `v` ends its own sum there, as `reflect`'s zip does)
+        if a.len() < v.len() || b.len() < v.len() {
+            da = v.iter().zip(a.iter()).map(|(p, q)| p * q).sum();
+            db = v.iter().zip(b.iter()).map(|(p, q)| p * q).sum();
+        }
+        let (fa, fb) = (2.0 * da / vv, 2.0 * db / vv);
+        a.iter_mut().zip(v).for_each(|(c, p)| *c -= fa * p);
+        b.iter_mut().zip(v).for_each(|(c, p)| *c -= fb * p);
+    }
+}
+
+/// The Euclidean norms of two vectors, each as [`norm`] sums it, in one loop.
+fn norm2(a: &[f64], b: &[f64]) -> (f64, f64) {
+    if a.len() != b.len() {
+        return (norm(a), norm(b));
+    }
+    let (mut sa, mut sb) = (-0.0f64, -0.0f64);
+    for (x, y) in a.iter().zip(b) {
+        sa += x * x;
+        sb += y * y;
+    }
+    (sa.sqrt(), sb.sqrt())
+}
+
 /// Householder QR of a tall matrix with `N` columns, and `Q'` applied to a right-hand side.
 /// The matrices here are narrow (2 or 4 columns), where a written-out QR costs less than
 /// faer's blocked one.
@@ -257,10 +292,15 @@ impl<const N: usize> Householder<N> {
             v[0] -= alpha;
             vv[k] = v.iter().map(|x| x * x).sum();
             r[k][k] = alpha;
-            for col in cols.iter_mut().skip(k + 1) {
-                reflect(&v, vv[k], &mut col[k..]);
+            if k + 2 == N {
+                // the last column and `b` side by side (the same bits as one after the other)
+                reflect2(&v, vv[k], &mut cols[k + 1][k..], &mut b[k..]);
+            } else {
+                for col in cols.iter_mut().skip(k + 1) {
+                    reflect(&v, vv[k], &mut col[k..]);
+                }
+                reflect(&v, vv[k], &mut b[k..]);
             }
-            reflect(&v, vv[k], &mut b[k..]);
             for j in k + 1..N {
                 r[k][j] = cols[j][k];
             }
@@ -379,7 +419,7 @@ impl Problem<'_> {
         self.basis(sigma, omega, &mut ec, &mut es);
         // The oscillatory columns, scaled, through the trend's reflectors; their first two rows
         // are then R's entries beside the trend, the rest a 2-column problem of its own.
-        let (n_c, n_s) = (norm(&ec), norm(&es));
+        let (n_c, n_s) = norm2(&ec, &es);
         if !(n_c.is_finite() && n_c > 0.0 && n_s.is_finite() && n_s > 0.0) {
             return None;
         }
@@ -388,9 +428,13 @@ impl Problem<'_> {
             es.iter().map(|v| v / n_s).collect::<Vec<f64>>(),
         ];
         for k in 0..2 {
-            for c in osc.iter_mut() {
-                reflect(&trend.reflectors[k], trend.vv[k], &mut c[k..]);
-            }
+            let [c0, c1] = &mut osc;
+            reflect2(
+                &trend.reflectors[k],
+                trend.vv[k],
+                &mut c0[k..],
+                &mut c1[k..],
+            );
         }
         let sub = Householder::factor_against(
             [osc[0][2..].to_vec(), osc[1][2..].to_vec()],
@@ -461,25 +505,30 @@ impl Problem<'_> {
         let m = self.tau.len();
         let [c0, c1, _, _] = sol.coeffs;
         let r = &sol.residual;
-        std::array::from_fn(|k| {
-            // w = (dPhi/du_k) c and z = (dPhi/du_k)' r (only the two oscillatory columns move).
-            let mut w = vec![0.0; m];
-            let mut z = [0.0; 4];
+        let Some(trend) = self.trend.as_ref() else {
+            return [vec![f64::NAN; m], vec![f64::NAN; m]];
+        };
+        // w_k = (dPhi/du_k) c and z_k = (dPhi/du_k)' r (only the two oscillatory columns
+        // move), both k in one pass: each of the four sums of z still runs in index order
+        // from 0, the chains side by side.
+        let mut cols: [Vec<f64>; 2] = [vec![0.0; m], vec![0.0; m]];
+        let mut zs = [[0.0; 4]; 2];
+        {
+            let [w0, w1] = &mut cols;
             for i in 0..m {
                 let g = self.tau[i] / self.span;
                 let (ec, es) = (sol.ec[i], sol.es[i]);
                 // z in the column order of R: [1, tau/T, ec, es]
-                if k == 0 {
-                    w[i] = g * (c0 * ec + c1 * es);
-                    z[2] += g * ec * r[i];
-                    z[3] += g * es * r[i];
-                } else {
-                    w[i] = g * (c1 * ec - c0 * es);
-                    z[2] -= g * es * r[i];
-                    z[3] += g * ec * r[i];
-                }
+                w0[i] = g * (c0 * ec + c1 * es);
+                zs[0][2] += g * ec * r[i];
+                zs[0][3] += g * es * r[i];
+                w1[i] = g * (c1 * ec - c0 * es);
+                zs[1][2] -= g * es * r[i];
+                zs[1][3] += g * ec * r[i];
             }
-            // y = R^{-T} D^{-1} z (forward substitution).
+        }
+        // y_k = R^{-T} D^{-1} z_k (forward substitution).
+        let ys = zs.map(|z| {
             let mut y = [0.0; 4];
             for j in 0..4 {
                 let mut acc = z[j] / sol.norms[j];
@@ -488,27 +537,42 @@ impl Problem<'_> {
                 }
                 y[j] = acc / sol.r[j][j];
             }
-            // Q_full [y; (Q_full' w)_(4..)] = P w + Q y: the trend's reflectors, then the
-            // oscillatory columns' (on the rows after the trend's two), and back.
-            let Some(trend) = self.trend.as_ref() else {
-                return vec![f64::NAN; m];
-            };
-            for j in 0..2 {
-                reflect(&trend.reflectors[j], trend.vv[j], &mut w[j..]);
-            }
-            for j in 0..2 {
-                reflect(&sol.osc_reflectors[j], sol.osc_vv[j], &mut w[2 + j..]);
-            }
-            w[..4].copy_from_slice(&y);
-            for j in (0..2).rev() {
-                reflect(&sol.osc_reflectors[j], sol.osc_vv[j], &mut w[2 + j..]);
-            }
-            for j in (0..2).rev() {
-                reflect(&trend.reflectors[j], trend.vv[j], &mut w[j..]);
-            }
+            y
+        });
+        // Q_full [y; (Q_full' w)_(4..)] = P w + Q y: the trend's reflectors, then the
+        // oscillatory columns' (on the rows after the trend's two), and back; the two columns
+        // side by side (`reflect2`, the same bits as one column after the other).
+        let [w0, w1] = &mut cols;
+        for j in 0..2 {
+            reflect2(
+                &trend.reflectors[j],
+                trend.vv[j],
+                &mut w0[j..],
+                &mut w1[j..],
+            );
+        }
+        for j in 0..2 {
+            let (v, vv) = (&sol.osc_reflectors[j], sol.osc_vv[j]);
+            reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
+        }
+        w0[..4].copy_from_slice(&ys[0]);
+        w1[..4].copy_from_slice(&ys[1]);
+        for j in (0..2).rev() {
+            let (v, vv) = (&sol.osc_reflectors[j], sol.osc_vv[j]);
+            reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
+        }
+        for j in (0..2).rev() {
+            reflect2(
+                &trend.reflectors[j],
+                trend.vv[j],
+                &mut w0[j..],
+                &mut w1[j..],
+            );
+        }
+        for w in cols.iter_mut() {
             w.iter_mut().for_each(|v| *v = -*v);
-            w
-        })
+        }
+        cols
     }
 }
 
