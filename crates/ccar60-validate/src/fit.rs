@@ -773,9 +773,9 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
             let step = damped.solution();
             // A step below the stop rule's size is convergence whether or not it lowers the
             // cost: at the optimum the cost changes by rounding alone, and raising the damping
-            // until such a step is accepted cost up to 30 solves per fit, most of the fit's
-            // work (issue 19). The result differs from accepting it by that step, at most
-            // 1e-12 relative in (sigma T, omega T).
+            // until such a step was accepted took 7 to 16 extra solves per fit of Table 1's
+            // models (and up to 30 before the damping cap; issue 19). The result differs from
+            // accepting it by that step, at most 1e-12 relative in (sigma T, omega T).
             if negligible_step(step, u) {
                 converged = true;
                 break;
