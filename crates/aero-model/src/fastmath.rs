@@ -42,6 +42,10 @@
 //!
 //! Both are pure functions of their argument (no state, no rounding-mode dependence), so runs
 //! stay deterministic across threads and repetitions.
+//!
+//! **[`first_non_finite`]** is the one vectorised finite check of the data paths (the records'
+//! columns in `ident-ls`, the regressions' columns, the validation responses): the same answer
+//! as `position(|x| !x.is_finite())`, at about a quarter of its instructions.
 
 use crate::atmosphere::{self, LAPSE_K_PER_M, T0_K, TROPOPAUSE_M};
 use std::sync::LazyLock;

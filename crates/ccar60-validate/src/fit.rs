@@ -13,10 +13,11 @@
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). The iteration stops when the step (before its cost is evaluated) or the gain is negligible, or when the
-//! frequency has stayed below a tenth of a cycle per record, without climbing back to twice
-//! its lowest value, for fifteen accepted steps: the response does not oscillate (a small rise
-//! below that floor does not restart the count; see `DRIFT_PATIENCE`).
+//! frequency). The iteration stops when the step (before its cost is evaluated) or the gain
+//! is negligible, or when the frequency has stayed below a tenth of a cycle per record,
+//! without climbing back to twice its lowest value, for fifteen accepted steps: the response
+//! does not oscillate (a small rise below that floor does not restart the count; see
+//! `DRIFT_PATIENCE`).
 //!
 //! Standard errors of the nonlinear parameters come from the projected Jacobian at the optimum
 //! (`s^2 (J^T J)^-1` through the inverse of its `R` factor), propagated linearly to the period,
@@ -64,6 +65,9 @@ const DRIFT_JITTER: f64 = 0.01 * DRIFT_OMEGA_T;
 thread_local! {
     /// Iterations of the last fit on this thread (for the tests of the stop rule).
     static LAST_ITERATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    /// Trial steps the last fit on this thread evaluated after its start (for the test of the
+    /// negligible-step stop).
+    static LAST_TRIALS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 /// Largest `|sigma| T` accepted (keeps `e^{sigma tau}` representable and the basis well scaled).
 const MAX_SIGMA_T: f64 = 60.0;
@@ -219,16 +223,17 @@ fn reflect(v: &[f64], vv: f64, col: &mut [f64]) {
 /// A sum in index order is a chain of dependent additions, the fit's bottleneck; two
 /// independent chains side by side take the time of one (issue 19).
 fn reflect2(v: &[f64], vv: f64, a: &mut [f64], b: &mut [f64]) {
+    if a.len() != v.len() || b.len() != v.len() {
+        // (not used so: every caller passes columns as long as the reflector)
+        reflect(v, vv, a);
+        reflect(v, vv, b);
+        return;
+    }
     if vv > 0.0 {
         let (mut da, mut db) = (-0.0f64, -0.0f64);
         for ((p, x), y) in v.iter().zip(a.iter()).zip(b.iter()) {
             da += p * x;
             db += p * y;
-        }
-        // (a column shorter than `v` ends its own sum there, as `reflect`'s zip does)
-        if a.len() < v.len() || b.len() < v.len() {
-            da = v.iter().zip(a.iter()).map(|(p, q)| p * q).sum();
-            db = v.iter().zip(b.iter()).map(|(p, q)| p * q).sum();
         }
         let (fa, fb) = (2.0 * da / vv, 2.0 * db / vv);
         a.iter_mut().zip(v).for_each(|(c, p)| *c -= fa * p);
@@ -681,6 +686,8 @@ enum DriftRule {
 fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, ValidationError> {
     #[cfg(test)]
     LAST_ITERATIONS.set(0);
+    #[cfg(test)]
+    LAST_TRIALS.set(0);
     check_series(t_s, y)?;
     let m = y.len();
     if m < MIN_SAMPLES {
@@ -771,16 +778,25 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
                 break;
             };
             let step = damped.solution();
-            // A step below the stop rule's size is convergence whether or not it lowers the
-            // cost: at the optimum the cost changes by rounding alone, and raising the damping
-            // until such a step was accepted took 7 to 16 extra solves per fit of Table 1's
-            // models (and up to 30 before the damping cap; issue 19). The result differs from
-            // accepting it by that step, at most 1e-12 relative in (sigma T, omega T).
-            if negligible_step(step, u) {
+            // A step below the stop rule's size, or one whose predicted reduction of the cost
+            // is below the gain rule's 1e-15 of it, is convergence whether or not it lowers
+            // the cost: at the optimum the cost changes by rounding alone, and raising the
+            // damping until such a step was accepted took 7 to 16 extra solves per fit of
+            // Table 1's models (and up to 30 before the damping cap; issue 19). The predicted
+            // reduction is the linear model's, `|Q'(-r)|^2 - |Q'(-r) - R step|^2` over the
+            // two rows of `R`; at a converged fit it is 1e-17 to 1e-19 of the cost, one
+            // iteration earlier 1e-11 to 1e-13.
+            let rs = [rj[0][0] * step[0] + rj[0][1] * step[1], rj[1][1] * step[1]];
+            let predicted = qtb[0] * qtb[0] + qtb[1] * qtb[1]
+                - (qtb[0] - rs[0]).powi(2)
+                - (qtb[1] - rs[1]).powi(2);
+            if negligible_step(step, u) || predicted <= 1e-15 * sol.cost {
                 converged = true;
                 break;
             }
             let trial = [u[0] + step[0], u[1] + step[1]];
+            #[cfg(test)]
+            LAST_TRIALS.set(LAST_TRIALS.get() + 1);
             match problem.solve(trial) {
                 Some(s) if s.cost < sol.cost => {
                     accepted = Some((trial, s, step));
@@ -1062,6 +1078,52 @@ mod tests {
         }
         // the patience after reaching the floor, plus the descent to it
         assert!(worst <= 60, "{worst} iterations");
+    }
+
+    #[test]
+    fn a_converged_fit_stops_at_its_negligible_step_instead_of_raising_the_damping() {
+        // Before issue 19 a converged fit raised the damping until a rounding-level step was
+        // accepted: 7 to 16 trial solves more than its accepted steps (17 trials for 5
+        // iterations on the second record with the step-size rule alone). Now a negligible
+        // step, or one whose predicted gain is below rounding, ends the fit before it is
+        // evaluated: trials are at most the accepted steps plus a couple of damping raises.
+        for (m, dt) in [(300, 0.2), (400, 0.5), (1000, 0.05)] {
+            let (t, y) = record(m, dt);
+            let fit = fit_damped_sinusoid(&t, &y).unwrap();
+            let (iterations, trials) = (LAST_ITERATIONS.get(), LAST_TRIALS.get());
+            assert!(
+                trials <= iterations + 3,
+                "{m} samples: {trials} trials, {iterations} iterations"
+            );
+            // and the fit is the record's: 0.16 rad/s, sigma -0.03 1/s
+            assert!((fit.omega_rad_s - 0.16).abs() < 2e-3, "{}", fit.omega_rad_s);
+            assert!((fit.sigma_per_s + 0.03).abs() < 2e-3, "{}", fit.sigma_per_s);
+        }
+    }
+
+    /// [`reflect2`] is [`reflect`] of each column, bit for bit.
+    #[test]
+    fn two_reflections_side_by_side_equal_one_after_the_other() {
+        let v: Vec<f64> = (0..37)
+            .map(|i| ((i * 7919) % 101) as f64 / 13.0 - 3.0)
+            .collect();
+        let vv: f64 = v.iter().map(|x| x * x).sum();
+        let a0: Vec<f64> = (0..37).map(|i| (i as f64 * 0.37).sin()).collect();
+        let b0: Vec<f64> = (0..37).map(|i| (i as f64 * 1.3).cos() * 1e-3).collect();
+        let (mut a1, mut b1) = (a0.clone(), b0.clone());
+        reflect(&v, vv, &mut a1);
+        reflect(&v, vv, &mut b1);
+        let (mut a2, mut b2) = (a0.clone(), b0.clone());
+        reflect2(&v, vv, &mut a2, &mut b2);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a1), bits(&a2));
+        assert_eq!(bits(&b1), bits(&b2));
+        assert_ne!(bits(&a1), bits(&a0), "the reflection moved the column");
+        let (n1, n2) = norm2(&a0, &b0);
+        assert_eq!(
+            (n1.to_bits(), n2.to_bits()),
+            (norm(&a0).to_bits(), norm(&b0).to_bits())
+        );
     }
 
     #[test]

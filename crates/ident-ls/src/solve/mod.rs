@@ -369,7 +369,10 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
 /// column `p + i` holds `Q'z_i,s` in its first `p` rows. The unblocked sweep computes
 /// reflector `j` from column `j` alone and applies it to each column on its right alone, and
 /// reflector `j` touches rows `j..` only; so `R` and the first `p` rows of every output's
-/// column are bit for bit those of the factorisation of `[H_s | z_i,s]` by itself.
+/// column are bit for bit those of the factorisation of `[H_s | z_i,s]` by itself. (That needs
+/// every column of `H_s` to get its reflector: faer skips the reflector of a column already
+/// within rounding of the span of those before it, and the rows shift. Such an `H` is rank
+/// deficient, and the condition check rejects it before any solution is formed.)
 fn augmented_r_many(cols: &[Vec<f64>], norms: &[f64], zs: &[&[f64]], z_scales: &[f64]) -> Mat<f64> {
     let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
     let mut hz = Mat::<f64>::zeros(n_rows, p + k);
