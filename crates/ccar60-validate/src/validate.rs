@@ -331,6 +331,69 @@ fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
     r
 }
 
+/// The samples of a model's phugoid response that its fit reads, and the grid they are on.
+struct SampledPhugoid {
+    /// Samples of the whole response (its grid is `k dt_s`, `k = 0..n`).
+    n: usize,
+    dt_s: f64,
+    /// The times and airspeed deviations [`phugoid_fit`] hands to the fit: every `step`-th
+    /// sample from the fit start, as [`fit_decimated`] keeps them.
+    t_s: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// The model's phugoid response as [`linear_response`] computes it (the same recurrence, so
+/// the same bits), keeping only the airspeed samples the fit reads instead of five channels
+/// of every sample: the test is 150 s at the record's rate, and the fit reads at most
+/// [`MAX_FIT_SAMPLES`] of its samples.
+///
+/// `None` unless every sample of the whole response is certainly finite, which the full
+/// response's check would otherwise establish: each state and input stays within
+/// `L = 1e300 / (1 + S)`, `S` the largest `sum_j |c_ij| + |d_i|` of the output rows, so
+/// every output is at most `S L < 1e300` (a NaN fails the bound). The caller then computes
+/// the full response, whose checks name the first bad sample.
+fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Option<SampledPhugoid> {
+    let n = plan.phugoid_samples();
+    let dt_s = plan.dt_s;
+    let du = plan.phugoid_input.samples(dt_s, n);
+    // the fit's first sample: `partition_point` on the grid, as `phugoid_fit` takes it
+    let k0 = (0..n)
+        .position(|k| !((k as f64 * dt_s) < fit_start - 1e-9))
+        .unwrap_or(n);
+    let step = (n - k0).div_ceil(MAX_FIT_SAMPLES).max(1);
+    let s = model
+        .c
+        .iter()
+        .zip(&model.d)
+        .map(|(c, d)| c.iter().map(|v| v.abs()).sum::<f64>() + d.abs())
+        .fold(0.0, f64::max);
+    let limit = 1e300 / (1.0 + s);
+    if !(limit > 0.0) {
+        return None;
+    }
+    let dm = model.discretise(dt_s);
+    let kept = (n - k0).div_ceil(step);
+    let mut t_s = Vec::with_capacity(kept);
+    let mut y = Vec::with_capacity(kept);
+    let mut bounded = true;
+    let mut x = [0.0; 4];
+    let mut next = k0;
+    for (k, &u) in du.iter().enumerate() {
+        if k == next {
+            t_s.push(k as f64 * dt_s);
+            y.push(model.output(&x, u)[Output::Airspeed.index()]);
+            next += step;
+        }
+        bounded &= (x[0].abs() <= limit)
+            & (x[1].abs() <= limit)
+            & (x[2].abs() <= limit)
+            & (x[3].abs() <= limit)
+            & (u.abs() <= limit);
+        x = dm.step(&x, u);
+    }
+    bounded.then_some(SampledPhugoid { n, dt_s, t_s, y })
+}
+
 /// Responses of a linear model to the plan's inputs (exact ZOH discretisation, from zero
 /// deviation).
 pub fn simulate_model_tests(
@@ -685,6 +748,22 @@ fn same_grid(a: &Response, b: &Response, what: &str) -> Result<(), ValidationErr
     Ok(())
 }
 
+/// [`same_grid`] against the grid `k dt_s`, `k = 0..n`, that [`linear_response`] builds.
+fn same_uniform_grid(a: &Response, n: usize, dt_s: f64, what: &str) -> Result<(), ValidationError> {
+    if a.t_s.len() != n
+        || a.t_s
+            .iter()
+            .enumerate()
+            .any(|(k, x)| (x - k as f64 * dt_s).abs() > 1e-9 * (1.0 + x.abs()))
+    {
+        return Err(ValidationError::BadData {
+            what: what.into(),
+            reason: "the reference and the model are not on the same time grid".into(),
+        });
+    }
+    Ok(())
+}
+
 fn overlay(name: &str, unit: &str, t: &[f64], r: &[f64], m: &[f64], scale: f64, tol: f64) -> Trace {
     Trace {
         name: name.into(),
@@ -734,20 +813,51 @@ pub fn compare_with(
     plan: &TestPlan,
     traces: Traces,
 ) -> Result<Validation, ValidationError> {
+    compare_sides(reference, ModelSide::Full(model), tol, plan, traces)
+}
+
+/// The model's side of a comparison.
+enum ModelSide<'a> {
+    /// Both responses, every sample (checked, gridded, fitted and overlaid as the
+    /// reference's).
+    Full(&'a TestResponses),
+    /// The short-period response in full and, of the phugoid test, only the samples its fit
+    /// reads ([`sampled_phugoid`]); no overlays.
+    Sampled {
+        phugoid: &'a SampledPhugoid,
+        short_period: &'a Response,
+    },
+}
+
+fn compare_sides(
+    reference: &TestResponses,
+    model: ModelSide<'_>,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+    traces: Traces,
+) -> Result<Validation, ValidationError> {
     tol.validate()?;
     plan.validate()?;
-    for (r, name) in [
-        (&reference.phugoid, "reference phugoid"),
-        (&model.phugoid, "model phugoid"),
-        (&reference.short_period, "reference short period"),
-        (&model.short_period, "model short period"),
-    ] {
-        check_response(r, name)?;
+    let model_short_period = match &model {
+        ModelSide::Full(m) => &m.short_period,
+        ModelSide::Sampled { short_period, .. } => *short_period,
+    };
+    check_response(&reference.phugoid, "reference phugoid")?;
+    if let ModelSide::Full(m) = &model {
+        check_response(&m.phugoid, "model phugoid")?;
     }
-    same_grid(&reference.phugoid, &model.phugoid, "phugoid test")?;
+    // (a sampled phugoid is finite at every sample by construction)
+    check_response(&reference.short_period, "reference short period")?;
+    check_response(model_short_period, "model short period")?;
+    match &model {
+        ModelSide::Full(m) => same_grid(&reference.phugoid, &m.phugoid, "phugoid test")?,
+        ModelSide::Sampled { phugoid, .. } => {
+            same_uniform_grid(&reference.phugoid, phugoid.n, phugoid.dt_s, "phugoid test")?
+        }
+    }
     same_grid(
         &reference.short_period,
-        &model.short_period,
+        model_short_period,
         "short-period test",
     )?;
     let mut notes = Vec::new();
@@ -759,11 +869,11 @@ pub fn compare_with(
         _ => phugoid_fit(&reference.phugoid, fit_start)
             .map_err(|e| renamed(e, "reference phugoid airspeed"))?,
     };
-    let mf = model_phugoid_fit(
-        phugoid_fit(&model.phugoid, fit_start),
-        "the model phugoid airspeed",
-        &mut notes,
-    )?;
+    let model_fit = match &model {
+        ModelSide::Full(m) => phugoid_fit(&m.phugoid, fit_start),
+        ModelSide::Sampled { phugoid, .. } => fit_damped_sinusoid(&phugoid.t_s, &phugoid.y),
+    };
+    let mf = model_phugoid_fit(model_fit, "the model phugoid airspeed", &mut notes)?;
     let t = &reference.phugoid.t_s;
     let k0 = t.partition_point(|&x| x < fit_start - 1e-9);
     if rf.cycles < 3.0 {
@@ -795,13 +905,13 @@ pub fn compare_with(
         ));
     }
     let (sp_checks, sp_pass) =
-        short_period_checks(&reference.short_period, &model.short_period, tol, a..b);
+        short_period_checks(&reference.short_period, model_short_period, tol, a..b);
     checks.extend(sp_checks);
 
     // Overlays.
-    let traces = match traces {
-        Traces::Skip => Vec::new(),
-        Traces::Keep => response_overlays(reference, model, tol),
+    let traces = match (traces, &model) {
+        (Traces::Keep, ModelSide::Full(m)) => response_overlays(reference, m, tol),
+        _ => Vec::new(),
     };
     Ok(Validation {
         tolerances: tol.name.clone(),
@@ -960,8 +1070,28 @@ pub fn validate_against_responses_with(
     tol.validate()?;
     plan.validate()?;
     check_model(model)?;
-    let response = simulate_model_tests(model, plan)?;
-    let mut v = compare_with(reference, &response, tol, plan, traces)?;
+    let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+    let sampled = match traces {
+        Traces::Skip => sampled_phugoid(model, plan, fit_start),
+        Traces::Keep => None,
+    };
+    let mut v = match sampled {
+        Some(phugoid) => {
+            let sp = plan
+                .short_period_input
+                .samples(plan.dt_s, plan.short_period_samples());
+            let short_period = linear_response(model, plan.dt_s, sp);
+            let model = ModelSide::Sampled {
+                phugoid: &phugoid,
+                short_period: &short_period,
+            };
+            compare_sides(reference, model, tol, plan, traces)?
+        }
+        None => {
+            let response = simulate_model_tests(model, plan)?;
+            compare_with(reference, &response, tol, plan, traces)?
+        }
+    };
     let reference_eigen = reference_linear
         .and_then(|l| modes(&l.a).ok())
         .map(|m| summary(&m.phugoid));

@@ -443,3 +443,69 @@ fn record_errors_name_the_column_and_row() {
     assert_eq!(v.channels.len(), 3);
     assert!(v.notes.iter().any(|n| n.contains("no usable airspeed")));
 }
+
+/// Without overlays the model's phugoid response is streamed (only the samples its fit reads
+/// are kept); the validation must be the one with overlays, less the overlays, bit for bit,
+/// and a model whose response overflows must get the full response's error.
+#[test]
+fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_bit() {
+    use ccar60_validate::{simulate_airframe_tests, validate_against_responses_with, Traces};
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let mut models = vec![("linearisation", l.clone())];
+    let mut m = l.clone();
+    m.a[2][1] *= 2.0;
+    models.push(("doubled M_alpha", m));
+    models.push(("phugoid damping +0.05", phugoid_damping_shifted(&l, 0.05)));
+    models.push(("phugoid damping -0.05", phugoid_damping_shifted(&l, -0.05)));
+    let mut m = l.clone();
+    m.a[0][0] = -1.0;
+    models.push(("no phugoid cycle", m));
+    // a pitch divergence of +8 /s overflows within the 150 s phugoid test
+    let mut m = l.clone();
+    m.a[2][2] = 8.0;
+    models.push(("overflowing", m));
+    // the output matrix far beyond the bound that makes a streamed response certainly finite
+    let mut m = l.clone();
+    m.c[0][0] = 1e305;
+    models.push(("huge output row", m));
+    let plans = [
+        plan(),
+        TestPlan::default(),
+        // 0.5 s: fewer samples after the fit start than the fit keeps (no decimation)
+        TestPlan {
+            dt_s: 0.5,
+            ..TestPlan::default()
+        },
+    ];
+    let mut overflow_errors = 0;
+    for p in &plans {
+        let reference = simulate_airframe_tests(&t, p)
+            .unwrap()
+            .with_phugoid_fit(p)
+            .unwrap();
+        for (name, m) in &models {
+            let keep =
+                validate_against_responses_with(m, &reference, Some(&l), &tol, p, Traces::Keep);
+            let skip =
+                validate_against_responses_with(m, &reference, Some(&l), &tol, p, Traces::Skip);
+            let keep = keep.map(|mut v| {
+                assert!(!v.traces.is_empty(), "{name}");
+                v.traces.clear();
+                v
+            });
+            if let Err(e) = &keep {
+                overflow_errors += 1;
+                assert!(e.to_string().contains("model phugoid"), "{name}: {e}");
+            }
+            assert_eq!(
+                format!("{skip:?}"),
+                format!("{keep:?}"),
+                "{name}, dt {}",
+                p.dt_s
+            );
+        }
+    }
+    // the overflowing model errs at every rate; nothing else does
+    assert_eq!(overflow_errors, plans.len());
+}
