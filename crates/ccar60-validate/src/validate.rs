@@ -356,9 +356,10 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
     let n = plan.phugoid_samples();
     let dt_s = plan.dt_s;
     let du = plan.phugoid_input.samples(dt_s, n);
-    // the fit's first sample: `partition_point` on the grid, as `phugoid_fit` takes it
+    // the fit's first sample: `partition_point` on the grid, as `phugoid_fit` takes it (the
+    // grid and the validated plan's fit start are finite, so `>=` negates `<`)
     let k0 = (0..n)
-        .position(|k| !((k as f64 * dt_s) < fit_start - 1e-9))
+        .position(|k| k as f64 * dt_s >= fit_start - 1e-9)
         .unwrap_or(n);
     let step = (n - k0).div_ceil(MAX_FIT_SAMPLES).max(1);
     let s = model
@@ -368,7 +369,7 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
         .map(|(c, d)| c.iter().map(|v| v.abs()).sum::<f64>() + d.abs())
         .fold(0.0, f64::max);
     let limit = 1e300 / (1.0 + s);
-    if !(limit > 0.0) {
+    if limit.is_nan() || limit <= 0.0 {
         return None;
     }
     let dm = model.discretise(dt_s);
