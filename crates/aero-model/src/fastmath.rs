@@ -188,11 +188,15 @@ static DENSITY_TABLE: LazyLock<DensityTable> = LazyLock::new(|| {
 /// ISA density at `altitude_m`, kg/m^3: the node expansion of the module docs on
 /// `0..=11 000` m, [`crate::atmosphere::density`] (libm `pow`/`exp`) outside. Within 10 ulp of
 /// the latter (module docs).
-#[inline]
+///
+/// Always inlined (issue 19): as a call it cost the derivative evaluation a spill of every
+/// live floating-point value (the x86-64 ABI saves no vector register across a call); the
+/// libm fallback outside the nodes stays a call.
+#[inline(always)]
 pub fn density(altitude_m: f64) -> f64 {
     // `!(..)` so that NaN falls back as well
     if !(0.0..=TROPOPAUSE_M).contains(&altitude_m) {
-        return atmosphere::density(altitude_m);
+        return density_outside(altitude_m);
     }
     let t = &*DENSITY_TABLE;
     // round to the nearest node (altitude_m >= 0, so truncation of x + 0.5 rounds)
@@ -203,4 +207,11 @@ pub fn density(altitude_m: f64) -> f64 {
         p = p * u + b;
     }
     t.rho[k] * p
+}
+
+/// [`density`] outside `0..=11 000` m (and for NaN): libm's form.
+#[cold]
+#[inline(never)]
+fn density_outside(altitude_m: f64) -> f64 {
+    atmosphere::density(altitude_m)
 }
