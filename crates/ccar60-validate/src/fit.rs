@@ -194,9 +194,9 @@ struct LinearSolution {
     /// `e^{sigma tau} cos(omega tau)` and `e^{sigma tau} sin(omega tau)`.
     ec: Vec<f64>,
     es: Vec<f64>,
-    /// Reflectors of the two oscillatory columns (acting on rows `2 + k..`, after the trend's
-    /// two), with their squared norms.
-    osc_reflectors: [Vec<f64>; 2],
+    /// The QR of the two oscillatory columns on the rows after the trend's two: reflector `k`
+    /// acts on rows `2 + k..` ([`Householder::reflector`]), `osc_vv` their squared norms.
+    osc: Householder<2>,
     osc_vv: [f64; 2],
     /// The triangular factor of the column-scaled basis in the order `[1, tau/T, ec, es]`,
     /// and the column norms in that order.
@@ -260,10 +260,14 @@ fn norm2(a: &[f64], b: &[f64]) -> (f64, f64) {
 struct Householder<const N: usize> {
     /// The triangular factor.
     r: [[f64; N]; N],
-    /// Reflector `k` acts on rows `k..`; `vv[k]` is its squared norm (0: the identity).
-    reflectors: [Vec<f64>; N],
+    /// The factored columns: reflector `k` is stored in place, on rows `start + k..` of column
+    /// `k` ([`Householder::reflector`]; no copy of it is made, issue 19).
+    cols: [Vec<f64>; N],
+    /// The first row factored (rows before it are left as they were).
+    start: usize,
+    /// `vv[k]` is the squared norm of reflector `k` (0: the identity).
     vv: [f64; N],
-    /// `Q' b`, whole.
+    /// `Q' b`, whole (rows before `start` as given).
     qtb: Vec<f64>,
 }
 
@@ -273,57 +277,67 @@ impl<const N: usize> Householder<N> {
     fn factor(cols: [Vec<f64>; N], b: Vec<f64>, min_diag: f64) -> Option<Self> {
         let col_norms: [f64; N] =
             std::array::from_fn(|j| cols[j].iter().map(|v| v * v).sum::<f64>().sqrt());
-        Self::factor_against(cols, b, min_diag, col_norms)
+        Self::factor_against(cols, b, 0, min_diag, col_norms)
     }
 
-    /// [`Householder::factor`] with the diagonal judged against `reference` norms (those of
-    /// the whole columns when these are the trailing rows of a larger problem).
+    /// [`Householder::factor`] of rows `start..` of `cols` and `b`, with the diagonal judged
+    /// against `reference` norms (those of the whole columns when these rows are the trailing
+    /// rows of a larger problem).
     fn factor_against(
         mut cols: [Vec<f64>; N],
         mut b: Vec<f64>,
+        start: usize,
         min_diag: f64,
         col_norms: [f64; N],
     ) -> Option<Self> {
         let mut r = [[0.0; N]; N];
-        let mut reflectors: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
         let mut vv = [0.0; N];
         for k in 0..N {
-            let norm = cols[k][k..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            let p = start + k;
+            let norm = cols[k][p..].iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(norm.is_finite() && norm > 0.0 && norm >= min_diag * col_norms[k]) {
                 return None;
             }
-            let alpha = if cols[k][k] > 0.0 { -norm } else { norm };
-            let mut v = cols[k][k..].to_vec();
-            v[0] -= alpha;
+            let alpha = if cols[k][p] > 0.0 { -norm } else { norm };
+            // the reflector `v` in place of the column's rows `p..` (the column is not read
+            // again: `R`'s diagonal is `alpha`)
+            cols[k][p] -= alpha;
+            let (done, rest) = cols.split_at_mut(k + 1);
+            let v = &done[k][p..];
             vv[k] = v.iter().map(|x| x * x).sum();
             r[k][k] = alpha;
             if k + 2 == N {
                 // the last column and `b` side by side (the same bits as one after the other)
-                reflect2(&v, vv[k], &mut cols[k + 1][k..], &mut b[k..]);
+                reflect2(v, vv[k], &mut rest[0][p..], &mut b[p..]);
             } else {
-                for col in cols.iter_mut().skip(k + 1) {
-                    reflect(&v, vv[k], &mut col[k..]);
+                for col in rest.iter_mut() {
+                    reflect(v, vv[k], &mut col[p..]);
                 }
-                reflect(&v, vv[k], &mut b[k..]);
+                reflect(v, vv[k], &mut b[p..]);
             }
-            for j in k + 1..N {
-                r[k][j] = cols[j][k];
+            for (j, col) in rest.iter().enumerate() {
+                r[k][k + 1 + j] = col[p];
             }
-            reflectors[k] = v;
         }
         Some(Householder {
             r,
-            reflectors,
+            cols,
+            start,
             vv,
             qtb: b,
         })
+    }
+
+    /// Reflector `k` (acting on rows `start + k..`).
+    fn reflector(&self, k: usize) -> &[f64] {
+        &self.cols[k][self.start + k..]
     }
 
     /// The least-squares solution `R^-1 (Q' b)_(..N)` (back substitution).
     fn solution(&self) -> [f64; N] {
         let mut x = [0.0; N];
         for k in (0..N).rev() {
-            let mut acc = self.qtb[k];
+            let mut acc = self.qtb[self.start + k];
             for j in k + 1..N {
                 acc -= self.r[k][j] * x[j];
             }
@@ -361,7 +375,7 @@ impl Problem<'_> {
                         .map(|v| v / trend_norms[j])
                         .collect::<Vec<f64>>()
                 });
-                Householder::factor_against(scaled, y.to_vec(), MIN_DIAG_R, [1.0; 2])
+                Householder::factor_against(scaled, y.to_vec(), 0, MIN_DIAG_R, [1.0; 2])
             })
             .flatten();
         Problem {
@@ -434,19 +448,8 @@ impl Problem<'_> {
         ];
         for k in 0..2 {
             let [c0, c1] = &mut osc;
-            reflect2(
-                &trend.reflectors[k],
-                trend.vv[k],
-                &mut c0[k..],
-                &mut c1[k..],
-            );
+            reflect2(trend.reflector(k), trend.vv[k], &mut c0[k..], &mut c1[k..]);
         }
-        let sub = Householder::factor_against(
-            [osc[0][2..].to_vec(), osc[1][2..].to_vec()],
-            trend.qtb[2..].to_vec(),
-            MIN_DIAG_R,
-            [1.0; 2],
-        )?;
         let mut r = [[0.0; 4]; 4];
         r[0][0] = trend.r[0][0];
         r[0][1] = trend.r[0][1];
@@ -455,10 +458,12 @@ impl Problem<'_> {
             r[i][2] = osc[0][i];
             r[i][3] = osc[1][i];
         }
+        // the rows after the trend's two, factored in place
+        let sub = Householder::factor_against(osc, trend.qtb.clone(), 2, MIN_DIAG_R, [1.0; 2])?;
         r[2][2] = sub.r[0][0];
         r[2][3] = sub.r[0][1];
         r[3][3] = sub.r[1][1];
-        let qtb = [trend.qtb[0], trend.qtb[1], sub.qtb[0], sub.qtb[1]];
+        let qtb = [trend.qtb[0], trend.qtb[1], sub.qtb[2], sub.qtb[3]];
         let mut theta = [0.0; 4];
         for k in (0..4).rev() {
             let mut acc = qtb[k];
@@ -472,11 +477,7 @@ impl Problem<'_> {
         // coefficients in the order (ec, es, 1, tau/T)
         let theta = [theta[2], theta[3], theta[0], theta[1]];
         let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
-        let Householder {
-            reflectors: osc_reflectors,
-            vv: osc_vv,
-            ..
-        } = sub;
+        let osc_vv = sub.vv;
         let mut coeffs = [0.0; 4];
         for j in 0..4 {
             coeffs[j] = theta[j] / norms_osc_first[j];
@@ -496,7 +497,7 @@ impl Problem<'_> {
             cost,
             ec,
             es,
-            osc_reflectors,
+            osc: sub,
             osc_vv,
             r,
             norms,
@@ -549,30 +550,20 @@ impl Problem<'_> {
         // side by side (`reflect2`, the same bits as one column after the other).
         let [w0, w1] = &mut cols;
         for j in 0..2 {
-            reflect2(
-                &trend.reflectors[j],
-                trend.vv[j],
-                &mut w0[j..],
-                &mut w1[j..],
-            );
+            reflect2(trend.reflector(j), trend.vv[j], &mut w0[j..], &mut w1[j..]);
         }
         for j in 0..2 {
-            let (v, vv) = (&sol.osc_reflectors[j], sol.osc_vv[j]);
+            let (v, vv) = (sol.osc.reflector(j), sol.osc_vv[j]);
             reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
         }
         w0[..4].copy_from_slice(&ys[0]);
         w1[..4].copy_from_slice(&ys[1]);
         for j in (0..2).rev() {
-            let (v, vv) = (&sol.osc_reflectors[j], sol.osc_vv[j]);
+            let (v, vv) = (sol.osc.reflector(j), sol.osc_vv[j]);
             reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
         }
         for j in (0..2).rev() {
-            reflect2(
-                &trend.reflectors[j],
-                trend.vv[j],
-                &mut w0[j..],
-                &mut w1[j..],
-            );
+            reflect2(trend.reflector(j), trend.vv[j], &mut w0[j..], &mut w1[j..]);
         }
         for w in cols.iter_mut() {
             w.iter_mut().for_each(|v| *v = -*v);
@@ -765,6 +756,7 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
             break;
         };
         let (rj, qtb) = (jqr.r, &jqr.qtb);
+        debug_assert_eq!(jqr.start, 0);
         let mut accepted = None;
         let mut converged = false;
         while lambda < 1e16 {
