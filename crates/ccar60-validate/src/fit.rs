@@ -171,6 +171,8 @@ const GRID_SAMPLES: usize = 100;
 /// On a uniform time grid the basis is built by complex recurrence, re-anchored by a direct
 /// evaluation every this many samples (rounding stays below 1e-14 relative).
 const ANCHOR_EVERY: usize = 32;
+/// Segments of the basis recurrence computed side by side ([`Problem::basis`]).
+const BASIS_LANES: usize = 4;
 
 /// The variable-projection problem on scaled parameters `u = (sigma T, omega T)`.
 struct Problem<'a> {
@@ -400,15 +402,34 @@ impl Problem<'_> {
                 let e = (sigma * dt).exp();
                 let (s, c) = (omega * dt).sin_cos();
                 let (step_re, step_im) = (e * c, e * s);
-                let (mut re, mut im) = (1.0, 0.0);
-                for (i, &t) in self.tau.iter().enumerate() {
-                    if i % ANCHOR_EVERY == 0 {
-                        (re, im) = direct(t);
-                    } else {
-                        (re, im) = (re * step_re - im * step_im, re * step_im + im * step_re);
+                // Each segment of ANCHOR_EVERY samples starts at a direct evaluation and
+                // runs the recurrence from it; the recurrence is a chain of dependent
+                // multiplications, so BASIS_LANES segments run side by side (issue 19): every
+                // sample gets the same operations, so the same bits, as one segment after
+                // the other.
+                let m = self.tau.len();
+                let mut s0 = 0;
+                while s0 * ANCHOR_EVERY < m {
+                    let mut lanes = [(0.0, 0.0); BASIS_LANES];
+                    for (j, lane) in lanes.iter_mut().enumerate() {
+                        let i = (s0 + j) * ANCHOR_EVERY;
+                        if i < m {
+                            *lane = direct(self.tau[i]);
+                            (ec[i], es[i]) = *lane;
+                        }
                     }
-                    ec[i] = re;
-                    es[i] = im;
+                    for k in 1..ANCHOR_EVERY {
+                        for (j, (re, im)) in lanes.iter_mut().enumerate() {
+                            let i = (s0 + j) * ANCHOR_EVERY + k;
+                            if i < m {
+                                (*re, *im) =
+                                    (*re * step_re - *im * step_im, *re * step_im + *im * step_re);
+                                ec[i] = *re;
+                                es[i] = *im;
+                            }
+                        }
+                    }
+                    s0 += BASIS_LANES;
                 }
             }
             None => {
@@ -596,30 +617,26 @@ fn fft_peak(d: &[f64], dt: f64, span: f64) -> Option<f64> {
         .unwrap_or_else(|e| e.into_inner())
         .plan_fft_forward(nfft);
     let mut input = fft.make_input_vec();
-    for (i, (slot, &v)) in input.iter_mut().zip(d).enumerate() {
-        let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (m - 1) as f64).cos();
-        *slot = v * w;
-    }
+    hann_window(m, |window| {
+        for ((slot, &v), &w) in input.iter_mut().zip(d).zip(window) {
+            *slot = v * w;
+        }
+    });
     let mut spec = fft.make_output_vec();
     fft.process(&mut input, &mut spec).ok()?;
-    let mag: Vec<f64> = spec.iter().map(|z| z.norm()).collect();
     let df = 1.0 / (nfft as f64 * dt);
     let kmin = ((0.5 / span) / df).ceil().max(1.0) as usize;
-    if kmin + 2 >= mag.len() {
+    if kmin + 2 >= spec.len() {
         return None;
     }
-    let (kmax, _) = mag
-        .iter()
-        .enumerate()
-        .take(mag.len() - 1)
-        .skip(kmin)
-        .max_by(|a, b| a.1.total_cmp(b.1))?;
+    let kmax = largest_magnitude(&spec[..spec.len() - 1], kmin)?;
+    let mag = |k: usize| spec[k].norm();
     let mut k = kmax as f64;
     if kmax > kmin {
         let (a, b, c) = (
-            mag[kmax - 1].max(1e-300).ln(),
-            mag[kmax].max(1e-300).ln(),
-            mag[kmax + 1].max(1e-300).ln(),
+            mag(kmax - 1).max(1e-300).ln(),
+            mag(kmax).max(1e-300).ln(),
+            mag(kmax + 1).max(1e-300).ln(),
         );
         let den = a - 2.0 * b + c;
         if den < 0.0 {
@@ -628,6 +645,57 @@ fn fft_peak(d: &[f64], dt: f64, span: f64) -> Option<f64> {
     }
     let w = 2.0 * std::f64::consts::PI * k * df;
     (w.is_finite() && w > 0.0).then_some(w)
+}
+
+/// The index (from `skip` on) of the largest `|z|` of `spec`, the last of equals, as
+/// `max_by(total_cmp)` over every `z.norm()` finds it, with `hypot` on a few bins instead of
+/// all of them (issue 19: it was a twentieth of a fit). `|z|^2` finds the largest modulus up
+/// to rounding; every bin whose rounded `|z|` can equal the largest one has a `|z|^2` within
+/// a few ulp of the largest `|z|^2`, so a margin of 1e-12 of it keeps them all, and the
+/// `norm()`s of those are compared exactly as before. A NaN `|z|^2` falls back to every bin.
+fn largest_magnitude(spec: &[realfft::num_complex::Complex<f64>], skip: usize) -> Option<usize> {
+    let by_norm = || {
+        spec.iter()
+            .enumerate()
+            .skip(skip)
+            .map(|(k, z)| (k, z.norm()))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
+    };
+    let largest = spec
+        .iter()
+        .skip(skip)
+        .map(|z| z.norm_sqr())
+        .fold(0.0f64, |a, v| if v > a || v.is_nan() { v } else { a });
+    if !largest.is_finite() {
+        return by_norm();
+    }
+    let floor = largest * (1.0 - 1e-12);
+    spec.iter()
+        .enumerate()
+        .skip(skip)
+        .filter(|(_, z)| z.norm_sqr() >= floor)
+        .map(|(k, z)| (k, z.norm()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+        .or_else(by_norm)
+}
+
+/// Calls `f` with the Hann window `0.5 - 0.5 cos(2 pi i / (m - 1))`, `i = 0..m`, kept per
+/// thread for the last length asked (the fits of a campaign are all of one length).
+fn hann_window<R>(m: usize, f: impl FnOnce(&[f64]) -> R) -> R {
+    thread_local! {
+        static WINDOW: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    WINDOW.with_borrow_mut(|w| {
+        if w.len() != m {
+            w.clear();
+            w.extend((0..m).map(|i| {
+                0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / (m - 1) as f64).cos()
+            }));
+        }
+        f(w)
+    })
 }
 
 fn check_series(t_s: &[f64], y: &[f64]) -> Result<(), ValidationError> {
@@ -1029,6 +1097,66 @@ mod tests {
         out
     }
 
+    /// `largest_magnitude` against the search it replaced, `max_by(total_cmp)` over every
+    /// `z.norm()`: random spectra, spectra with exact ties of `|z|` (swapped and negated
+    /// parts, the last of equals must win), near ties a few ulp apart, and NaN and
+    /// overflowing `|z|^2` (the fallbacks).
+    #[test]
+    fn the_largest_magnitude_is_the_bin_every_norm_would_pick() {
+        use rand::{RngExt, SeedableRng};
+        use realfft::num_complex::Complex;
+        let old = |spec: &[Complex<f64>], skip: usize| {
+            spec.iter()
+                .enumerate()
+                .skip(skip)
+                .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
+                .map(|(k, _)| k)
+        };
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(1919);
+        let mut cases = 0;
+        for trial in 0..3000 {
+            let n = rng.random_range(3..300);
+            let mut spec: Vec<Complex<f64>> = (0..n)
+                .map(|_| Complex::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)))
+                .collect();
+            let peak = rng.random_range(0..n);
+            let z = Complex::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            spec[peak] = z;
+            match trial % 6 {
+                // exact ties of |z| at other bins
+                1 => {
+                    let other = rng.random_range(0..n);
+                    spec[other] = Complex::new(z.im, -z.re);
+                }
+                2 => {
+                    for k in 0..n {
+                        if k % 3 == 0 {
+                            spec[k] = Complex::new(-z.re, z.im);
+                        }
+                    }
+                }
+                // near ties, a few ulp of the real part apart
+                3 => {
+                    let other = rng.random_range(0..n);
+                    let ulps = rng.random_range(-4i64..=4);
+                    let re = f64::from_bits((z.re.to_bits() as i64 + ulps) as u64);
+                    spec[other] = Complex::new(re, z.im);
+                }
+                4 => spec[rng.random_range(0..n)] = Complex::new(f64::NAN, 0.0),
+                5 => spec[rng.random_range(0..n)] = Complex::new(3e200, -2e200),
+                _ => {}
+            }
+            let skip = rng.random_range(0..n);
+            assert_eq!(
+                largest_magnitude(&spec, skip),
+                old(&spec, skip),
+                "trial {trial}"
+            );
+            cases += 1;
+        }
+        assert_eq!(cases, 3000);
+    }
+
     #[test]
     fn drift_rule_keeps_every_fit_of_the_old_rule() {
         let (mut fits, mut rejected) = (0, 0);
@@ -1134,6 +1262,40 @@ mod tests {
             let e = (-0.05 * ti).exp();
             assert!((ec[i] - e * (0.9 * ti).cos()).abs() < 1e-14);
             assert!((es[i] - e * (0.9 * ti).sin()).abs() < 1e-14);
+        }
+    }
+
+    /// The basis segments side by side give the bits of the recurrence run one segment after
+    /// the other (the loop before issue 19), at lengths around the segment and lane sizes.
+    #[test]
+    fn basis_segments_side_by_side_equal_one_after_the_other() {
+        for m in [4, 31, 32, 33, 100, 127, 128, 129, 400, 1000] {
+            let (t, y) = record(m, 0.05);
+            let span = t[m - 1];
+            let p = Problem::new(t.clone(), &y, span);
+            let dt = p.uniform_dt.unwrap();
+            for (sigma, omega) in [(-0.05, 0.9), (0.2, 3.0), (0.0, 0.16)] {
+                let (mut ec, mut es) = (vec![0.0; m], vec![0.0; m]);
+                p.basis(sigma, omega, &mut ec, &mut es);
+                let direct = |t: f64| {
+                    let e = (sigma * t).exp();
+                    let (s, c) = (omega * t).sin_cos();
+                    (e * c, e * s)
+                };
+                let e = (sigma * dt).exp();
+                let (s, c) = (omega * dt).sin_cos();
+                let (step_re, step_im) = (e * c, e * s);
+                let (mut re, mut im) = (1.0, 0.0);
+                for (i, &ti) in t.iter().enumerate() {
+                    if i % ANCHOR_EVERY == 0 {
+                        (re, im) = direct(ti);
+                    } else {
+                        (re, im) = (re * step_re - im * step_im, re * step_im + im * step_re);
+                    }
+                    assert_eq!(ec[i].to_bits(), re.to_bits(), "m {m}, sample {i}");
+                    assert_eq!(es[i].to_bits(), im.to_bits(), "m {m}, sample {i}");
+                }
+            }
         }
     }
 }

@@ -59,10 +59,8 @@ pub struct Manoeuvre {
 
 /// A time-axis problem: index of the offending sample and the message.
 pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
-    for (i, v) in t.iter().enumerate() {
-        if !v.is_finite() {
-            return Err((i, format!("time {v} is not a finite number")));
-        }
+    if let Some(i) = aero_model::fastmath::first_non_finite(t) {
+        return Err((i, format!("time {} is not a finite number", t[i])));
     }
     for i in 1..t.len() {
         if t[i] <= t[i - 1] {
@@ -78,8 +76,10 @@ pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
     }
     if t.len() >= 2 {
         let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        steps.sort_by(f64::total_cmp);
-        let dt = steps[steps.len() / 2];
+        // the upper median by selection (a sort's element at `len / 2`: in `total_cmp`'s
+        // order, elements that compare equal are the same bits)
+        let mid = steps.len() / 2;
+        let dt = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
         for i in 1..t.len() {
             let step = t[i] - t[i - 1];
             if (step - dt).abs() > TIME_STEP_TOLERANCE * dt {
