@@ -171,6 +171,8 @@ const GRID_SAMPLES: usize = 100;
 /// On a uniform time grid the basis is built by complex recurrence, re-anchored by a direct
 /// evaluation every this many samples (rounding stays below 1e-14 relative).
 const ANCHOR_EVERY: usize = 32;
+/// Points of the start grid whose costs are computed side by side ([`Problem::costs`]).
+const GRID_LANES: usize = 4;
 /// Segments of the basis recurrence computed side by side ([`Problem::basis`]).
 const BASIS_LANES: usize = 4;
 
@@ -241,6 +243,22 @@ fn reflect2(v: &[f64], vv: f64, a: &mut [f64], b: &mut [f64]) {
         a.iter_mut().zip(v).for_each(|(c, p)| *c -= fa * p);
         b.iter_mut().zip(v).for_each(|(c, p)| *c -= fb * p);
     }
+}
+
+/// `sum_i a_j[i] b_j[i]` for each of the `L` pairs, each summed in index order from `-0.0`
+/// (as `Sum for f64` and [`reflect`] sum it), the `L` chains in one loop. The slices of one
+/// call are all of one length (the shortest is used).
+fn sums_of_products<const L: usize>(a: &[&[f64]; L], b: &[&[f64]; L]) -> [f64; L] {
+    let n = a.iter().chain(b).map(|v| v.len()).min().unwrap_or(0);
+    let a: [&[f64]; L] = std::array::from_fn(|j| &a[j][..n]);
+    let b: [&[f64]; L] = std::array::from_fn(|j| &b[j][..n]);
+    let mut acc = [-0.0f64; L];
+    for i in 0..n {
+        for j in 0..L {
+            acc[j] += a[j][i] * b[j][i];
+        }
+    }
+    acc
 }
 
 /// The Euclidean norms of two vectors, each as [`norm`] sums it, in one loop.
@@ -525,6 +543,165 @@ impl Problem<'_> {
         })
     }
 
+    /// The costs [`Problem::solve`] finds at `L` points, bit for bit, with each lane's
+    /// index-order sums (norms, reflections, the sub-problem's QR, the cost) run side by side
+    /// with the others' instead of one solve after the other: a sum in index order is a chain
+    /// of dependent additions, the fit's bottleneck, and independent chains overlap (issue
+    /// 19; the start grid's points are independent). Every operation of a lane is the one
+    /// `solve` makes, in the same order. A lane that `solve` would reject at any stage before
+    /// the cost sends all `L` points to `solve` one at a time.
+    fn costs<const L: usize>(&self, us: [[f64; 2]; L]) -> [Option<f64>; L] {
+        let alone = || us.map(|u| self.solve(u).map(|s| s.cost));
+        let m = self.tau.len();
+        let valid = |u: &[f64; 2]| {
+            u[0].is_finite() && u[1].is_finite() && u[0].abs() <= MAX_SIGMA_T && u[1] > 0.0
+        };
+        let Some(trend) = self.trend.as_ref() else {
+            return alone();
+        };
+        if m < 4 || !us.iter().all(valid) {
+            return alone();
+        }
+        let mut ec: [Vec<f64>; L] = std::array::from_fn(|_| vec![0.0; m]);
+        let mut es: [Vec<f64>; L] = std::array::from_fn(|_| vec![0.0; m]);
+        for j in 0..L {
+            let (sigma, omega) = (us[j][0] / self.span, us[j][1] / self.span);
+            self.basis(sigma, omega, &mut ec[j], &mut es[j]);
+        }
+        let n_c = sums_of_products(
+            &ec.each_ref().map(|v| &v[..]),
+            &ec.each_ref().map(|v| &v[..]),
+        )
+        .map(f64::sqrt);
+        let n_s = sums_of_products(
+            &es.each_ref().map(|v| &v[..]),
+            &es.each_ref().map(|v| &v[..]),
+        )
+        .map(f64::sqrt);
+        let good = |n: f64| n.is_finite() && n > 0.0;
+        if !(n_c.iter().all(|&n| good(n)) && n_s.iter().all(|&n| good(n))) {
+            return alone();
+        }
+        let mut c0: [Vec<f64>; L] =
+            std::array::from_fn(|j| ec[j].iter().map(|v| v / n_c[j]).collect());
+        let mut c1: [Vec<f64>; L] =
+            std::array::from_fn(|j| es[j].iter().map(|v| v / n_s[j]).collect());
+        // the trend's reflectors on both columns of every lane
+        for k in 0..2 {
+            let v = trend.reflector(k);
+            let vv = trend.vv[k];
+            if vv > 0.0 {
+                let vs = [v; L];
+                let d0 = sums_of_products(&vs, &c0.each_ref().map(|c| &c[k..]));
+                let d1 = sums_of_products(&vs, &c1.each_ref().map(|c| &c[k..]));
+                for j in 0..L {
+                    let (f0, f1) = (2.0 * d0[j] / vv, 2.0 * d1[j] / vv);
+                    c0[j][k..].iter_mut().zip(v).for_each(|(c, p)| *c -= f0 * p);
+                    c1[j][k..].iter_mut().zip(v).for_each(|(c, p)| *c -= f1 * p);
+                }
+            }
+        }
+        let mut r = [[[0.0; 4]; 4]; L];
+        for j in 0..L {
+            r[j][0][0] = trend.r[0][0];
+            r[j][0][1] = trend.r[0][1];
+            r[j][1][1] = trend.r[1][1];
+            for i in 0..2 {
+                r[j][i][2] = c0[j][i];
+                r[j][i][3] = c1[j][i];
+            }
+        }
+        // `Householder::factor_against` of rows 2.. of (c0, c1) against `Q' b` of the trend,
+        // with reference norms 1, lane by lane side by side
+        let mut b: [Vec<f64>; L] = std::array::from_fn(|_| trend.qtb.clone());
+        for k in 0..2 {
+            let p = 2 + k;
+            let norm = {
+                let cols: [&[f64]; L] =
+                    std::array::from_fn(|j| if k == 0 { &c0[j][p..] } else { &c1[j][p..] });
+                sums_of_products(&cols, &cols).map(f64::sqrt)
+            };
+            if !norm
+                .iter()
+                .all(|&n| n.is_finite() && n > 0.0 && n >= MIN_DIAG_R * 1.0)
+            {
+                return alone();
+            }
+            let mut vv = [0.0; L];
+            for j in 0..L {
+                let c = if k == 0 { &mut c0[j] } else { &mut c1[j] };
+                let alpha = if c[p] > 0.0 { -norm[j] } else { norm[j] };
+                c[p] -= alpha;
+                r[j][2 + k][2 + k] = alpha;
+            }
+            {
+                let cols: [&[f64]; L] =
+                    std::array::from_fn(|j| if k == 0 { &c0[j][p..] } else { &c1[j][p..] });
+                let sq = sums_of_products(&cols, &cols);
+                vv.copy_from_slice(&sq);
+            }
+            if k == 0 {
+                // reflector 0 of each lane on its second column and its b
+                let vs: [&[f64]; L] = std::array::from_fn(|j| &c0[j][p..]);
+                let d1 = sums_of_products(&vs, &c1.each_ref().map(|c| &c[p..]));
+                let db = sums_of_products(&vs, &b.each_ref().map(|c| &c[p..]));
+                for j in 0..L {
+                    if vv[j] > 0.0 {
+                        let (f1, fb) = (2.0 * d1[j] / vv[j], 2.0 * db[j] / vv[j]);
+                        let v = &c0[j][p..];
+                        c1[j][p..].iter_mut().zip(v).for_each(|(c, q)| *c -= f1 * q);
+                        b[j][p..].iter_mut().zip(v).for_each(|(c, q)| *c -= fb * q);
+                    }
+                }
+                for j in 0..L {
+                    r[j][2][3] = c1[j][p];
+                }
+            } else {
+                let vs: [&[f64]; L] = std::array::from_fn(|j| &c1[j][p..]);
+                let db = sums_of_products(&vs, &b.each_ref().map(|c| &c[p..]));
+                for j in 0..L {
+                    if vv[j] > 0.0 {
+                        let fb = 2.0 * db[j] / vv[j];
+                        let v = &c1[j][p..];
+                        b[j][p..].iter_mut().zip(v).for_each(|(c, q)| *c -= fb * q);
+                    }
+                }
+            }
+        }
+        let mut coeffs = [[0.0; 4]; L];
+        for j in 0..L {
+            let qtb = [trend.qtb[0], trend.qtb[1], b[j][2], b[j][3]];
+            let r = &r[j];
+            let mut theta = [0.0; 4];
+            for k in (0..4).rev() {
+                let mut acc = qtb[k];
+                for i in k + 1..4 {
+                    acc -= r[k][i] * theta[i];
+                }
+                theta[k] = acc / r[k][k];
+            }
+            let norms = [self.trend_norms[0], self.trend_norms[1], n_c[j], n_s[j]];
+            let theta = [theta[2], theta[3], theta[0], theta[1]];
+            let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
+            for i in 0..4 {
+                coeffs[j][i] = theta[i] / norms_osc_first[i];
+            }
+        }
+        // the cost, as `solve` sums it (from 0.0, in index order), lanes side by side
+        let mut cost = [0.0; L];
+        let ramp = |t: f64| t / self.span;
+        for i in 0..m {
+            let g = ramp(self.tau[i]);
+            for j in 0..L {
+                let c = &coeffs[j];
+                let f = c[0] * ec[j][i] + c[1] * es[j][i] + c[2] + c[3] * g;
+                let ri = self.y[i] - f;
+                cost[j] += ri * ri;
+            }
+        }
+        cost.map(|c| c.is_finite().then_some(c))
+    }
+
     /// The exact Jacobian of the projected residual with respect to `u` (Golub and Pereyra):
     /// `dr/du_k = -(P dPhi_k c + (Phi^+)' dPhi_k' r)`, `P` the projector onto the complement of
     /// the basis `Phi`, formed with the Householder factors of the solution (no new basis).
@@ -788,14 +965,29 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
     let problem = Problem::new(tau, y, span);
     let zetas = [-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
+    let points: Vec<[f64; 2]> = candidates
+        .iter()
+        .flat_map(|&w| {
+            zetas.iter().map(move |&z| {
+                let sigma = -z * w / (1.0f64 - z * z).sqrt();
+                [sigma * span, w * span]
+            })
+        })
+        .collect();
+    // the grid's points GRID_LANES at a time (`Problem::costs`), compared in grid order
     let mut best: Option<([f64; 2], f64)> = None;
-    for &w in &candidates {
-        for &z in &zetas {
-            let sigma = -z * w / (1.0f64 - z * z).sqrt();
-            let u = [sigma * span, w * span];
-            if let Some(sol) = coarse.solve(u) {
-                if best.is_none_or(|(_, c)| sol.cost < c) {
-                    best = Some((u, sol.cost));
+    for chunk in points.chunks(GRID_LANES) {
+        let costs: Vec<Option<f64>> = match <[[f64; 2]; GRID_LANES]>::try_from(chunk) {
+            Ok(us) => coarse.costs(us).to_vec(),
+            Err(_) => chunk
+                .iter()
+                .map(|&u| coarse.solve(u).map(|s| s.cost))
+                .collect(),
+        };
+        for (&u, cost) in chunk.iter().zip(costs) {
+            if let Some(cost) = cost {
+                if best.is_none_or(|(_, c)| cost < c) {
+                    best = Some((u, cost));
                 }
             }
         }
@@ -1263,6 +1455,56 @@ mod tests {
             assert!((ec[i] - e * (0.9 * ti).cos()).abs() < 1e-14);
             assert!((es[i] - e * (0.9 * ti).sin()).abs() < 1e-14);
         }
+    }
+
+    /// The start grid's costs side by side are `solve`'s, bit for bit, at random points of
+    /// random records (uniform and not, with invalid points and points whose basis
+    /// overflows or degenerates among them), for two and four lanes.
+    #[test]
+    fn grid_costs_side_by_side_equal_the_solves_one_at_a_time() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(4);
+        let bits = |c: Option<f64>| c.map(f64::to_bits);
+        let mut compared = 0;
+        let mut some = 0;
+        for trial in 0..300 {
+            let m = rng.random_range(4..160);
+            let (mut t, y) = record(m, rng.random_range(0.05..1.0));
+            if trial % 3 == 0 {
+                // not uniform: a jittered grid
+                for (i, v) in t.iter_mut().enumerate().skip(1) {
+                    *v += 1e-3 * (i as f64).sin();
+                }
+            }
+            let span = t[m - 1] - t[0];
+            let tau: Vec<f64> = t.iter().map(|v| v - t[0]).collect();
+            let p = Problem::new(tau, &y, span);
+            let point = |rng: &mut rand::rngs::Xoshiro256PlusPlus| match rng.random_range(0..20) {
+                0 => [f64::NAN, 3.0],
+                1 => [70.0, 3.0],
+                2 => [0.0, -1.0],
+                3 => [0.0, 1e-300],
+                _ => [rng.random_range(-40.0..40.0), rng.random_range(0.1..80.0)],
+            };
+            let us2 = [point(&mut rng), point(&mut rng)];
+            let us4 = [
+                point(&mut rng),
+                point(&mut rng),
+                point(&mut rng),
+                point(&mut rng),
+            ];
+            let got2 = p.costs(us2);
+            let got4 = p.costs(us4);
+            for (u, c) in us2.iter().zip(got2).chain(us4.iter().zip(got4)) {
+                let want = p.solve(*u).map(|s| s.cost);
+                assert_eq!(bits(c), bits(want), "trial {trial}, m {m}, u {u:?}");
+                compared += 1;
+                some += usize::from(want.is_some());
+            }
+        }
+        assert_eq!(compared, 1800);
+        // most points give a cost, some do not
+        assert!(some > 900 && some < 1800, "{some}");
     }
 
     /// The basis segments side by side give the bits of the recurrence run one segment after
