@@ -199,8 +199,10 @@ pub fn density(altitude_m: f64) -> f64 {
         return density_outside(altitude_m);
     }
     let t = &*DENSITY_TABLE;
-    // round to the nearest node (altitude_m >= 0, so truncation of x + 0.5 rounds)
-    let k = ((altitude_m * (1.0 / DENSITY_NODE_SPACING_M) + 0.5) as usize).min(N_NODES - 1);
+    // round to the nearest node (altitude_m >= 0, so truncation of x + 0.5 rounds); the value
+    // is within 0.5..=22.5, where `as i32` truncates as `as usize` does, in fewer
+    // instructions (its saturation needs no 64-bit unsigned fix-up)
+    let k = ((altitude_m * (1.0 / DENSITY_NODE_SPACING_M) + 0.5) as i32 as usize).min(N_NODES - 1);
     let u = (altitude_m - k as f64 * DENSITY_NODE_SPACING_M) * t.lapse_over_t[k];
     let mut p = t.binom[0];
     for &b in &t.binom[1..] {
