@@ -378,19 +378,27 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
     let mut y = Vec::with_capacity(kept);
     let mut bounded = true;
     let mut x = [0.0; 4];
+    // Runs of steps between the kept samples, in a loop with no call in it (a possible call,
+    // such as a `push` that may grow, made the state live on the stack across every step;
+    // issue 19). The steps and kept samples are those of one loop over every sample.
+    let mut k = 0;
     let mut next = k0;
-    for (k, &u) in du.iter().enumerate() {
+    while k < n {
         if k == next {
             t_s.push(k as f64 * dt_s);
-            y.push(model.output(&x, u)[Output::Airspeed.index()]);
+            y.push(model.output(&x, du[k])[Output::Airspeed.index()]);
             next += step;
         }
-        bounded &= (x[0].abs() <= limit)
-            & (x[1].abs() <= limit)
-            & (x[2].abs() <= limit)
-            & (x[3].abs() <= limit)
-            & (u.abs() <= limit);
-        x = dm.step(&x, u);
+        let end = next.min(n).max(k + 1);
+        for &u in &du[k..end] {
+            bounded &= (x[0].abs() <= limit)
+                & (x[1].abs() <= limit)
+                & (x[2].abs() <= limit)
+                & (x[3].abs() <= limit)
+                & (u.abs() <= limit);
+            x = dm.step(&x, u);
+        }
+        k = end;
     }
     bounded.then_some(SampledPhugoid { n, dt_s, t_s, y })
 }
