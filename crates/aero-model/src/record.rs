@@ -67,7 +67,7 @@ impl FlightRecord {
     }
 
     /// Appends one sample.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, s: &Sample) {
         self.t_s.push(s.t_s);
         self.airspeed_mps.push(s.airspeed_mps);
