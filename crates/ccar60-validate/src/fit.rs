@@ -245,6 +245,23 @@ fn reflect2(v: &[f64], vv: f64, a: &mut [f64], b: &mut [f64]) {
     }
 }
 
+/// The basis coefficients in the order `(ec, es, 1, tau/T)` from the triangular factor `r`,
+/// `Q' b` and the column norms of the scaled basis in the order `[1, tau/T, ec, es]`: back
+/// substitution, then the column scaling undone.
+fn coefficients(r: &[[f64; 4]; 4], qtb: [f64; 4], norms: [f64; 4]) -> [f64; 4] {
+    let mut theta = [0.0; 4];
+    for k in (0..4).rev() {
+        let mut acc = qtb[k];
+        for j in k + 1..4 {
+            acc -= r[k][j] * theta[j];
+        }
+        theta[k] = acc / r[k][k];
+    }
+    let theta = [theta[2], theta[3], theta[0], theta[1]];
+    let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
+    std::array::from_fn(|j| theta[j] / norms_osc_first[j])
+}
+
 /// `sum_i a_j[i] b_j[i]` for each of the `L` pairs, each summed in index order from `-0.0`
 /// (as `Sum for f64` and [`reflect`] sum it), the `L` chains in one loop. The slices of one
 /// call are all of one length (the shortest is used).
@@ -503,24 +520,10 @@ impl Problem<'_> {
         r[2][3] = sub.r[0][1];
         r[3][3] = sub.r[1][1];
         let qtb = [trend.qtb[0], trend.qtb[1], sub.qtb[2], sub.qtb[3]];
-        let mut theta = [0.0; 4];
-        for k in (0..4).rev() {
-            let mut acc = qtb[k];
-            for j in k + 1..4 {
-                acc -= r[k][j] * theta[j];
-            }
-            theta[k] = acc / r[k][k];
-        }
         let norms = [self.trend_norms[0], self.trend_norms[1], n_c, n_s];
         let ramp = |t: f64| t / self.span;
-        // coefficients in the order (ec, es, 1, tau/T)
-        let theta = [theta[2], theta[3], theta[0], theta[1]];
-        let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
+        let coeffs = coefficients(&r, qtb, norms);
         let osc_vv = sub.vv;
-        let mut coeffs = [0.0; 4];
-        for j in 0..4 {
-            coeffs[j] = theta[j] / norms_osc_first[j];
-        }
         let mut residual = Vec::with_capacity(m);
         let mut cost = 0.0;
         for i in 0..m {
@@ -668,25 +671,11 @@ impl Problem<'_> {
                 }
             }
         }
-        let mut coeffs = [[0.0; 4]; L];
-        for j in 0..L {
+        let coeffs: [[f64; 4]; L] = std::array::from_fn(|j| {
             let qtb = [trend.qtb[0], trend.qtb[1], b[j][2], b[j][3]];
-            let r = &r[j];
-            let mut theta = [0.0; 4];
-            for k in (0..4).rev() {
-                let mut acc = qtb[k];
-                for i in k + 1..4 {
-                    acc -= r[k][i] * theta[i];
-                }
-                theta[k] = acc / r[k][k];
-            }
             let norms = [self.trend_norms[0], self.trend_norms[1], n_c[j], n_s[j]];
-            let theta = [theta[2], theta[3], theta[0], theta[1]];
-            let norms_osc_first = [norms[2], norms[3], norms[0], norms[1]];
-            for i in 0..4 {
-                coeffs[j][i] = theta[i] / norms_osc_first[i];
-            }
-        }
+            coefficients(&r[j], qtb, norms)
+        });
         // the cost, as `solve` sums it (from 0.0, in index order), lanes side by side
         let mut cost = [0.0; L];
         let ramp = |t: f64| t / self.span;
