@@ -199,9 +199,8 @@ struct LinearSolution {
     ec: Vec<f64>,
     es: Vec<f64>,
     /// The QR of the two oscillatory columns on the rows after the trend's two: reflector `k`
-    /// acts on rows `2 + k..` ([`Householder::reflector`]), `osc_vv` their squared norms.
+    /// acts on rows `2 + k..` ([`Householder::reflector`]), with squared norm `osc.vv[k]`.
     osc: Householder<2>,
-    osc_vv: [f64; 2],
     /// The triangular factor of the column-scaled basis in the order `[1, tau/T, ec, es]`,
     /// and the column norms in that order.
     r: [[f64; 4]; 4],
@@ -309,7 +308,7 @@ struct Householder<const N: usize> {
 }
 
 impl<const N: usize> Householder<N> {
-    /// Factors `cols` (each as long as `b`, at least `N`); `None` when a diagonal of `R` is not
+    /// Factors `cols` (each as long as `b`, at least `N` rows); `None` when a diagonal of `R` is not
     /// above `min_diag` times the norm of its original column, or is not finite.
     fn factor(cols: [Vec<f64>; N], b: Vec<f64>, min_diag: f64) -> Option<Self> {
         let col_norms: [f64; N] =
@@ -523,7 +522,6 @@ impl Problem<'_> {
         let norms = [self.trend_norms[0], self.trend_norms[1], n_c, n_s];
         let ramp = |t: f64| t / self.span;
         let coeffs = coefficients(&r, qtb, norms);
-        let osc_vv = sub.vv;
         let mut residual = Vec::with_capacity(m);
         let mut cost = 0.0;
         for i in 0..m {
@@ -540,7 +538,6 @@ impl Problem<'_> {
             ec,
             es,
             osc: sub,
-            osc_vv,
             r,
             norms,
         })
@@ -551,8 +548,10 @@ impl Problem<'_> {
     /// with the others' instead of one solve after the other: a sum in index order is a chain
     /// of dependent additions, the fit's bottleneck, and independent chains overlap (issue
     /// 19; the start grid's points are independent). Every operation of a lane is the one
-    /// `solve` makes, in the same order. A lane that `solve` would reject at any stage before
-    /// the cost sends all `L` points to `solve` one at a time.
+    /// `solve` makes, in the same order, so a change to `solve` must be made here too (the
+    /// test `grid_costs_side_by_side_equal_the_solves_one_at_a_time` fails otherwise). A lane
+    /// that `solve` would reject at any stage before the cost sends all `L` points to `solve`
+    /// one at a time.
     fn costs<const L: usize>(&self, us: [[f64; 2]; L]) -> [Option<f64>; L] {
         let alone = || us.map(|u| self.solve(u).map(|s| s.cost));
         let m = self.tau.len();
@@ -740,13 +739,13 @@ impl Problem<'_> {
             reflect2(trend.reflector(j), trend.vv[j], &mut w0[j..], &mut w1[j..]);
         }
         for j in 0..2 {
-            let (v, vv) = (sol.osc.reflector(j), sol.osc_vv[j]);
+            let (v, vv) = (sol.osc.reflector(j), sol.osc.vv[j]);
             reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
         }
         w0[..4].copy_from_slice(&ys[0]);
         w1[..4].copy_from_slice(&ys[1]);
         for j in (0..2).rev() {
-            let (v, vv) = (sol.osc.reflector(j), sol.osc_vv[j]);
+            let (v, vv) = (sol.osc.reflector(j), sol.osc.vv[j]);
             reflect2(v, vv, &mut w0[2 + j..], &mut w1[2 + j..]);
         }
         for j in (0..2).rev() {

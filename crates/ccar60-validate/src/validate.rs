@@ -197,7 +197,7 @@ impl TestPlan {
                 "must be finite and not negative",
             );
         }
-        let fit_start = self.phugoid_input.end_s() + self.phugoid_fit_delay_s;
+        let fit_start = self.phugoid_fit_start_s();
         if !self.phugoid_record_s.is_finite() || self.phugoid_record_s <= fit_start {
             return bad(
                 "phugoid_record_s",
@@ -221,6 +221,11 @@ impl TestPlan {
             );
         }
         Ok(())
+    }
+
+    /// Where the phugoid fit starts: the end of the input plus the fit delay, s.
+    fn phugoid_fit_start_s(&self) -> f64 {
+        self.phugoid_input.end_s() + self.phugoid_fit_delay_s
     }
 
     fn phugoid_samples(&self) -> usize {
@@ -273,7 +278,7 @@ impl TestResponses {
     /// Fits the phugoid airspeed once for `plan` and keeps the fit, so that [`compare`] with
     /// these responses as the reference does not fit them again (the result is the same).
     pub fn with_phugoid_fit(mut self, plan: &TestPlan) -> Result<Self, ValidationError> {
-        let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+        let fit_start = plan.phugoid_fit_start_s();
         let fit = phugoid_fit(&self.phugoid, fit_start)?;
         self.phugoid_fit = Some((fit_start, fit));
         Ok(self)
@@ -361,7 +366,7 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
     let k0 = (0..n)
         .position(|k| k as f64 * dt_s >= fit_start - 1e-9)
         .unwrap_or(n);
-    let step = (n - k0).div_ceil(MAX_FIT_SAMPLES).max(1);
+    let step = decimation_step(n - k0);
     let s = model
         .c
         .iter()
@@ -872,7 +877,7 @@ fn compare_sides(
     let mut notes = Vec::new();
 
     // Phugoid.
-    let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+    let fit_start = plan.phugoid_fit_start_s();
     let rf = match &reference.phugoid_fit {
         Some((start, fit)) if *start == fit_start => *fit,
         _ => phugoid_fit(&reference.phugoid, fit_start)
@@ -1079,7 +1084,7 @@ pub fn validate_against_responses_with(
     tol.validate()?;
     plan.validate()?;
     check_model(model)?;
-    let fit_start = plan.phugoid_input.end_s() + plan.phugoid_fit_delay_s;
+    let fit_start = plan.phugoid_fit_start_s();
     let sampled = match traces {
         Traces::Skip => sampled_phugoid(model, plan, fit_start),
         Traces::Keep => None,
@@ -1438,8 +1443,14 @@ pub fn validate_against_record(
 /// same for reference and model, which keeps the estimator's work independent of the rate.
 pub const MAX_FIT_SAMPLES: usize = 400;
 
+/// Every how many samples of `len` the fit keeps, so that at most [`MAX_FIT_SAMPLES`] remain
+/// (the streamed phugoid, `sampled_phugoid`, keeps the same ones).
+fn decimation_step(len: usize) -> usize {
+    len.div_ceil(MAX_FIT_SAMPLES).max(1)
+}
+
 fn fit_decimated(t: &[f64], y: &[f64]) -> Result<crate::fit::SinusoidFit, ValidationError> {
-    let step = y.len().div_ceil(MAX_FIT_SAMPLES).max(1);
+    let step = decimation_step(y.len());
     if step == 1 {
         return fit_damped_sinusoid(t, y);
     }
