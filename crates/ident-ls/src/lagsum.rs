@@ -31,6 +31,51 @@ fn fft_len(n: usize) -> usize {
     n.next_power_of_two().max(16)
 }
 
+/// A segment whose lag sum would need one transform longer than this is summed in blocks
+/// ([`LagSumForm::Blocks`]): a transform of 2^17 points and more no longer fits the caches,
+/// and its time per sample grew with the record (issue 19: `estimate_scale`, 1e4 to 1e7
+/// samples). Records up to about 64 000 samples per segment (the paper's 50 s manoeuvres,
+/// ATTAS) take the one-transform form, as before.
+pub const WHOLE_MAX_TRANSFORM: usize = 1 << 16;
+
+/// The shortest transform of the blocked form (at the cap of 1000 lags a block of 8192
+/// points carries 6192 new samples for the forms, 7192 for the products).
+const BLOCK_MIN_TRANSFORM: usize = 1 << 13;
+
+/// How the lag sums of one segment are computed (the results agree to rounding).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LagSumForm {
+    /// One transform per segment up to [`WHOLE_MAX_TRANSFORM`] points, blocks beyond
+    /// (what [`lagged_products`] and [`quadratic_forms`] do).
+    Auto,
+    /// One transform per segment, of any length.
+    Whole,
+    /// Overlap-save blocks of this transform length (a power of two; it must exceed
+    /// `2 L` for the forms and `L` for the products, `L` the lags).
+    Blocks(usize),
+}
+
+impl LagSumForm {
+    /// `Some(transform length)` when a segment whose whole transform would have `whole`
+    /// points is summed in blocks.
+    fn blocks(self, whole: usize, lags: usize) -> Option<usize> {
+        match self {
+            LagSumForm::Auto if whole > WHOLE_MAX_TRANSFORM => Some(block_len(lags)),
+            LagSumForm::Blocks(n) => Some(n),
+            _ => None,
+        }
+    }
+}
+
+/// The transform length of the blocked forms for `lags` lags: four times the lags or more (so
+/// that at least half of every transform is new samples), at least [`BLOCK_MIN_TRANSFORM`].
+fn block_len(lags: usize) -> usize {
+    (4 * (lags + 1))
+        .next_power_of_two()
+        .max(BLOCK_MIN_TRANSFORM)
+}
+
 /// One planner for the process: a plan depends only on the length (and the CPU), so sharing
 /// it changes no result, and planning (twiddles, radix choice) is paid once per length instead
 /// of once per call or per thread. The lock is held only to look a plan up.
@@ -127,6 +172,38 @@ fn column_spectrum(
 
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).
 pub fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
+    lagged_products_with(v, segments, cap, LagSumForm::Auto)
+}
+
+/// [`lagged_products`] in the given form.
+///
+/// In blocks of `n` points, block `j` holds the samples `t0..t0 + B` (`B = n - kmax`) and
+/// its extension the samples `t0..t0 + n`, both zero-padded to `n` points (zero past the
+/// segment's end). Their circular correlation `IFFT(conj(A_j) E_j)[k] = sum_t a[t] e[t + k]`
+/// wraps for no `k <= kmax`, so it is the block's share of every lag; the product spectra of
+/// all blocks are summed and inverted once. Two forward transforms per block, in cache
+/// whatever the record's length.
+///
+/// # Panics
+///
+/// With [`LagSumForm::Blocks`] of a length that is not a power of two above the lags.
+///
+/// ```
+/// use ident_ls::lagsum::{lagged_products, lagged_products_with, LagSumForm};
+/// let v: Vec<f64> = (0..3000).map(|t| ((t * 37 % 101) as f64 - 50.0) / 50.0).collect();
+/// let whole = lagged_products_with(&v, &[3000], 100, LagSumForm::Whole);
+/// let blocks = lagged_products_with(&v, &[3000], 100, LagSumForm::Blocks(512));
+/// for (a, b) in whole.iter().zip(&blocks) {
+///     assert!((a - b).abs() <= 1e-12 * whole[0]);
+/// }
+/// assert_eq!(lagged_products(&v, &[3000], 100), whole); // short records: one transform
+/// ```
+pub fn lagged_products_with(
+    v: &[f64],
+    segments: &[usize],
+    cap: usize,
+    form: LagSumForm,
+) -> Vec<f64> {
     let mut out = vec![0.0; cap + 1];
     let mut start = 0;
     for &len in segments {
@@ -140,6 +217,10 @@ pub fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
             continue;
         }
         let n = fft_len(len + kmax + 1);
+        if let Some(nb) = form.blocks(n, kmax) {
+            products_in_blocks(seg, kmax, nb, &mut out);
+            continue;
+        }
         let fwd = forward_plan(n);
         let inv = inverse_plan(n);
         let mut buf = vec![0.0; n];
@@ -172,7 +253,42 @@ pub fn lagged_products(v: &[f64], segments: &[usize], cap: usize) -> Vec<f64> {
 /// truncated lag sum at every sample of the segment, and by Parseval
 /// `M[a][c] = (1/n) sum_f Re(H_a(f) conj(H_c(f))) K(f)` with `K` real (the kernel is
 /// symmetric). That is `p + 1` forward transforms per segment and no inverse one.
-pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Vec<f64> {
+pub fn quadratic_forms<C: AsRef<[f64]>>(cols: &[C], acov: &[f64], segments: &[usize]) -> Vec<f64> {
+    quadratic_forms_with(cols, acov, segments, LagSumForm::Auto)
+}
+
+/// [`quadratic_forms`] in the given form.
+///
+/// In blocks of `n` points (overlap-save), each block of `B = n - 2 L` samples is convolved
+/// with the kernel from the block and its `L` samples either side (zero beyond the segment):
+/// with that window at the start of `n` points, the circular convolution does not wrap at the
+/// block's own samples, so there it is the truncated lag sum `g_c[t] = sum_s acov[|t - s|]
+/// h_c[s]`; then `M[a][c] += sum_t h_a[t] g_c[t]` over the block. A forward and an inverse
+/// transform per column and block, and `p^2 B` products; the block's `p x p` share is
+/// symmetrised before it is added.
+///
+/// # Panics
+///
+/// With [`LagSumForm::Blocks`] of a length that is not a power of two above twice the lags.
+///
+/// ```
+/// use ident_ls::lagsum::{quadratic_forms_with, LagSumForm};
+/// let cols: Vec<Vec<f64>> = (0..2)
+///     .map(|j| (0..2000).map(|t| (((t + 7 * j) * 37 % 101) as f64 - 50.0) / 50.0).collect())
+///     .collect();
+/// let acov: Vec<f64> = (0..60).map(|k| (-(k as f64) / 15.0).exp()).collect();
+/// let whole = quadratic_forms_with(&cols, &acov, &[2000], LagSumForm::Whole);
+/// let blocks = quadratic_forms_with(&cols, &acov, &[2000], LagSumForm::Blocks(256));
+/// for (a, b) in whole.iter().zip(&blocks) {
+///     assert!((a - b).abs() <= 1e-12 * whole[0]);
+/// }
+/// ```
+pub fn quadratic_forms_with<C: AsRef<[f64]>>(
+    cols: &[C],
+    acov: &[f64],
+    segments: &[usize],
+    form: LagSumForm,
+) -> Vec<f64> {
     let p = cols.len();
     let l = acov.len().saturating_sub(1);
     let mut mid = vec![0.0; p * p];
@@ -186,7 +302,7 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
         if lk < FORMS_DIRECT_MAX_LAG {
             let g = &mut g[..len];
             for c in 0..p {
-                let h = &cols[c][range.clone()];
+                let h = &cols[c].as_ref()[range.clone()];
                 let r0 = acov[0];
                 g.iter_mut().zip(h).for_each(|(gi, hi)| *gi = r0 * hi);
                 for (k, &rk) in acov.iter().enumerate().take(lk + 1).skip(1) {
@@ -200,12 +316,16 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
                         .for_each(|(gi, hi)| *gi += rk * hi);
                 }
                 for a in 0..p {
-                    mid[a * p + c] += crate::solve::dot(&cols[a][range.clone()], g);
+                    mid[a * p + c] += crate::solve::dot(&cols[a].as_ref()[range.clone()], g);
                 }
             }
             continue;
         }
         let n = fft_len(len + lk);
+        if let Some(nb) = form.blocks(n, lk) {
+            forms_in_blocks(cols, range, &acov[..=lk], nb, &mut mid);
+            continue;
+        }
         let fwd = forward_plan(n);
         let mut buf = vec![0.0; n];
         buf[0] = acov[0];
@@ -223,7 +343,14 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
         }
         let bins = kern.len();
         let Some(spectra) = (0..p)
-            .map(|c| column_spectrum(&cols[c][range.clone()], &*fwd, &mut buf, &mut scratch))
+            .map(|c| {
+                column_spectrum(
+                    &cols[c].as_ref()[range.clone()],
+                    &*fwd,
+                    &mut buf,
+                    &mut scratch,
+                )
+            })
             .collect::<Option<Vec<Rc<[Complex<f64>]>>>>()
         else {
             continue;
@@ -285,6 +412,158 @@ pub fn quadratic_forms(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> V
         }
     }
     mid
+}
+
+/// One segment's lag products in blocks of `n` points (see [`lagged_products_with`]), added
+/// to `out[..=kmax]`. A failed transform leaves `out` as it was (as the whole form does).
+fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
+    assert!(
+        n.is_power_of_two() && n > kmax,
+        "blocked lag products need a power-of-two transform longer than the {kmax} lags, got {n}"
+    );
+    let len = seg.len();
+    let step = n - kmax;
+    let fwd = forward_plan(n);
+    let inv = inverse_plan(n);
+    let mut buf = vec![0.0; n];
+    let mut scratch = fwd.make_scratch_vec();
+    let mut a = fwd.make_output_vec();
+    let mut e = fwd.make_output_vec();
+    let mut sum = vec![Complex::new(0.0, 0.0); a.len()];
+    let mut t0 = 0;
+    while t0 < len {
+        let b = step.min(len - t0);
+        buf[..b].copy_from_slice(&seg[t0..t0 + b]);
+        buf[b..].iter_mut().for_each(|v| *v = 0.0);
+        if fwd
+            .process_with_scratch(&mut buf, &mut a, &mut scratch)
+            .is_err()
+        {
+            return;
+        }
+        let w = n.min(len - t0);
+        buf[..w].copy_from_slice(&seg[t0..t0 + w]);
+        buf[w..].iter_mut().for_each(|v| *v = 0.0);
+        if fwd
+            .process_with_scratch(&mut buf, &mut e, &mut scratch)
+            .is_err()
+        {
+            return;
+        }
+        for ((s, a), e) in sum.iter_mut().zip(&a).zip(&e) {
+            *s += a.conj() * e;
+        }
+        t0 += step;
+    }
+    // the DC and Nyquist bins of a real correlation are real
+    let bins = sum.len();
+    sum[0].im = 0.0;
+    sum[bins - 1].im = 0.0;
+    let mut r = inv.make_output_vec();
+    let mut iscratch = inv.make_scratch_vec();
+    if inv
+        .process_with_scratch(&mut sum, &mut r, &mut iscratch)
+        .is_err()
+    {
+        return;
+    }
+    let scale = 1.0 / n as f64;
+    for (o, rk) in out.iter_mut().zip(&r).take(kmax + 1) {
+        *o += rk * scale;
+    }
+}
+
+/// One segment's quadratic forms in overlap-save blocks of `n` points (see
+/// [`quadratic_forms_with`]), added to `mid`; `kernel` is `acov[..=L]`.
+fn forms_in_blocks<C: AsRef<[f64]>>(
+    cols: &[C],
+    range: std::ops::Range<usize>,
+    kernel: &[f64],
+    n: usize,
+    mid: &mut [f64],
+) {
+    let p = cols.len();
+    let lk = kernel.len() - 1;
+    assert!(
+        n.is_power_of_two() && n > 2 * lk,
+        "blocked quadratic forms need a power-of-two transform longer than twice the {lk} lags, got {n}"
+    );
+    let (s0, len) = (range.start, range.len());
+    let step = n - 2 * lk;
+    let fwd = forward_plan(n);
+    let inv = inverse_plan(n);
+    let mut buf = vec![0.0; n];
+    let mut scratch = fwd.make_scratch_vec();
+    let mut iscratch = inv.make_scratch_vec();
+    let mut spec = fwd.make_output_vec();
+    let mut out = inv.make_output_vec();
+    // The kernel laid out circularly; its spectrum is real (the kernel is symmetric).
+    buf[0] = kernel[0];
+    for k in 1..=lk {
+        buf[k] = kernel[k];
+        buf[n - k] = kernel[k];
+    }
+    if fwd
+        .process_with_scratch(&mut buf, &mut spec, &mut scratch)
+        .is_err()
+    {
+        return;
+    }
+    let kern: Vec<f64> = spec.iter().map(|z| z.re).collect();
+    let bins = kern.len();
+    let scale = 1.0 / n as f64;
+    let mut g = vec![0.0; p * step];
+    let mut local = vec![0.0; p * p];
+    let mut t0 = 0;
+    while t0 < len {
+        let b = step.min(len - t0);
+        // the window: samples t0 - lk .. t0 + b + lk of the segment, local index
+        // i = sample - (t0 - lk)
+        let lo = t0.saturating_sub(lk);
+        let hi = (t0 + b + lk).min(len);
+        let off = lo + lk - t0;
+        for c in 0..p {
+            buf.iter_mut().for_each(|v| *v = 0.0);
+            buf[off..off + hi - lo].copy_from_slice(&cols[c].as_ref()[s0 + lo..s0 + hi]);
+            if fwd
+                .process_with_scratch(&mut buf, &mut spec, &mut scratch)
+                .is_err()
+            {
+                return;
+            }
+            for (z, k) in spec.iter_mut().zip(&kern) {
+                *z *= *k;
+            }
+            spec[0].im = 0.0;
+            spec[bins - 1].im = 0.0;
+            if inv
+                .process_with_scratch(&mut spec, &mut out, &mut iscratch)
+                .is_err()
+            {
+                return;
+            }
+            g[c * step..c * step + b]
+                .iter_mut()
+                .zip(&out[lk..lk + b])
+                .for_each(|(gi, oi)| *gi = oi * scale);
+        }
+        for a in 0..p {
+            let ha = &cols[a].as_ref()[s0 + t0..s0 + t0 + b];
+            for c in 0..p {
+                local[a * p + c] = crate::solve::dot(ha, &g[c * step..c * step + b]);
+            }
+        }
+        for a in 0..p {
+            for c in a..p {
+                let v = 0.5 * (local[a * p + c] + local[c * p + a]);
+                mid[a * p + c] += v;
+                if c != a {
+                    mid[c * p + a] += v;
+                }
+            }
+        }
+        t0 += step;
+    }
 }
 
 /// `sum_f Re(a_f conj(c_f)) w_f` for `W` columns `c` at once, each summed in bin order.

@@ -24,6 +24,7 @@
 use crate::error::IdentError;
 use faer::{Mat, MatRef, Par};
 use stats::mat_to_rows;
+use std::borrow::Cow;
 
 pub(crate) mod stats;
 
@@ -258,11 +259,11 @@ pub(crate) fn solve_with(
 }
 
 /// The QR solution of `z = H theta + v` before any statistics.
-pub(crate) struct QrSolution {
+pub(crate) struct QrSolution<'a> {
     /// Estimates.
     pub(crate) theta: Vec<f64>,
-    /// The columns of `H` (contiguous copies).
-    pub(crate) cols: Vec<Vec<f64>>,
+    /// The columns of `H` (borrowed where `H` stores them contiguously, else copies).
+    pub(crate) cols: Vec<Cow<'a, [f64]>>,
     /// The column scale factors `D` (`H_s = H D^-1`).
     pub(crate) norms: Vec<f64>,
     /// `R^-1`, `R` the triangular factor of `H_s`.
@@ -313,13 +314,13 @@ fn check_dimensions(
 /// Householder norms keep a `x * sqrt(min_positive)` accumulator whose squares are
 /// subnormal, and very slow, for entries below 1; the large scale keeps every intermediate
 /// normal (down to the collinearity limit 1e-10). A zero column is an error naming it.
-fn scaled_columns(
-    h: MatRef<'_, f64>,
+fn scaled_columns<'a>(
+    h: MatRef<'a, f64>,
     names: &[String],
     equation: &str,
-) -> Result<(Vec<Vec<f64>>, Vec<f64>), IdentError> {
+) -> Result<(Vec<Cow<'a, [f64]>>, Vec<f64>), IdentError> {
     let (n_rows, p) = (h.nrows(), h.ncols());
-    let cols: Vec<Vec<f64>> = (0..p).map(|j| column(h, j)).collect();
+    let cols: Vec<Cow<'a, [f64]>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
     for (j, nj) in norms.iter_mut().enumerate() {
         if aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
@@ -361,7 +362,7 @@ fn output_scale(z: &[f64]) -> f64 {
 /// QR (Householder, faer, in place) of the augmented `[H_s | z_s]`: its `R` holds `R`
 /// (`p x p`) and `Q'z_s` (column `p`), so one factorisation gives `theta_s = R^-1 Q'z_s`
 /// without forming `Q`. Returns the `(p+1) x (p+1)` upper triangle.
-fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat<f64> {
+fn augmented_r<C: AsRef<[f64]>>(cols: &[C], norms: &[f64], z: &[f64], z_scale: f64) -> Mat<f64> {
     augmented_r_many(cols, norms, &[z], &[z_scale])
 }
 
@@ -373,14 +374,19 @@ fn augmented_r(cols: &[Vec<f64>], norms: &[f64], z: &[f64], z_scale: f64) -> Mat
 /// every column of `H_s` to get its reflector: faer skips the reflector of a column already
 /// within rounding of the span of those before it, and the rows shift. Such an `H` is rank
 /// deficient, and the condition check rejects it before any solution is formed.)
-fn augmented_r_many(cols: &[Vec<f64>], norms: &[f64], zs: &[&[f64]], z_scales: &[f64]) -> Mat<f64> {
+fn augmented_r_many<C: AsRef<[f64]>>(
+    cols: &[C],
+    norms: &[f64],
+    zs: &[&[f64]],
+    z_scales: &[f64],
+) -> Mat<f64> {
     let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
     let mut hz = Mat::<f64>::zeros(n_rows, p + k);
     for (j, c) in cols.iter().enumerate() {
         let inv = 1.0 / norms[j];
         hz.col_mut(j)
             .iter_mut()
-            .zip(c)
+            .zip(c.as_ref())
             .for_each(|(d, v)| *d = *v * inv);
     }
     for (i, (z, z_scale)) in zs.iter().zip(z_scales).enumerate() {
@@ -459,13 +465,13 @@ fn checked_condition(
 }
 
 /// Checks, scales and solves `z = H theta + v` by QR; rank checked by the condition number.
-pub(crate) fn qr_solve(
-    h: MatRef<'_, f64>,
+pub(crate) fn qr_solve<'a>(
+    h: MatRef<'a, f64>,
     z: &[f64],
     names: &[String],
     segments: &[usize],
     equation: &str,
-) -> Result<QrSolution, IdentError> {
+) -> Result<QrSolution<'a>, IdentError> {
     check_dimensions(h, z, names, segments, equation)?;
     let p = h.ncols();
     let (cols, norms) = scaled_columns(h, names, equation)?;
@@ -565,10 +571,13 @@ pub(crate) fn least_squares_shared(
 }
 
 /// Residuals `z - H theta` (`cols` the columns of `H`).
-pub(crate) fn residuals_of(z: &[f64], cols: &[Vec<f64>], theta: &[f64]) -> Vec<f64> {
+pub(crate) fn residuals_of<C: AsRef<[f64]>>(z: &[f64], cols: &[C], theta: &[f64]) -> Vec<f64> {
     let mut residuals = z.to_vec();
     for (c, &tj) in cols.iter().zip(theta) {
-        residuals.iter_mut().zip(c).for_each(|(r, v)| *r -= v * tj);
+        residuals
+            .iter_mut()
+            .zip(c.as_ref())
+            .for_each(|(r, v)| *r -= v * tj);
     }
     residuals
 }
@@ -579,7 +588,7 @@ pub(crate) fn residuals_of(z: &[f64], cols: &[Vec<f64>], theta: &[f64]) -> Vec<f
 pub(crate) fn finish(
     names: &[String],
     z: &[f64],
-    qr: QrSolution,
+    qr: QrSolution<'_>,
     residuals: Vec<f64>,
     rss: f64,
     segments: &[usize],
@@ -607,7 +616,7 @@ pub(crate) fn finish(
 /// What [`finish_parts`] needs of a QR solution (borrowed where outputs share it).
 struct Parts<'a> {
     theta: Vec<f64>,
-    cols: &'a [Vec<f64>],
+    cols: &'a [Cow<'a, [f64]>],
     norms: &'a [f64],
     r_inv: &'a Mat<f64>,
     condition_number: f64,
@@ -763,25 +772,53 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// `dot(a - ma, b - mb)` without the centred copies: each term is `(a_i - ma) * (b_i - mb)`,
+/// the same doubles in the same four-accumulator order as [`dot`] of the centred vectors, so
+/// the same bits (and no column-sized allocation per regressor).
+#[inline]
+fn centred_dot(a: &[f64], ma: f64, b: &[f64], mb: f64) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        acc[0] += (x[0] - ma) * (y[0] - mb);
+        acc[1] += (x[1] - ma) * (y[1] - mb);
+        acc[2] += (x[2] - ma) * (y[2] - mb);
+        acc[3] += (x[3] - ma) * (y[3] - mb);
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += (x - ma) * (y - mb);
+    }
+    s
+}
+
 /// `sum_i sum_j h_i R(i-j) h_j'` within segments (see [`crate::lagsum::quadratic_forms`])
 /// (`cols` are the columns of `H`).
-pub(crate) fn colored_middle(cols: &[Vec<f64>], acov: &[f64], segments: &[usize]) -> Mat<f64> {
+pub(crate) fn colored_middle<C: AsRef<[f64]>>(
+    cols: &[C],
+    acov: &[f64],
+    segments: &[usize],
+) -> Mat<f64> {
     let p = cols.len();
     let forms = crate::lagsum::quadratic_forms(cols, acov, segments);
     // Symmetrise (rounding of the direct sums).
     Mat::<f64>::from_fn(p, p, |a, c| 0.5 * (forms[a * p + c] + forms[c * p + a]))
 }
 
-/// Column `j` of `h` as a vector (a slice copy when the column is contiguous).
-fn column(h: MatRef<'_, f64>, j: usize) -> Vec<f64> {
+/// Column `j` of `h`: borrowed when it is contiguous (a `Mat`'s columns are), else a copy.
+fn column(h: MatRef<'_, f64>, j: usize) -> Cow<'_, [f64]> {
     let c = h.col(j);
     match c.try_as_col_major() {
-        Some(cm) => cm.as_slice().to_vec(),
-        None => c.iter().copied().collect(),
+        Some(cm) => Cow::Borrowed(cm.as_slice()),
+        None => Cow::Owned(c.iter().copied().collect()),
     }
 }
 
-fn diagnostics_of_columns(cols: &[Vec<f64>], names: &[String]) -> Diagnostics {
+fn diagnostics_of_columns<C: AsRef<[f64]>>(cols: &[C], names: &[String]) -> Diagnostics {
     let (idx, corr, vif) = column_diagnostics(cols);
     diagnostics_named(&idx, &corr, &vif, names)
 }
@@ -798,19 +835,19 @@ fn diagnostics_named(idx: &[usize], corr: &Mat<f64>, vif: &[f64], names: &[Strin
 }
 
 /// The indices of the non-constant columns, their correlation matrix and their VIFs.
-fn column_diagnostics(cols: &[Vec<f64>]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
+fn column_diagnostics<C: AsRef<[f64]>>(cols: &[C]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
     let mut idx = Vec::new();
-    let mut centred: Vec<Vec<f64>> = Vec::new();
+    let mut kept: Vec<(&[f64], f64)> = Vec::new();
     let mut sds = Vec::new();
     for (j, col) in cols.iter().enumerate() {
+        let col = col.as_ref();
         let n = col.len();
         let mean = col.iter().sum::<f64>() / n as f64;
-        let c: Vec<f64> = col.iter().map(|v| v - mean).collect();
-        let sd = dot(&c, &c).sqrt();
+        let sd = centred_dot(col, mean, col, mean).sqrt();
         let scale = col.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if sd > 1e-12 * scale * (n as f64).sqrt() && sd > 0.0 {
             idx.push(j);
-            centred.push(c);
+            kept.push((col, mean));
             sds.push(sd);
         }
     }
@@ -818,7 +855,8 @@ fn column_diagnostics(cols: &[Vec<f64>]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
     let mut corr = Mat::<f64>::zeros(q, q);
     for a in 0..q {
         for b in a..q {
-            let r = dot(&centred[a], &centred[b]) / (sds[a] * sds[b]);
+            let ((ca, ma), (cb, mb)) = (kept[a], kept[b]);
+            let r = centred_dot(ca, ma, cb, mb) / (sds[a] * sds[b]);
             corr[(a, b)] = r;
             corr[(b, a)] = r;
         }

@@ -76,8 +76,8 @@ pub(crate) fn information_inverse(r_inv: &Mat<f64>, norms: &[f64]) -> (Mat<f64>,
 /// lags within `segments`). With `norms`, `P` is the column-scaled `(H_s'H_s)^-1` and the
 /// middle is scaled to match before the product is unscaled; without, `P` is `(H'H)^-1`.
 /// Returns the covariance, the lag `L` and whether the lag sum was cut at [`super::MAX_LAG`].
-pub(crate) fn colored_covariance(
-    cols: &[Vec<f64>],
+pub(crate) fn colored_covariance<C: AsRef<[f64]>>(
+    cols: &[C],
     residuals: &[f64],
     segments: &[usize],
     dof: f64,

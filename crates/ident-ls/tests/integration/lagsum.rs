@@ -206,3 +206,126 @@ fn the_column_spectra_cache_changes_no_quadratic_form_bit() {
     });
     assert_eq!(inside, quadratic_forms(&sets[0], &short, &segs));
 }
+
+/// The lag products by brute force, within segments.
+fn brute_products(v: &[f64], segs: &[usize], cap: usize) -> Vec<f64> {
+    let mut out = vec![0.0; cap + 1];
+    let mut s = 0;
+    for &len in segs {
+        for (k, o) in out.iter_mut().enumerate() {
+            for t in 0..len.saturating_sub(k) {
+                *o += v[s + t] * v[s + t + k];
+            }
+        }
+        s += len;
+    }
+    out
+}
+
+#[test]
+fn blocked_lag_products_equal_the_brute_force_sums_at_every_block_and_segment_edge() {
+    use ident_ls::lagsum::{lagged_products_with, LagSumForm};
+    let v = series(2000, 3);
+    // a segment shorter than one block, one of many blocks with a ragged end, one shorter
+    // than the lags, one of a single sample
+    let segs = [100, 1750, 30, 1, 119];
+    for (cap, n) in [
+        (48, 64),
+        (63, 64),
+        (60, 128),
+        (200, 256),
+        (200, 1024),
+        (1999, 4096),
+    ] {
+        let blocked = lagged_products_with(&v, &segs, cap, LagSumForm::Blocks(n));
+        let brute = brute_products(&v, &segs, cap);
+        let scale = brute[0];
+        for (k, (b, r)) in blocked.iter().zip(&brute).enumerate() {
+            assert!(
+                (b - r).abs() <= 1e-12 * scale,
+                "cap {cap}, transform {n}, lag {k}: {b} vs {r}"
+            );
+        }
+    }
+}
+
+#[test]
+fn blocked_quadratic_forms_equal_the_brute_force_sums_and_are_symmetric() {
+    use ident_ls::lagsum::{quadratic_forms_with, LagSumForm};
+    let cols: Vec<Vec<f64>> = (0..3).map(|j| series(1300, 20 + j)).collect();
+    let segs = [350, 40, 1, 909];
+    for (lags, n) in [
+        (13, 32),
+        (15, 32),
+        (48, 128),
+        (120, 256),
+        (120, 2048),
+        (600, 2048),
+    ] {
+        let acov: Vec<f64> = (0..lags).map(|k| (-(k as f64) / 30.0).exp()).collect();
+        let blocked = quadratic_forms_with(&cols, &acov, &segs, LagSumForm::Blocks(n));
+        let brute = brute_forms(&cols, &acov, &segs);
+        let scale = brute.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (b, r)) in blocked.iter().zip(&brute).enumerate() {
+            assert!(
+                (b - r).abs() <= 1e-12 * scale,
+                "{lags} lags, transform {n}, entry {i}: {b} vs {r}"
+            );
+        }
+        for a in 0..3 {
+            for c in 0..3 {
+                assert_eq!(blocked[a * 3 + c].to_bits(), blocked[c * 3 + a].to_bits());
+            }
+        }
+    }
+}
+
+#[test]
+fn records_within_one_transform_keep_the_one_transform_sums_bit_for_bit() {
+    use ident_ls::lagsum::{
+        lagged_products_with, quadratic_forms_with, LagSumForm, WHOLE_MAX_TRANSFORM,
+    };
+    // the longest segment whose transform is still whole at the cap of 1000 lags, and a
+    // Table-1-sized one
+    let longest = WHOLE_MAX_TRANSFORM - 1001;
+    for len in [5000, longest] {
+        let v = series(len, 5);
+        let bits = |x: Vec<f64>| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(lagged_products(&v, &[len], 1000)),
+            bits(lagged_products_with(&v, &[len], 1000, LagSumForm::Whole))
+        );
+        let cols = vec![v.clone(), series(len, 6)];
+        let acov: Vec<f64> = (0..1001).map(|k| (-(k as f64) / 300.0).exp()).collect();
+        assert_eq!(
+            bits(quadratic_forms(&cols, &acov, &[len])),
+            bits(quadratic_forms_with(
+                &cols,
+                &acov,
+                &[len],
+                LagSumForm::Whole
+            ))
+        );
+    }
+}
+
+#[test]
+fn long_records_summed_in_blocks_agree_with_one_transform() {
+    use ident_ls::lagsum::{lagged_products_with, quadratic_forms_with, LagSumForm};
+    // past the one-transform limit: the automatic form sums in blocks
+    let len = 70_000;
+    let v = series(len, 8);
+    let auto = lagged_products(&v, &[len], 1000);
+    let whole = lagged_products_with(&v, &[len], 1000, LagSumForm::Whole);
+    for (k, (a, w)) in auto.iter().zip(&whole).enumerate() {
+        assert!((a - w).abs() <= 1e-12 * whole[0], "lag {k}: {a} vs {w}");
+    }
+    let cols = vec![v.clone(), series(len, 9), series(len, 10)];
+    let acov: Vec<f64> = (0..1001).map(|k| (-(k as f64) / 300.0).exp()).collect();
+    let auto = quadratic_forms(&cols, &acov, &[len]);
+    let whole = quadratic_forms_with(&cols, &acov, &[len], LagSumForm::Whole);
+    let scale = whole.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (i, (a, w)) in auto.iter().zip(&whole).enumerate() {
+        assert!((a - w).abs() <= 1e-12 * scale, "entry {i}: {a} vs {w}");
+    }
+}
