@@ -32,11 +32,15 @@ fn fft_len(n: usize) -> usize {
 }
 
 /// A segment whose lag sum would need one transform longer than this is summed in blocks
-/// ([`LagSumForm::Blocks`]): a transform of 2^17 points and more no longer fits the caches,
-/// and its time per sample grew with the record (issue 19: `estimate_scale`, 1e4 to 1e7
-/// samples). Records up to about 64 000 samples per segment (the paper's 50 s manoeuvres,
-/// ATTAS) take the one-transform form, as before.
-pub const WHOLE_MAX_TRANSFORM: usize = 1 << 16;
+/// ([`LagSumForm::Blocks`]). One long transform leaves the caches and its time per sample
+/// grows with the record; blocks of 8192 points stay in them. Measured at the cap of 1000
+/// lags (`cargo bench -p aeroid-bench --features bench --bench lag_sums`, issue 19): at
+/// 15 000 samples (a 16 384-point transform) the one transform is 2.6 times faster for the
+/// products and 2.1 times for five columns' forms; at 30 000 (32 768 points) the blocks are
+/// 2.2 and 1.4 times faster, at 1e6 samples 3.5 and 2.3 times. Segments up to about 15 000
+/// samples (the paper's 50 s manoeuvres at 100 Hz, ATTAS) keep the one-transform sums bit
+/// for bit.
+pub const WHOLE_MAX_TRANSFORM: usize = 1 << 14;
 
 /// The shortest transform of the blocked form (at the cap of 1000 lags a block of 8192
 /// points carries 6192 new samples for the forms, 7192 for the products).
@@ -168,6 +172,89 @@ fn column_spectrum(
         }
     });
     Some(spectrum)
+}
+
+/// `sum over segments of sum_t v[t] v[t+k]` for the lags `k` of `lags`, each sum directly:
+/// per segment the crate's `dot(&seg[..len - k], &seg[k..])` (four accumulators over chunks
+/// of four, the lanes added pairwise, then the remainder), the segments added in order. Eight lags at a time share one pass over a segment ([`lag_dots`]); every sum has
+/// the bits of its own dot. The short lags of the residual autocovariance are these.
+///
+/// ```
+/// use ident_ls::lagsum::direct_lag_products;
+/// let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+/// // segments [2, 3]: lag 1 is 1*2 + (3*4 + 4*5)
+/// assert_eq!(direct_lag_products(&v, &[2, 3], 0..3), vec![55.0, 34.0, 15.0]);
+/// ```
+pub fn direct_lag_products(
+    v: &[f64],
+    segments: &[usize],
+    lags: std::ops::Range<usize>,
+) -> Vec<f64> {
+    const G: usize = 8;
+    let mut sums = vec![0.0; lags.len()];
+    let mut start = 0;
+    for &len in segments {
+        let seg = &v[start..start + len];
+        start += len;
+        let mut k0 = lags.start;
+        while k0 < lags.end {
+            let out = &mut sums[k0 - lags.start..];
+            if lags.end - k0 >= G && len >= k0 + G {
+                for (s, d) in out.iter_mut().zip(lag_dots::<G>(seg, k0)) {
+                    *s += d;
+                }
+                k0 += G;
+            } else {
+                if len > k0 {
+                    out[0] += crate::solve::dot(&seg[..len - k0], &seg[k0..]);
+                }
+                k0 += 1;
+            }
+        }
+    }
+    sums
+}
+
+/// `dot(&seg[..len - k], &seg[k..])` for the `G` lags `k = k0..k0 + G` in one pass over the
+/// segment (`len >= k0 + G`). Each lag keeps the four accumulators of the crate's `dot` and
+/// its order (the chunks of four in turn, the lanes added pairwise, then the remainder), so
+/// every result is that dot's to the bit; the lags share the loads of the segment, which is
+/// read once instead of `G` times.
+fn lag_dots<const G: usize>(seg: &[f64], k0: usize) -> [f64; G] {
+    let len = seg.len();
+    debug_assert!(len >= k0 + G);
+    // chunks of four of lag k0 + g: (len - k0 - g) / 4; the last lag has the fewest
+    let chunks = |g: usize| (len - k0 - g) / 4;
+    let common = chunks(G - 1);
+    let mut acc = [[0.0f64; 4]; G];
+    for i in 0..common {
+        let t = 4 * i;
+        let x = &seg[t..t + 4];
+        let w = &seg[t + k0..t + k0 + G + 3];
+        for (g, a) in acc.iter_mut().enumerate() {
+            let y = &w[g..g + 4];
+            a[0] += x[0] * y[0];
+            a[1] += x[1] * y[1];
+            a[2] += x[2] * y[2];
+            a[3] += x[3] * y[3];
+        }
+    }
+    let mut out = [0.0f64; G];
+    for (g, (o, a)) in out.iter_mut().zip(acc.iter_mut()).enumerate() {
+        let k = k0 + g;
+        for i in common..chunks(g) {
+            let t = 4 * i;
+            for j in 0..4 {
+                a[j] += seg[t + j] * seg[t + j + k];
+            }
+        }
+        let mut s = (a[0] + a[1]) + (a[2] + a[3]);
+        for t in 4 * chunks(g)..len - k {
+            s += seg[t] * seg[t + k];
+        }
+        *o = s;
+    }
+    out
 }
 
 /// `sum over segments of sum_t v[t] v[t+k]`, for k = 0..=cap (unnormalised).

@@ -692,18 +692,16 @@ pub(crate) fn residual_autocovariance(
     // Short lags directly (most residuals decorrelate within a few), all lags up to the cap
     // by FFT once a longer sum is needed.
     let products = std::cell::OnceCell::new();
-    let lag_cov = |k: usize| -> f64 {
+    // the direct lags, LAG_GROUP at a time (one pass over the residuals per group)
+    let mut direct: Vec<f64> = Vec::with_capacity(crate::lagsum::DIRECT_MAX_LAG);
+    let mut lag_cov = |k: usize| -> f64 {
         if k < crate::lagsum::DIRECT_MAX_LAG {
-            let mut s = 0.0;
-            let mut start = 0;
-            for &len in segments {
-                let seg = &v[start..start + len];
-                if len > k {
-                    s += dot(&seg[..len - k], &seg[k..]);
-                }
-                start += len;
+            while direct.len() <= k {
+                let k0 = direct.len();
+                let k1 = (k0 + LAG_GROUP).min(crate::lagsum::DIRECT_MAX_LAG);
+                direct.extend(crate::lagsum::direct_lag_products(v, segments, k0..k1));
             }
-            s / dof
+            direct[k] / dof
         } else {
             products.get_or_init(|| crate::lagsum::lagged_products(v, segments, cap))[k] / dof
         }
@@ -749,6 +747,9 @@ pub(crate) fn residual_autocovariance(
     acov.truncate(l + 1);
     (acov, l, truncated)
 }
+
+/// The direct lags of the residual autocovariance are computed this many at a time.
+const LAG_GROUP: usize = 8;
 
 /// Dot product with four accumulators (vectorisable; deterministic order).
 #[inline]

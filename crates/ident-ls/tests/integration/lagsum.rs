@@ -329,3 +329,46 @@ fn long_records_summed_in_blocks_agree_with_one_transform() {
         assert!((a - w).abs() <= 1e-12 * scale, "entry {i}: {a} vs {w}");
     }
 }
+
+/// The crate's dot product as documented: four accumulators over chunks of four, the lanes
+/// added pairwise, then the remainder in order.
+fn dot4(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let mut acc = [0.0f64; 4];
+    for i in 0..n / 4 {
+        for j in 0..4 {
+            acc[j] += a[4 * i + j] * b[4 * i + j];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for t in 4 * (n / 4)..n {
+        s += a[t] * b[t];
+    }
+    s
+}
+
+#[test]
+fn direct_lag_products_in_groups_have_the_bits_of_one_dot_per_lag() {
+    use ident_ls::lagsum::direct_lag_products;
+    let v = series(400, 11);
+    // segments of every length near a group of eight lags, ragged chunk remainders
+    let segs = [1, 3, 8, 9, 13, 47, 48, 55, 56, 57, 103];
+    for lags in [0..48, 0..8, 5..48, 40..48, 3..4, 10..30] {
+        let got = direct_lag_products(&v[..segs.iter().sum()], &segs, lags.clone());
+        for (k, g) in lags.clone().zip(&got) {
+            let mut want = 0.0;
+            let mut s = 0;
+            for &len in &segs {
+                if len > k {
+                    want += dot4(&v[s..s + len - k], &v[s + k..s + len]);
+                }
+                s += len;
+            }
+            assert_eq!(
+                g.to_bits(),
+                want.to_bits(),
+                "lags {lags:?}, lag {k}: {g} vs {want}"
+            );
+        }
+    }
+}
