@@ -361,13 +361,14 @@ fn output_scale(z: &[f64]) -> f64 {
 
 /// QR (Householder, faer, in place) of the augmented `[H_s | z_s]`: its `R` holds `R`
 /// (`p x p`) and `Q'z_s` (column `p`), so one factorisation gives `theta_s = R^-1 Q'z_s`
-/// without forming `Q`. Returns the `(p+1) x (p+1)` upper triangle.
+/// without forming `Q`. Returns the first `p` rows of the `(p+1) x (p+1)` upper triangle.
 fn augmented_r<C: AsRef<[f64]>>(cols: &[C], norms: &[f64], z: &[f64], z_scale: f64) -> Mat<f64> {
     augmented_r_many(cols, norms, &[z], &[z_scale])
 }
 
-/// [`augmented_r`] of `[H_s | z_1,s | ... | z_k,s]`: the `(p+k) x (p+k)` upper triangle, whose
-/// column `p + i` holds `Q'z_i,s` in its first `p` rows. The unblocked sweep computes
+/// [`augmented_r`] of `[H_s | z_1,s | ... | z_k,s]`: the first `p` rows of the `(p+k) x (p+k)`
+/// upper triangle (`R` and, in column `p + i`, `Q'z_i,s`). Above [`BLOCKED_QR_MIN_ROWS`] rows
+/// by row blocks ([`augmented_r_in_blocks`]). The unblocked sweep computes
 /// reflector `j` from column `j` alone and applies it to each column on its right alone, and
 /// reflector `j` touches rows `j..` only; so `R` and the first `p` rows of every output's
 /// column are bit for bit those of the factorisation of `[H_s | z_i,s]` by itself. (That needs
@@ -381,6 +382,9 @@ fn augmented_r_many<C: AsRef<[f64]>>(
     z_scales: &[f64],
 ) -> Mat<f64> {
     let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
+    if n_rows > BLOCKED_QR_MIN_ROWS {
+        return augmented_r_in_blocks(cols, norms, zs, z_scales);
+    }
     let mut hz = Mat::<f64>::zeros(n_rows, p + k);
     for (j, c) in cols.iter().enumerate() {
         let inv = 1.0 / norms[j];
@@ -422,9 +426,98 @@ fn augmented_r_many<C: AsRef<[f64]>>(
             Default::default(),
         );
     }
-    // The upper triangle of hz is R_aug (below it: the Householder vectors).
-    let size = (p + k).min(n_rows);
-    Mat::<f64>::from_fn(size, p + k, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
+    // The upper triangle of hz is R_aug (below it: the Householder vectors); its first p
+    // rows are what the solutions read.
+    Mat::<f64>::from_fn(p, p + k, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
+}
+
+/// Regressions with more rows than this are factorised in row blocks
+/// ([`augmented_r_in_blocks`]); up to it (Table 1's 5000-sample records, ATTAS) in one sweep
+/// as before, bit for bit.
+const BLOCKED_QR_MIN_ROWS: usize = 1 << 16;
+
+/// The rows of a block of [`augmented_r_in_blocks`] (a block of a few columns stays in cache).
+const QR_BLOCK_ROWS: usize = 1024;
+
+/// [`augmented_r_many`] by row blocks (TSQR, Demmel et al. 2012): the first `p` rows of the
+/// triangle of the rows so far are stacked on the next block of rows of
+/// `[H_s | z_1,s | ...]` and the stack factorised (faer's unblocked sweep, as the one-sweep
+/// form); at the end they are those of the whole matrix, up to the signs of the rows, which
+/// cancel in `R^-1 Q'z`. Neither the `n x (p + k)` copy of the scaled matrix nor a sweep over
+/// it is needed: each block is built from the columns as it is reached.
+///
+/// Only the first `p` rows are carried: reflector `j < p` is formed from row `j` of the
+/// carried triangle and the block's rows and touches only those, so the rows below `p` (the
+/// outputs' residual parts) never enter the first `p`. That keeps the stack the same height
+/// whatever the number of outputs, so each output's rows are bit for bit those of its own
+/// factorisation, as in the one sweep. The sums run in another order than the one sweep:
+/// results move by rounding only.
+fn augmented_r_in_blocks<C: AsRef<[f64]>>(
+    cols: &[C],
+    norms: &[f64],
+    zs: &[&[f64]],
+    z_scales: &[f64],
+) -> Mat<f64> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::qr::no_pivoting::factor;
+    let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
+    let q = p + k;
+    let inv: Vec<f64> = norms.iter().map(|n| 1.0 / n).collect();
+    let mut stack = Mat::<f64>::zeros(p + QR_BLOCK_ROWS, q);
+    let mut r = Mat::<f64>::zeros(p, q);
+    let mut q_coeff = Mat::<f64>::zeros(1, q);
+    let mut buf = MemBuffer::new(factor::qr_in_place_scratch::<f64>(
+        p + QR_BLOCK_ROWS,
+        q,
+        1,
+        Par::Seq,
+        Default::default(),
+    ));
+    // rows of the carried triangle on top of the stack (none before the first block)
+    let mut top = 0;
+    let mut t = 0;
+    while t < n_rows {
+        let rows = QR_BLOCK_ROWS.min(n_rows - t);
+        let m = top + rows;
+        for j in 0..q {
+            let mut col = stack.col_mut(j);
+            for i in 0..top {
+                col[i] = r[(i, j)];
+            }
+            if j < p {
+                let (c, s) = (&cols[j].as_ref()[t..t + rows], inv[j]);
+                for (i, v) in c.iter().enumerate() {
+                    col[top + i] = *v * s;
+                }
+            } else {
+                let (z, s) = (&zs[j - p][t..t + rows], z_scales[j - p]);
+                for (i, v) in z.iter().enumerate() {
+                    col[top + i] = *v / s;
+                }
+            }
+        }
+        let size = m.min(q);
+        factor::qr_in_place(
+            stack.as_mut().subrows_mut(0, m),
+            q_coeff.as_mut().subcols_mut(0, size),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
+        let carried = size.min(p);
+        for j in 0..q {
+            for i in 0..p {
+                r[(i, j)] = if i < carried && j >= i {
+                    stack[(i, j)]
+                } else {
+                    0.0
+                };
+            }
+        }
+        top = carried;
+        t += rows;
+    }
+    r
 }
 
 /// The condition number of `R` from its singular values; above [`COLLINEAR_CONDITION`] an

@@ -534,7 +534,18 @@ fn noisy_airliner_record(n: usize) -> (Manoeuvre, f64) {
 
 #[test]
 fn equations_on_one_regressor_matrix_get_the_solutions_they_get_alone() {
-    let (rec, v0) = noisy_airliner_record(3000);
+    shared_equations_match_alone(3000);
+}
+
+#[test]
+fn equations_on_one_long_regressor_matrix_factorised_in_blocks_get_the_solutions_they_get_alone() {
+    // past the one-sweep limit of the QR (2^16 rows) and the one-transform limit of the lag
+    // sums: both in blocks
+    shared_equations_match_alone(70_000);
+}
+
+fn shared_equations_match_alone(n: usize) {
+    let (rec, v0) = noisy_airliner_record(n);
     let equations = vec![
         eq("X", OutputKind::Vdot, &[V, Alpha, Theta, De, Bias]),
         eq("Z", OutputKind::Alphadot, &[V, Alpha, Q, De, Bias]),
@@ -595,4 +606,59 @@ fn a_failure_on_shared_regressors_names_the_first_equation_and_an_outputs_own_fa
     )
     .unwrap_err();
     assert_eq!(e.to_string(), alone.to_string());
+}
+
+#[test]
+fn a_long_regression_factorised_in_row_blocks_solves_as_one_householder_sweep_of_the_whole() {
+    use ident_ls::faer::linalg::solvers::SolveLstsq;
+    use ident_ls::faer::Mat;
+    use ident_ls::least_squares;
+    // 100 000 rows (past the one-sweep limit of 2^16), columns of very different scales, a
+    // bias, noisy output
+    let n = 100_000;
+    let mut seed = 0x2545_F491_4F6C_DD1Du64;
+    let mut noise = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let h = Mat::<f64>::from_fn(n, 4, |i, j| {
+        let t = i as f64 * 0.01;
+        match j {
+            0 => 1e3 * (0.37 * t).sin(),
+            1 => 1e-3 * (1.3 * t).cos() + 1e-4 * (0.05 * t).sin(),
+            2 => (0.11 * t).sin() * (2.9 * t).cos(),
+            _ => 1.0,
+        }
+    });
+    let theta = [2e-3, -7e2, 3.5, 0.25];
+    let z: Vec<f64> = (0..n)
+        .map(|i| (0..4).map(|j| h[(i, j)] * theta[j]).sum::<f64>() + 0.1 * noise())
+        .collect();
+    let names: Vec<String> = ["a", "b", "c", "bias"].map(String::from).to_vec();
+    let sol = least_squares(h.as_ref(), &z, &names).unwrap();
+    // reference: faer's own (blocked) Householder QR of the whole matrix
+    let zm = Mat::<f64>::from_fn(n, 1, |i, _| z[i]);
+    let reference = h.qr().solve_lstsq(&zm);
+    for j in 0..4 {
+        let (got, want) = (sol.theta[j], reference[(j, 0)]);
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs(),
+            "theta[{j}] {got} vs {want}"
+        );
+        // the estimate is within a few standard errors of the truth: the covariance is right
+        assert!(
+            (got - theta[j]).abs() < 5.0 * sol.std_error[j],
+            "theta[{j}] {got} vs {} +- {}",
+            theta[j],
+            sol.std_error[j]
+        );
+    }
+    let r: Vec<f64> = (0..n)
+        .map(|i| z[i] - (0..4).map(|j| h[(i, j)] * reference[(j, 0)]).sum::<f64>())
+        .collect();
+    let rss: f64 = r.iter().map(|v| v * v).sum();
+    let rss_got: f64 = sol.residuals.iter().map(|v| v * v).sum();
+    assert!((rss_got - rss).abs() <= 1e-9 * rss, "{rss_got} vs {rss}");
 }
