@@ -176,8 +176,9 @@ fn column_spectrum(
 
 /// `sum over segments of sum_t v[t] v[t+k]` for the lags `k` of `lags`, each sum directly:
 /// per segment the crate's `dot(&seg[..len - k], &seg[k..])` (four accumulators over chunks
-/// of four, the lanes added pairwise, then the remainder), the segments added in order. Eight lags at a time share one pass over a segment ([`lag_dots`]); every sum has
-/// the bits of its own dot. The short lags of the residual autocovariance are these.
+/// of four, the lanes added pairwise, then the remainder), the segments added in order. Eight
+/// lags at a time share one pass over a segment; every sum has the bits of its own dot. The
+/// short lags of the residual autocovariance are these.
 ///
 /// ```
 /// use ident_ls::lagsum::direct_lag_products;
@@ -501,6 +502,22 @@ pub fn quadratic_forms_with<C: AsRef<[f64]>>(
     mid
 }
 
+/// The forward transform of `values` placed at `at` in `buf.len()` points, zero elsewhere,
+/// into `out`; `false` when the transform fails.
+fn padded_forward(
+    fwd: &dyn RealToComplex<f64>,
+    values: &[f64],
+    at: usize,
+    buf: &mut [f64],
+    out: &mut [Complex<f64>],
+    scratch: &mut [Complex<f64>],
+) -> bool {
+    buf[..at].iter_mut().for_each(|v| *v = 0.0);
+    buf[at..at + values.len()].copy_from_slice(values);
+    buf[at + values.len()..].iter_mut().for_each(|v| *v = 0.0);
+    fwd.process_with_scratch(buf, out, scratch).is_ok()
+}
+
 /// One segment's lag products in blocks of `n` points (see [`lagged_products_with`]), added
 /// to `out[..=kmax]`. A failed transform leaves `out` as it was (as the whole form does).
 fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
@@ -520,20 +537,9 @@ fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
     let mut t0 = 0;
     while t0 < len {
         let b = step.min(len - t0);
-        buf[..b].copy_from_slice(&seg[t0..t0 + b]);
-        buf[b..].iter_mut().for_each(|v| *v = 0.0);
-        if fwd
-            .process_with_scratch(&mut buf, &mut a, &mut scratch)
-            .is_err()
-        {
-            return;
-        }
         let w = n.min(len - t0);
-        buf[..w].copy_from_slice(&seg[t0..t0 + w]);
-        buf[w..].iter_mut().for_each(|v| *v = 0.0);
-        if fwd
-            .process_with_scratch(&mut buf, &mut e, &mut scratch)
-            .is_err()
+        if !padded_forward(&*fwd, &seg[t0..t0 + b], 0, &mut buf, &mut a, &mut scratch)
+            || !padded_forward(&*fwd, &seg[t0..t0 + w], 0, &mut buf, &mut e, &mut scratch)
         {
             return;
         }
@@ -610,12 +616,8 @@ fn forms_in_blocks<C: AsRef<[f64]>>(
         let hi = (t0 + b + lk).min(len);
         let off = lo + lk - t0;
         for c in 0..p {
-            buf.iter_mut().for_each(|v| *v = 0.0);
-            buf[off..off + hi - lo].copy_from_slice(&cols[c].as_ref()[s0 + lo..s0 + hi]);
-            if fwd
-                .process_with_scratch(&mut buf, &mut spec, &mut scratch)
-                .is_err()
-            {
+            let window = &cols[c].as_ref()[s0 + lo..s0 + hi];
+            if !padded_forward(&*fwd, window, off, &mut buf, &mut spec, &mut scratch) {
                 return;
             }
             for (z, k) in spec.iter_mut().zip(&kern) {

@@ -318,7 +318,7 @@ fn scaled_columns<'a>(
     h: MatRef<'a, f64>,
     names: &[String],
     equation: &str,
-) -> Result<(Vec<Cow<'a, [f64]>>, Vec<f64>), IdentError> {
+) -> Result<(Columns<'a>, Vec<f64>), IdentError> {
     let (n_rows, p) = (h.nrows(), h.ncols());
     let cols: Vec<Cow<'a, [f64]>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
@@ -344,6 +344,9 @@ fn scaled_columns<'a>(
     }
     Ok((cols, norms))
 }
+
+/// The columns of a regression matrix, borrowed where it stores them contiguously.
+type Columns<'a> = Vec<Cow<'a, [f64]>>;
 
 /// The uniform scale of the columns and the output (see [`scaled_columns`]).
 const SCALE: f64 = f64::from_bits((1023 + 200) << 52); // 2^200, exact
