@@ -7,7 +7,10 @@
 //! ```
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ident_ls::lagsum::{lagged_products_with, quadratic_forms_with, LagSumForm};
+use ident_ls::lagsum::{
+    cross_quadratic_forms_with, lagged_cross_products_with, lagged_products_with,
+    quadratic_forms_with, LagSumForm,
+};
 use std::hint::black_box;
 
 fn series(n: usize, seed: u64) -> Vec<f64> {
@@ -41,6 +44,30 @@ fn bench(c: &mut Criterion) {
             });
             g.bench_function(format!("forms_5_columns_{n}_{name}"), |b| {
                 b.iter(|| quadratic_forms_with(black_box(&cols), &acov, &[n], form))
+            });
+        }
+    }
+    // output error's multi-output sums: three channels; two channels' sensitivities to three
+    // parameters with a 2 x 2 matrix kernel
+    let kernel: Vec<Vec<f64>> = (0..=lags)
+        .map(|k| {
+            let e = (-(k as f64) / 300.0).exp();
+            let lower = if k == 0 { 0.3 * e } else { -0.2 * e };
+            vec![e, 0.3 * e, lower, 0.5 * e]
+        })
+        .collect();
+    for n in [15_000usize, 30_000, 120_000, 1_000_000] {
+        let ch: Vec<Vec<f64>> = (0..3).map(|j| series(n, 10 + j)).collect();
+        let g6: Vec<Vec<f64>> = (0..6).map(|j| series(n, 20 + j)).collect();
+        for (name, form) in [
+            ("whole", LagSumForm::Whole),
+            ("blocks", LagSumForm::Blocks(8192)),
+        ] {
+            g.bench_function(format!("cross_products_3_channels_{n}_{name}"), |b| {
+                b.iter(|| lagged_cross_products_with(black_box(&ch), &[n], lags, form))
+            });
+            g.bench_function(format!("cross_forms_2x3_{n}_{name}"), |b| {
+                b.iter(|| cross_quadratic_forms_with(black_box(&g6), 2, 3, &kernel, &[n], form))
             });
         }
     }

@@ -42,6 +42,14 @@ fn fft_len(n: usize) -> usize {
 /// for bit.
 pub const WHOLE_MAX_TRANSFORM: usize = 1 << 14;
 
+/// [`WHOLE_MAX_TRANSFORM`] of output error's multi-output sums ([`lagged_cross_products`],
+/// [`cross_quadratic_forms`]), whose one transform is shared by more products: at the cap
+/// of 1000 lags (three channels; two channels' sensitivities to three parameters; `--bench
+/// lag_sums`) the one transform is 1.1 and 1.5 times faster at 30 000 samples, the blocks 1.7
+/// and 1.4 times faster at 120 000 and 5.1 and 2.4 times at 1e6. The limit sits between, at
+/// 2^16 points (about 64 000 samples).
+pub const CROSS_WHOLE_MAX_TRANSFORM: usize = 1 << 16;
+
 /// The shortest transform of the blocked form (at the cap of 1000 lags a block of 8192
 /// points carries 6192 new samples for the forms, 7192 for the products).
 const BLOCK_MIN_TRANSFORM: usize = 1 << 13;
@@ -51,7 +59,8 @@ const BLOCK_MIN_TRANSFORM: usize = 1 << 13;
 #[non_exhaustive]
 pub enum LagSumForm {
     /// One transform per segment up to [`WHOLE_MAX_TRANSFORM`] points, blocks beyond
-    /// (what [`lagged_products`] and [`quadratic_forms`] do).
+    /// (what [`lagged_products`] and [`quadratic_forms`] do; for the multi-output sums
+    /// [`CROSS_WHOLE_MAX_TRANSFORM`]).
     Auto,
     /// One transform per segment, of any length.
     Whole,
@@ -62,10 +71,10 @@ pub enum LagSumForm {
 
 impl LagSumForm {
     /// `Some(transform length)` when a segment whose whole transform would have `whole`
-    /// points is summed in blocks.
-    fn blocks(self, whole: usize, lags: usize) -> Option<usize> {
+    /// points is summed in blocks (`Auto`: beyond `limit` points).
+    fn blocks(self, whole: usize, lags: usize, limit: usize) -> Option<usize> {
         match self {
-            LagSumForm::Auto if whole > WHOLE_MAX_TRANSFORM => Some(block_len(lags)),
+            LagSumForm::Auto if whole > limit => Some(block_len(lags)),
             LagSumForm::Blocks(n) => Some(n),
             _ => None,
         }
@@ -305,7 +314,7 @@ pub fn lagged_products_with(
             continue;
         }
         let n = fft_len(len + kmax + 1);
-        if let Some(nb) = form.blocks(n, kmax) {
+        if let Some(nb) = form.blocks(n, kmax, WHOLE_MAX_TRANSFORM) {
             products_in_blocks(seg, kmax, nb, &mut out);
             continue;
         }
@@ -410,7 +419,7 @@ pub fn quadratic_forms_with<C: AsRef<[f64]>>(
             continue;
         }
         let n = fft_len(len + lk);
-        if let Some(nb) = form.blocks(n, lk) {
+        if let Some(nb) = form.blocks(n, lk, WHOLE_MAX_TRANSFORM) {
             forms_in_blocks(cols, range, &acov[..=lk], nb, &mut mid);
             continue;
         }
@@ -683,11 +692,29 @@ fn weighted_cross_sums<const W: usize>(
 /// (unnormalised; `nx = channels.len()`). Lags shorter than the direct limit in every segment
 /// are summed directly; otherwise each segment goes through one forward transform per channel
 /// and one inverse transform per channel pair (`conj(E_i) E_j` holds `C_ij` at the positive
-/// lags and `C_ji` at the negative ones).
+/// lags and `C_ji` at the negative ones). A segment past [`CROSS_WHOLE_MAX_TRANSFORM`] goes
+/// in blocks ([`lagged_cross_products_with`]).
 pub fn lagged_cross_products(
     channels: &[Vec<f64>],
     segments: &[usize],
     cap: usize,
+) -> Vec<Vec<f64>> {
+    lagged_cross_products_with(channels, segments, cap, LagSumForm::Auto)
+}
+
+/// [`lagged_cross_products`] in the given form. In blocks of `n` points, as
+/// [`lagged_products_with`]: block `j` of channel `i` (`n - kmax` samples) and the window of
+/// `n` samples from the block's start of channel `j'`, both zero-padded; the product spectra
+/// `conj(A_i) E_j'` of every ordered pair are summed over the blocks and inverted once each.
+///
+/// # Panics
+///
+/// With [`LagSumForm::Blocks`] of a length that is not a power of two above the lags.
+pub fn lagged_cross_products_with(
+    channels: &[Vec<f64>],
+    segments: &[usize],
+    cap: usize,
+    form: LagSumForm,
 ) -> Vec<Vec<f64>> {
     let nx = channels.len();
     let mut out = vec![vec![0.0; nx * nx]; cap + 1];
@@ -713,6 +740,10 @@ pub fn lagged_cross_products(
             continue;
         }
         let n = fft_len(len + kmax + 1);
+        if let Some(nb) = form.blocks(n, kmax, CROSS_WHOLE_MAX_TRANSFORM) {
+            cross_products_in_blocks(channels, range, kmax, nb, &mut out);
+            continue;
+        }
         let fwd = forward_plan(n);
         let inv = inverse_plan(n);
         let mut buf = vec![0.0; n];
@@ -774,13 +805,34 @@ pub fn lagged_cross_products(
 ///
 /// Kernels shorter than the direct limit are summed directly (per sample `t`:
 /// `h_t = sum_l K(l) g_(t+l) + K(l)' g_(t-l)`, then `M += g_t' h_t`); longer ones by
-/// `nx * np + nx * nx` forward transforms per segment and a sum over the bins.
+/// `nx * np + nx * nx` forward transforms per segment and a sum over the bins; a segment past
+/// [`CROSS_WHOLE_MAX_TRANSFORM`] in blocks ([`cross_quadratic_forms_with`]).
 pub fn cross_quadratic_forms(
     cols: &[Vec<f64>],
     nx: usize,
     np: usize,
     kernel: &[Vec<f64>],
     segments: &[usize],
+) -> Vec<f64> {
+    cross_quadratic_forms_with(cols, nx, np, kernel, segments, LagSumForm::Auto)
+}
+
+/// [`cross_quadratic_forms`] in the given form. In overlap-save blocks of `n` points, as
+/// [`quadratic_forms_with`]: for each block of `B = n - 2 L` samples,
+/// `h_(i,b)[t] = sum_j sum_d K_ij(d) g_(j,b)[t + d]` from the window of the block and its `L`
+/// samples either side (the spectrum `sum_j conj(K_ij(f)) G_(j,b)(f)` inverted, with `K_ij`
+/// laid out circularly), then `M[a][b] += sum_i sum_t g_(i,a)[t] h_(i,b)[t]` over the block.
+///
+/// # Panics
+///
+/// With [`LagSumForm::Blocks`] of a length that is not a power of two above twice the lags.
+pub fn cross_quadratic_forms_with(
+    cols: &[Vec<f64>],
+    nx: usize,
+    np: usize,
+    kernel: &[Vec<f64>],
+    segments: &[usize],
+    form: LagSumForm,
 ) -> Vec<f64> {
     let mut mid = vec![0.0; np * np];
     if kernel.is_empty() {
@@ -800,6 +852,10 @@ pub fn cross_quadratic_forms(
             continue;
         }
         let n = fft_len(len + lk);
+        if let Some(nb) = form.blocks(n, lk, CROSS_WHOLE_MAX_TRANSFORM) {
+            cross_forms_in_blocks(cols, nx, np, &kernel[..=lk], s0..s0 + len, nb, &mut mid);
+            continue;
+        }
         let fwd = forward_plan(n);
         let bins = n / 2 + 1;
         let mut buf = vec![0.0; n];
@@ -881,6 +937,171 @@ pub fn cross_quadratic_forms(
         }
     }
     mid
+}
+
+/// One segment's cross lag products in blocks of `n` points (see
+/// [`lagged_cross_products_with`]), added to `out[..=kmax]`.
+fn cross_products_in_blocks(
+    channels: &[Vec<f64>],
+    range: std::ops::Range<usize>,
+    kmax: usize,
+    n: usize,
+    out: &mut [Vec<f64>],
+) {
+    assert!(
+        n.is_power_of_two() && n > kmax,
+        "blocked cross products need a power-of-two transform longer than the {kmax} lags, got {n}"
+    );
+    let nx = channels.len();
+    let (s0, len) = (range.start, range.len());
+    let step = n - kmax;
+    let fwd = forward_plan(n);
+    let inv = inverse_plan(n);
+    let bins = n / 2 + 1;
+    let mut buf = vec![0.0; n];
+    let mut scratch = fwd.make_scratch_vec();
+    let mut a = vec![Complex::new(0.0, 0.0); nx * bins];
+    let mut e = vec![Complex::new(0.0, 0.0); nx * bins];
+    // sums[(i * nx + j) * bins + f] = sum over blocks of conj(A_i(f)) E_j(f)
+    let mut sums = vec![Complex::new(0.0, 0.0); nx * nx * bins];
+    let mut t0 = 0;
+    while t0 < len {
+        let b = step.min(len - t0);
+        let w = n.min(len - t0);
+        for i in 0..nx {
+            let ch = &channels[i][s0 + t0..];
+            let (ai, ei) = (
+                &mut a[i * bins..(i + 1) * bins],
+                &mut e[i * bins..(i + 1) * bins],
+            );
+            if !padded_forward(&*fwd, &ch[..b], 0, &mut buf, ai, &mut scratch)
+                || !padded_forward(&*fwd, &ch[..w], 0, &mut buf, ei, &mut scratch)
+            {
+                return;
+            }
+        }
+        for i in 0..nx {
+            for j in 0..nx {
+                let s = &mut sums[(i * nx + j) * bins..(i * nx + j + 1) * bins];
+                let (ai, ej) = (&a[i * bins..(i + 1) * bins], &e[j * bins..(j + 1) * bins]);
+                for ((s, ai), ej) in s.iter_mut().zip(ai).zip(ej) {
+                    *s += ai.conj() * ej;
+                }
+            }
+        }
+        t0 += step;
+    }
+    let mut r = inv.make_output_vec();
+    let mut iscratch = inv.make_scratch_vec();
+    let scale = 1.0 / n as f64;
+    for (ij, s) in sums.chunks_exact_mut(bins).enumerate() {
+        // the DC and Nyquist bins of a real correlation are real
+        s[0].im = 0.0;
+        s[bins - 1].im = 0.0;
+        if inv.process_with_scratch(s, &mut r, &mut iscratch).is_err() {
+            return;
+        }
+        for (c, rl) in out.iter_mut().zip(&r).take(kmax + 1) {
+            c[ij] += rl * scale;
+        }
+    }
+}
+
+/// One segment's multi-output quadratic forms in overlap-save blocks of `n` points (see
+/// [`cross_quadratic_forms_with`]), added to `mid` (each block's `np x np` share in full; the
+/// caller symmetrises).
+fn cross_forms_in_blocks(
+    cols: &[Vec<f64>],
+    nx: usize,
+    np: usize,
+    kernel: &[Vec<f64>],
+    range: std::ops::Range<usize>,
+    n: usize,
+    mid: &mut [f64],
+) {
+    let lk = kernel.len() - 1;
+    assert!(
+        n.is_power_of_two() && n > 2 * lk,
+        "blocked cross forms need a power-of-two transform longer than twice the {lk} lags, got {n}"
+    );
+    let (s0, len) = (range.start, range.len());
+    let step = n - 2 * lk;
+    let fwd = forward_plan(n);
+    let inv = inverse_plan(n);
+    let bins = n / 2 + 1;
+    let mut buf = vec![0.0; n];
+    let mut scratch = fwd.make_scratch_vec();
+    let mut iscratch = inv.make_scratch_vec();
+    // K_ij laid out circularly (d at index d, -d at n - d, K(-d)_ij = K(d)_ji), conjugated
+    let mut kern = vec![Complex::new(0.0, 0.0); nx * nx * bins];
+    for i in 0..nx {
+        for j in 0..nx {
+            buf.iter_mut().for_each(|v| *v = 0.0);
+            buf[0] = kernel[0][i * nx + j];
+            for d in 1..=lk {
+                buf[d] = kernel[d][i * nx + j];
+                buf[n - d] = kernel[d][j * nx + i];
+            }
+            let k = &mut kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
+            if fwd.process_with_scratch(&mut buf, k, &mut scratch).is_err() {
+                return;
+            }
+            k.iter_mut().for_each(|z| *z = z.conj());
+        }
+    }
+    let scale = 1.0 / n as f64;
+    let mut x = vec![Complex::new(0.0, 0.0); nx * np * bins];
+    let mut spec = vec![Complex::new(0.0, 0.0); bins];
+    let mut out = inv.make_output_vec();
+    let mut h = vec![0.0; nx * np * step];
+    let mut t0 = 0;
+    while t0 < len {
+        let b = step.min(len - t0);
+        let lo = t0.saturating_sub(lk);
+        let hi = (t0 + b + lk).min(len);
+        let off = lo + lk - t0;
+        for (c, xc) in x.chunks_exact_mut(bins).enumerate() {
+            let window = &cols[c][s0 + lo..s0 + hi];
+            if !padded_forward(&*fwd, window, off, &mut buf, xc, &mut scratch) {
+                return;
+            }
+        }
+        for i in 0..nx {
+            for bb in 0..np {
+                spec.iter_mut().for_each(|z| *z = Complex::new(0.0, 0.0));
+                for j in 0..nx {
+                    let k = &kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
+                    let xj = &x[(j * np + bb) * bins..(j * np + bb + 1) * bins];
+                    for ((z, k), xj) in spec.iter_mut().zip(k).zip(xj) {
+                        *z += k * xj;
+                    }
+                }
+                spec[0].im = 0.0;
+                spec[bins - 1].im = 0.0;
+                if inv
+                    .process_with_scratch(&mut spec, &mut out, &mut iscratch)
+                    .is_err()
+                {
+                    return;
+                }
+                let hib = &mut h[(i * np + bb) * step..(i * np + bb) * step + b];
+                hib.iter_mut()
+                    .zip(&out[lk..lk + b])
+                    .for_each(|(hv, o)| *hv = o * scale);
+            }
+        }
+        for a in 0..np {
+            for bb in 0..np {
+                let mut v = 0.0;
+                for i in 0..nx {
+                    let g = &cols[i * np + a][s0 + t0..s0 + t0 + b];
+                    v += crate::solve::dot(g, &h[(i * np + bb) * step..(i * np + bb) * step + b]);
+                }
+                mid[a * np + bb] += v;
+            }
+        }
+        t0 += step;
+    }
 }
 
 /// The direct form of [`cross_quadratic_forms`] on one segment (samples `s0..s0 + len`).

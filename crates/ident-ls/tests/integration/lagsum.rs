@@ -86,8 +86,22 @@ fn quadratic_forms_equal_the_brute_force_sums_long_and_short_kernels() {
 fn fft_cross_products_equal_the_direct_sums() {
     let ch: Vec<Vec<f64>> = (0..3).map(|j| series(2000, 30 + j)).collect();
     let segs = [700, 1300];
-    for cap in [10, 47, 48, 300, 699] {
-        let fast = lagged_cross_products(&ch, &segs, cap);
+    use ident_ls::lagsum::{lagged_cross_products_with, LagSumForm};
+    let forms = |cap: usize| {
+        [
+            None,
+            Some(LagSumForm::Blocks((cap + 1).next_power_of_two())),
+            Some(LagSumForm::Blocks(4096)),
+        ]
+    };
+    for (cap, form) in [10, 47, 48, 300, 699]
+        .into_iter()
+        .flat_map(|c| forms(c).map(move |f| (c, f)))
+    {
+        let fast = match form {
+            None => lagged_cross_products(&ch, &segs, cap),
+            Some(f) => lagged_cross_products_with(&ch, &segs, cap, f),
+        };
         assert_eq!(fast.len(), cap + 1);
         for k in [0, 1, cap / 2, cap] {
             for i in 0..3 {
@@ -103,7 +117,7 @@ fn fft_cross_products_equal_the_direct_sums() {
                     let f = fast[k][i * 3 + j];
                     assert!(
                         (f - direct).abs() < 1e-9 * (1.0 + direct.abs()),
-                        "cap {cap}, lag {k}, [{i}][{j}]: {f} vs {direct}"
+                        "cap {cap}, {form:?}, lag {k}, [{i}][{j}]: {f} vs {direct}"
                     );
                 }
             }
@@ -116,7 +130,18 @@ fn cross_quadratic_forms_equal_the_brute_force_sums() {
     let (nx, np) = (2, 3);
     let cols: Vec<Vec<f64>> = (0..nx * np).map(|j| series(800, 50 + j as u64)).collect();
     let segs = [300, 500];
-    for lags in [1, 5, 12, 13, 60, 299, 450] {
+    use ident_ls::lagsum::{cross_quadratic_forms_with, LagSumForm};
+    let forms = |lags: usize| {
+        [
+            None,
+            Some(LagSumForm::Blocks((2 * lags).next_power_of_two())),
+            Some(LagSumForm::Blocks(2048)),
+        ]
+    };
+    for (lags, form) in [1, 5, 12, 13, 60, 299, 450]
+        .into_iter()
+        .flat_map(|l| forms(l).map(move |f| (l, f)))
+    {
         // an asymmetric matrix kernel, K(d)[0][1] != K(d)[1][0], with K(0) symmetric (as a
         // cross-covariance at lag 0 is)
         let kernel: Vec<Vec<f64>> = (0..lags)
@@ -126,7 +151,10 @@ fn cross_quadratic_forms_equal_the_brute_force_sums() {
                 vec![e, 0.7 * e * (0.1 * k as f64).cos(), lower, 0.5 * e]
             })
             .collect();
-        let fast = cross_quadratic_forms(&cols, nx, np, &kernel, &segs);
+        let fast = match form {
+            None => cross_quadratic_forms(&cols, nx, np, &kernel, &segs),
+            Some(f) => cross_quadratic_forms_with(&cols, nx, np, &kernel, &segs, f),
+        };
         let l = lags - 1;
         let mut slow = vec![0.0; np * np];
         let mut s0 = 0;
@@ -155,7 +183,7 @@ fn cross_quadratic_forms_equal_the_brute_force_sums() {
         for (e, (f, b)) in fast.iter().zip(&slow).enumerate() {
             assert!(
                 (f - b).abs() < 1e-9 * (1.0 + b.abs()),
-                "{lags} lags, entry {e}: {f} vs {b}"
+                "{lags} lags, {form:?}, entry {e}: {f} vs {b}"
             );
         }
     }
@@ -370,5 +398,41 @@ fn direct_lag_products_in_groups_have_the_bits_of_one_dot_per_lag() {
                 "lags {lags:?}, lag {k}: {g} vs {want}"
             );
         }
+    }
+}
+
+#[test]
+fn long_records_past_the_cross_limit_sum_output_errors_lags_in_blocks_as_one_transform_does() {
+    use ident_ls::lagsum::{
+        cross_quadratic_forms_with, lagged_cross_products_with, LagSumForm,
+        CROSS_WHOLE_MAX_TRANSFORM,
+    };
+    // a segment just past the multi-output sums' one-transform limit, and a short one
+    let len = CROSS_WHOLE_MAX_TRANSFORM;
+    let segs = [len, 3000];
+    let n = len + 3000;
+    let ch: Vec<Vec<f64>> = (0..2).map(|j| series(n, 60 + j)).collect();
+    let auto = lagged_cross_products(&ch, &segs, 1000);
+    let whole = lagged_cross_products_with(&ch, &segs, 1000, LagSumForm::Whole);
+    let scale = whole[0].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (l, (a, w)) in auto.iter().zip(&whole).enumerate() {
+        for (x, y) in a.iter().zip(w) {
+            assert!((x - y).abs() <= 1e-12 * scale, "lag {l}: {x} vs {y}");
+        }
+    }
+    let cols: Vec<Vec<f64>> = (0..4).map(|j| series(n, 70 + j)).collect();
+    // asymmetric at every lag but 0 (K(0) = K(0)', as a cross-covariance at lag 0 is)
+    let kernel: Vec<Vec<f64>> = (0..=1000)
+        .map(|k| {
+            let e = (-(k as f64) / 200.0).exp();
+            let lower = if k == 0 { 0.4 * e } else { -0.3 * e };
+            vec![e, 0.4 * e, lower, 0.6 * e]
+        })
+        .collect();
+    let auto = cross_quadratic_forms(&cols, 2, 2, &kernel, &segs);
+    let whole = cross_quadratic_forms_with(&cols, 2, 2, &kernel, &segs, LagSumForm::Whole);
+    let scale = whole.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (e, (a, w)) in auto.iter().zip(&whole).enumerate() {
+        assert!((a - w).abs() <= 1e-12 * scale, "entry {e}: {a} vs {w}");
     }
 }
