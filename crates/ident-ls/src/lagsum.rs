@@ -861,22 +861,10 @@ pub fn cross_quadratic_forms_with(
         let mut buf = vec![0.0; n];
         let mut scratch = fwd.make_scratch_vec();
         let mut failed = false;
-        // K_ij laid out circularly: d at index d, -d at index n - d.
-        let mut kern = vec![Complex::new(0.0, 0.0); nx * nx * bins];
-        for i in 0..nx {
-            for j in 0..nx {
-                buf.iter_mut().for_each(|v| *v = 0.0);
-                buf[0] = kernel[0][i * nx + j];
-                for d in 1..=lk {
-                    buf[d] = kernel[d][i * nx + j];
-                    buf[n - d] = kernel[d][j * nx + i];
-                }
-                let spec = &mut kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
-                failed |= fwd
-                    .process_with_scratch(&mut buf, spec, &mut scratch)
-                    .is_err();
-            }
-        }
+        let Some(kern) = matrix_kernel_spectra(&kernel[..=lk], nx, &*fwd, &mut buf, &mut scratch)
+        else {
+            continue;
+        };
         let mut spectra = vec![Complex::new(0.0, 0.0); nx * np * bins];
         for (c, spec) in spectra.chunks_exact_mut(bins).enumerate() {
             buf[..len].copy_from_slice(&cols[c][s0..s0 + len]);
@@ -937,6 +925,35 @@ pub fn cross_quadratic_forms_with(
         }
     }
     mid
+}
+
+/// The spectra of the matrix kernel `K_ij` (`kernel[d]`, `d = 0..=L`, row-major `nx x nx`)
+/// laid out circularly on `buf.len()` points: `K_ij(d)` at index `d`, `K_ij(-d) = K_ji(d)` at
+/// index `n - d`. Pair `(i, j)` at `(i * nx + j) * bins`; `None` when a transform fails.
+fn matrix_kernel_spectra(
+    kernel: &[Vec<f64>],
+    nx: usize,
+    fwd: &dyn RealToComplex<f64>,
+    buf: &mut [f64],
+    scratch: &mut [Complex<f64>],
+) -> Option<Vec<Complex<f64>>> {
+    let n = buf.len();
+    let bins = n / 2 + 1;
+    let lk = kernel.len() - 1;
+    let mut kern = vec![Complex::new(0.0, 0.0); nx * nx * bins];
+    for i in 0..nx {
+        for j in 0..nx {
+            buf.iter_mut().for_each(|v| *v = 0.0);
+            buf[0] = kernel[0][i * nx + j];
+            for d in 1..=lk {
+                buf[d] = kernel[d][i * nx + j];
+                buf[n - d] = kernel[d][j * nx + i];
+            }
+            let spec = &mut kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
+            fwd.process_with_scratch(buf, spec, scratch).ok()?;
+        }
+    }
+    Some(kern)
 }
 
 /// One segment's cross lag products in blocks of `n` points (see
@@ -1032,23 +1049,11 @@ fn cross_forms_in_blocks(
     let mut buf = vec![0.0; n];
     let mut scratch = fwd.make_scratch_vec();
     let mut iscratch = inv.make_scratch_vec();
-    // K_ij laid out circularly (d at index d, -d at n - d, K(-d)_ij = K(d)_ji), conjugated
-    let mut kern = vec![Complex::new(0.0, 0.0); nx * nx * bins];
-    for i in 0..nx {
-        for j in 0..nx {
-            buf.iter_mut().for_each(|v| *v = 0.0);
-            buf[0] = kernel[0][i * nx + j];
-            for d in 1..=lk {
-                buf[d] = kernel[d][i * nx + j];
-                buf[n - d] = kernel[d][j * nx + i];
-            }
-            let k = &mut kern[(i * nx + j) * bins..(i * nx + j + 1) * bins];
-            if fwd.process_with_scratch(&mut buf, k, &mut scratch).is_err() {
-                return;
-            }
-            k.iter_mut().for_each(|z| *z = z.conj());
-        }
-    }
+    // the kernel spectra, conjugated (the correlation's)
+    let Some(mut kern) = matrix_kernel_spectra(kernel, nx, &*fwd, &mut buf, &mut scratch) else {
+        return;
+    };
+    kern.iter_mut().for_each(|z| *z = z.conj());
     let scale = 1.0 / n as f64;
     let mut x = vec![Complex::new(0.0, 0.0); nx * np * bins];
     let mut spec = vec![Complex::new(0.0, 0.0); bins];
