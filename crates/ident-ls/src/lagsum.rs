@@ -576,7 +576,8 @@ fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
 }
 
 /// One segment's quadratic forms in overlap-save blocks of `n` points (see
-/// [`quadratic_forms_with`]), added to `mid`; `kernel` is `acov[..=L]`.
+/// [`quadratic_forms_with`]), added to `mid`; `kernel` is `acov[..=L]`. A failed transform
+/// leaves `mid` as it was (as the one-transform form does).
 fn forms_in_blocks<C: AsRef<[f64]>>(
     cols: &[C],
     range: std::ops::Range<usize>,
@@ -616,6 +617,8 @@ fn forms_in_blocks<C: AsRef<[f64]>>(
     let scale = 1.0 / n as f64;
     let mut g = vec![0.0; p * step];
     let mut local = vec![0.0; p * p];
+    // the segment's share, added to `mid` once every transform has succeeded
+    let mut share = vec![0.0; p * p];
     let mut t0 = 0;
     while t0 < len {
         let b = step.min(len - t0);
@@ -654,14 +657,15 @@ fn forms_in_blocks<C: AsRef<[f64]>>(
         for a in 0..p {
             for c in a..p {
                 let v = 0.5 * (local[a * p + c] + local[c * p + a]);
-                mid[a * p + c] += v;
+                share[a * p + c] += v;
                 if c != a {
-                    mid[c * p + a] += v;
+                    share[c * p + a] += v;
                 }
             }
         }
         t0 += step;
     }
+    mid.iter_mut().zip(&share).for_each(|(m, v)| *m += v);
 }
 
 /// `sum_f Re(a_f conj(c_f)) w_f` for `W` columns `c` at once, each summed in bin order.
@@ -1011,6 +1015,8 @@ fn cross_products_in_blocks(
     let mut r = inv.make_output_vec();
     let mut iscratch = inv.make_scratch_vec();
     let scale = 1.0 / n as f64;
+    // every pair inverted before any is added, so a failed transform leaves `out` as it was
+    let mut share = vec![vec![0.0; nx * nx]; kmax + 1];
     for (ij, s) in sums.chunks_exact_mut(bins).enumerate() {
         // the DC and Nyquist bins of a real correlation are real
         s[0].im = 0.0;
@@ -1018,15 +1024,18 @@ fn cross_products_in_blocks(
         if inv.process_with_scratch(s, &mut r, &mut iscratch).is_err() {
             return;
         }
-        for (c, rl) in out.iter_mut().zip(&r).take(kmax + 1) {
-            c[ij] += rl * scale;
+        for (c, rl) in share.iter_mut().zip(&r) {
+            c[ij] = rl * scale;
         }
+    }
+    for (o, c) in out.iter_mut().zip(&share) {
+        o.iter_mut().zip(c).for_each(|(o, v)| *o += v);
     }
 }
 
 /// One segment's multi-output quadratic forms in overlap-save blocks of `n` points (see
 /// [`cross_quadratic_forms_with`]), added to `mid` (each block's `np x np` share in full; the
-/// caller symmetrises).
+/// caller symmetrises). A failed transform leaves `mid` as it was.
 fn cross_forms_in_blocks(
     cols: &[Vec<f64>],
     nx: usize,
@@ -1059,6 +1068,8 @@ fn cross_forms_in_blocks(
     let mut spec = vec![Complex::new(0.0, 0.0); bins];
     let mut out = inv.make_output_vec();
     let mut h = vec![0.0; nx * np * step];
+    // the segment's share, added to `mid` once every transform has succeeded
+    let mut share = vec![0.0; np * np];
     let mut t0 = 0;
     while t0 < len {
         let b = step.min(len - t0);
@@ -1102,11 +1113,12 @@ fn cross_forms_in_blocks(
                     let g = &cols[i * np + a][s0 + t0..s0 + t0 + b];
                     v += crate::solve::dot(g, &h[(i * np + bb) * step..(i * np + bb) * step + b]);
                 }
-                mid[a * np + bb] += v;
+                share[a * np + bb] += v;
             }
         }
         t0 += step;
     }
+    mid.iter_mut().zip(&share).for_each(|(m, v)| *m += v);
 }
 
 /// The direct form of [`cross_quadratic_forms`] on one segment (samples `s0..s0 + len`).

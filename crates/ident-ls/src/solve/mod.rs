@@ -389,18 +389,16 @@ fn augmented_r_many<C: AsRef<[f64]>>(
         return augmented_r_in_blocks(cols, norms, zs, z_scales);
     }
     let mut hz = Mat::<f64>::zeros(n_rows, p + k);
-    for (j, c) in cols.iter().enumerate() {
-        let inv = 1.0 / norms[j];
-        hz.col_mut(j)
-            .iter_mut()
-            .zip(c.as_ref())
-            .for_each(|(d, v)| *d = *v * inv);
-    }
-    for (i, (z, z_scale)) in zs.iter().zip(z_scales).enumerate() {
-        hz.col_mut(p + i)
-            .iter_mut()
-            .zip(z.iter())
-            .for_each(|(d, v)| *d = *v / z_scale);
+    for j in 0..p + k {
+        scaled_rows(
+            cols,
+            norms,
+            zs,
+            z_scales,
+            j,
+            0..n_rows,
+            hz.col_mut(j).iter_mut(),
+        );
     }
     {
         use faer::dyn_stack::{MemBuffer, MemStack};
@@ -434,6 +432,29 @@ fn augmented_r_many<C: AsRef<[f64]>>(
     Mat::<f64>::from_fn(p, p + k, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
 }
 
+/// Rows `rows` of column `j` of the scaled `[H_s | z_1,s | ...]` into `dst`: `h_j / d_j` as
+/// `h_j * (1 / d_j)` for a regressor, `z_i / s_i` for an output (the one formula both QR forms
+/// build their matrices with).
+fn scaled_rows<'d, C: AsRef<[f64]>>(
+    cols: &[C],
+    norms: &[f64],
+    zs: &[&[f64]],
+    z_scales: &[f64],
+    j: usize,
+    rows: std::ops::Range<usize>,
+    dst: impl Iterator<Item = &'d mut f64>,
+) {
+    let p = cols.len();
+    if j < p {
+        let inv = 1.0 / norms[j];
+        dst.zip(&cols[j].as_ref()[rows])
+            .for_each(|(d, v)| *d = *v * inv);
+    } else {
+        let s = z_scales[j - p];
+        dst.zip(&zs[j - p][rows]).for_each(|(d, v)| *d = *v / s);
+    }
+}
+
 /// Regressions with more rows than this are factorised in row blocks
 /// ([`augmented_r_in_blocks`]); up to it (Table 1's 5000-sample records, ATTAS) in one sweep
 /// as before, bit for bit.
@@ -465,7 +486,6 @@ fn augmented_r_in_blocks<C: AsRef<[f64]>>(
     use faer::linalg::qr::no_pivoting::factor;
     let (n_rows, p, k) = (zs[0].len(), cols.len(), zs.len());
     let q = p + k;
-    let inv: Vec<f64> = norms.iter().map(|n| 1.0 / n).collect();
     let mut stack = Mat::<f64>::zeros(p + QR_BLOCK_ROWS, q);
     let mut r = Mat::<f64>::zeros(p, q);
     let mut q_coeff = Mat::<f64>::zeros(1, q);
@@ -487,17 +507,8 @@ fn augmented_r_in_blocks<C: AsRef<[f64]>>(
             for i in 0..top {
                 col[i] = r[(i, j)];
             }
-            if j < p {
-                let (c, s) = (&cols[j].as_ref()[t..t + rows], inv[j]);
-                for (i, v) in c.iter().enumerate() {
-                    col[top + i] = *v * s;
-                }
-            } else {
-                let (z, s) = (&zs[j - p][t..t + rows], z_scales[j - p]);
-                for (i, v) in z.iter().enumerate() {
-                    col[top + i] = *v / s;
-                }
-            }
+            let below = col.subrows_mut(top, rows);
+            scaled_rows(cols, norms, zs, z_scales, j, t..t + rows, below.iter_mut());
         }
         let size = m.min(q);
         factor::qr_in_place(
