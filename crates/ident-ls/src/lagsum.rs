@@ -807,6 +807,11 @@ pub fn lagged_cross_products_with(
 /// `i`'s sensitivity to parameter `a` at index `i * np + a`), each of the segments' total
 /// length; `kernel[d]` is `nx x nx` row-major. Returned row-major, `np x np`, symmetrised.
 ///
+/// `K(-0) = K(0)'` asks for a symmetric `K(0)` (a cross-covariance at lag 0 is); a `K(0)` that
+/// is not enters by its symmetric part `(K(0) + K(0)') / 2`, which is what symmetrising `M`
+/// makes of it, so that every form below gives the same `M` (the one-transform form sums only
+/// `M`'s upper triangle).
+///
 /// Kernels shorter than the direct limit are summed directly (per sample `t`:
 /// `h_t = sum_l K(l) g_(t+l) + K(l)' g_(t-l)`, then `M += g_t' h_t`); longer ones by
 /// `nx * np + nx * nx` forward transforms per segment and a sum over the bins; a segment past
@@ -842,6 +847,17 @@ pub fn cross_quadratic_forms_with(
     if kernel.is_empty() {
         return mid;
     }
+    // K(0) by its symmetric part (see above); a symmetric K(0) is used as it is, bit for bit.
+    let symmetrised;
+    let kernel = match symmetric_part(&kernel[0], nx) {
+        Some(k0) => {
+            symmetrised = std::iter::once(k0)
+                .chain(kernel[1..].iter().cloned())
+                .collect::<Vec<_>>();
+            &symmetrised[..]
+        }
+        None => kernel,
+    };
     let l = kernel.len() - 1;
     let mut start = 0;
     for &len in segments {
@@ -929,6 +945,25 @@ pub fn cross_quadratic_forms_with(
         }
     }
     mid
+}
+
+/// `(K + K') / 2` of the row-major `nx x nx` matrix `k`, or `None` when `k` is symmetric
+/// (compared by bits, so a NaN entry counts as asymmetric and spreads to its mirror, as it
+/// would through the symmetrised `M`).
+fn symmetric_part(k: &[f64], nx: usize) -> Option<Vec<f64>> {
+    let symmetric =
+        (0..nx).all(|i| (i + 1..nx).all(|j| k[i * nx + j].to_bits() == k[j * nx + i].to_bits()));
+    if symmetric {
+        return None;
+    }
+    Some(
+        (0..nx * nx)
+            .map(|e| {
+                let (i, j) = (e / nx, e % nx);
+                0.5 * (k[i * nx + j] + k[j * nx + i])
+            })
+            .collect(),
+    )
 }
 
 /// The spectra of the matrix kernel `K_ij` (`kernel[d]`, `d = 0..=L`, row-major `nx x nx`)

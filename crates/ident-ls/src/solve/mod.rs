@@ -1016,3 +1016,41 @@ fn small_inverse_diagonal(m: &Mat<f64>) -> Vec<f64> {
     }
     (0..q).map(|j| a[j][q + j]).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{centred_dot, dot};
+
+    /// A deterministic, irregular series (no generator needed for a bit comparison).
+    fn series(n: usize, k: f64) -> Vec<f64> {
+        (0..n)
+            .map(|i| (0.37 * k * i as f64 + k).sin() * 3.0 + 1.25 * k)
+            .collect()
+    }
+
+    #[test]
+    fn the_centred_dot_has_the_bits_of_dot_of_centred_copies_at_every_length() {
+        for n in 0..=19 {
+            let (a, b) = (series(n, 1.3), series(n, 0.7));
+            let (ma, mb) = (1.6, -0.85);
+            let ca: Vec<f64> = a.iter().map(|x| x - ma).collect();
+            let cb: Vec<f64> = b.iter().map(|y| y - mb).collect();
+            assert_eq!(
+                centred_dot(&a, ma, &b, mb).to_bits(),
+                dot(&ca, &cb).to_bits(),
+                "length {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_centred_dot_stops_at_the_shorter_vector() {
+        let (a, b) = (series(11, 1.3), series(7, 0.7));
+        let ca: Vec<f64> = a[..7].iter().map(|x| x - 0.5).collect();
+        let cb: Vec<f64> = b.iter().map(|y| y + 0.25).collect();
+        assert_eq!(
+            centred_dot(&a, 0.5, &b, -0.25).to_bits(),
+            dot(&ca, &cb).to_bits()
+        );
+    }
+}

@@ -155,36 +155,96 @@ fn cross_quadratic_forms_equal_the_brute_force_sums() {
             None => cross_quadratic_forms(&cols, nx, np, &kernel, &segs),
             Some(f) => cross_quadratic_forms_with(&cols, nx, np, &kernel, &segs, f),
         };
-        let l = lags - 1;
-        let mut slow = vec![0.0; np * np];
-        let mut s0 = 0;
-        for &len in &segs {
-            for t in 0..len {
-                for u in t.saturating_sub(l)..(t + l + 1).min(len) {
-                    for i in 0..nx {
-                        for j in 0..nx {
-                            let kij = if u >= t {
-                                kernel[u - t][i * nx + j]
-                            } else {
-                                kernel[t - u][j * nx + i]
-                            };
-                            for a in 0..np {
-                                for b in 0..np {
-                                    slow[a * np + b] +=
-                                        cols[i * np + a][s0 + t] * kij * cols[j * np + b][s0 + u];
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            s0 += len;
-        }
+        let slow = brute_cross_forms(&cols, nx, np, &kernel, &segs);
         for (e, (f, b)) in fast.iter().zip(&slow).enumerate() {
             assert!(
                 (f - b).abs() < 1e-9 * (1.0 + b.abs()),
                 "{lags} lags, {form:?}, entry {e}: {f} vs {b}"
             );
+        }
+    }
+}
+
+/// `M[a][b] = sum_i sum_j sum_t sum_u g_(i,a)[t] K_ij(u - t) g_(j,b)[u]` within segments, term
+/// by term and not symmetrised (`K(-d) = K(d)'`).
+fn brute_cross_forms(
+    cols: &[Vec<f64>],
+    nx: usize,
+    np: usize,
+    kernel: &[Vec<f64>],
+    segs: &[usize],
+) -> Vec<f64> {
+    let l = kernel.len() - 1;
+    let mut slow = vec![0.0; np * np];
+    let mut s0 = 0;
+    for &len in segs {
+        for t in 0..len {
+            for u in t.saturating_sub(l)..(t + l + 1).min(len) {
+                for i in 0..nx {
+                    for j in 0..nx {
+                        let kij = if u >= t {
+                            kernel[u - t][i * nx + j]
+                        } else {
+                            kernel[t - u][j * nx + i]
+                        };
+                        for a in 0..np {
+                            for b in 0..np {
+                                slow[a * np + b] +=
+                                    cols[i * np + a][s0 + t] * kij * cols[j * np + b][s0 + u];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        s0 += len;
+    }
+    slow
+}
+
+#[test]
+fn an_asymmetric_lag_zero_kernel_gives_every_form_the_symmetrised_forms() {
+    use ident_ls::lagsum::{cross_quadratic_forms_with, LagSumForm};
+    let (nx, np) = (2, 3);
+    let cols: Vec<Vec<f64>> = (0..nx * np).map(|j| series(800, 80 + j as u64)).collect();
+    let segs = [300, 500];
+    for lags in [1usize, 5, 13, 60, 299, 450] {
+        // K(0)[0][1] = 0.9 e, K(0)[1][0] = -0.5 e: not the lag-0 block of a covariance
+        let kernel: Vec<Vec<f64>> = (0..lags)
+            .map(|k| {
+                let e = (-(k as f64) / 30.0).exp();
+                let lower = if k == 0 { -0.5 * e } else { -0.2 * e };
+                vec![e, 0.9 * e, lower, 0.5 * e]
+            })
+            .collect();
+        let full = brute_cross_forms(&cols, nx, np, &kernel, &segs);
+        let want: Vec<f64> = (0..np * np)
+            .map(|e| 0.5 * (full[e] + full[(e % np) * np + e / np]))
+            .collect();
+        // the forms one gets from K(0) replaced by its symmetric part, term by term
+        let mut sym = kernel.clone();
+        sym[0][1] = 0.5 * (kernel[0][1] + kernel[0][2]);
+        sym[0][2] = sym[0][1];
+        let of_symmetric = brute_cross_forms(&cols, nx, np, &sym, &segs);
+        for form in [
+            LagSumForm::Auto,
+            LagSumForm::Whole,
+            LagSumForm::Blocks((2 * lags).next_power_of_two().max(64)),
+            LagSumForm::Blocks(2048),
+        ] {
+            let got = cross_quadratic_forms_with(&cols, nx, np, &kernel, &segs, form);
+            for e in 0..np * np {
+                for (what, w) in [
+                    ("symmetrised", want[e]),
+                    ("of K(0)'s symmetric part", of_symmetric[e]),
+                ] {
+                    assert!(
+                        (got[e] - w).abs() < 1e-9 * (1.0 + w.abs()),
+                        "{lags} lags, {form:?}, entry {e}: {} vs {what} {w}",
+                        got[e]
+                    );
+                }
+            }
         }
     }
 }
