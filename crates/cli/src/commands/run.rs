@@ -128,9 +128,18 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
     }
     drop(writer);
     let (summary, _) = result?;
-    let paper = campaign::paper::load_for(path);
-    let json_text = report::run::json(&summary)?;
-    let text = report::run::render_text(&summary, paper.as_ref());
+    // Each rendering only when it is printed or written (the JSON of Table 1 is 40 % of the
+    // main thread's serial work after the cases); the paper's tables only for text and files.
+    let paper = if !opts.json || staging.is_some() {
+        campaign::paper::load_for(path)
+    } else {
+        None
+    };
+    let json_text = if opts.json || staging.is_some() {
+        report::run::json(&summary)?
+    } else {
+        String::new()
+    };
     if let Some(staging) = staging {
         let dir = staging.path();
         write_atomic(
@@ -151,7 +160,11 @@ pub fn run(path: &Path, opts: &Options) -> anyhow::Result<String> {
         )?;
         staging.commit()?;
     }
-    let mut s = if opts.json { json_text } else { text };
+    let mut s = if opts.json {
+        json_text
+    } else {
+        report::run::render_text(&summary, paper.as_ref())
+    };
     if let (Some(dir), false) = (&opts.out, opts.json) {
         let _ = writeln!(s, "\nreport written to {}", dir.display());
     }
