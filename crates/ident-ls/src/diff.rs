@@ -28,6 +28,8 @@
 use crate::error::IdentError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Settings of the smoothed differentiator (see the module documentation for its response).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +54,47 @@ impl Default for Differentiation {
 
 /// Slope weights of a degree-`p` least-squares polynomial through points `0..n` evaluated at
 /// position `at` (in samples): derivative = sum w_k y_k (per sample step).
-fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
+///
+/// Kept per thread by `(n, p, at)`: a record's differentiation asks for `2m + 1` of them and
+/// every record at one rate for the same ones (each a QR and a solve; 1.4 % of a Table 1
+/// run's instructions before, issue 19). A kept vector is the one [`compute_slope_weights`]
+/// returns for its key, so the cache changes no result.
+fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
+    let key = (n, p, at);
+    let kept = SLOPE_WEIGHTS.with(|c| {
+        c.borrow()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, w)| w.clone())
+    });
+    if let Some(w) = kept {
+        return w;
+    }
+    let w: Rc<[f64]> = compute_slope_weights(n, p, at).into();
+    SLOPE_WEIGHTS.with(|c| {
+        let mut c = c.borrow_mut();
+        if c.len() == SLOPE_WEIGHTS_KEPT {
+            c.remove(0);
+        }
+        c.push((key, w.clone()));
+    });
+    w
+}
+
+/// How many weight vectors [`slope_weights`] keeps per thread (the oldest goes first): a
+/// window of `2m + 1` points needs `2m + 1` of them.
+const SLOPE_WEIGHTS_KEPT: usize = 256;
+
+type SlopeWeightsKey = (usize, usize, usize);
+
+thread_local! {
+    static SLOPE_WEIGHTS: RefCell<Vec<(SlopeWeightsKey, Rc<[f64]>)>> =
+        const { RefCell::new(Vec::new()) };
+}
+
+/// [`slope_weights`] computed: the second row of the pseudo-inverse of the scaled
+/// Vandermonde matrix (by QR), divided by the scale.
+fn compute_slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
     let scale = (n as f64 / 2.0).max(1.0);
     let v = Mat::<f64>::from_fn(n, p + 1, |k, j| {
         ((k as f64 - at as f64) / scale).powi(j as i32)
@@ -99,7 +141,7 @@ impl Differentiation {
     pub(crate) fn interior_weights(&self, dt_s: f64) -> Vec<f64> {
         let m = self.half_width(dt_s);
         slope_weights(2 * m + 1, self.poly_order, m)
-            .into_iter()
+            .iter()
             .map(|w| w / dt_s)
             .collect()
     }
@@ -339,4 +381,32 @@ pub fn used(
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{compute_slope_weights, slope_weights, SLOPE_WEIGHTS, SLOPE_WEIGHTS_KEPT};
+
+    #[test]
+    fn kept_slope_weights_are_the_computed_ones_bit_for_bit_past_the_cache_size() {
+        let keys: Vec<(usize, usize, usize)> = (3..40)
+            .flat_map(|n| (1..=4).flat_map(move |p| (0..n).map(move |at| (n, p, at))))
+            .filter(|&(n, p, _)| n > p)
+            .collect();
+        assert!(keys.len() > SLOPE_WEIGHTS_KEPT);
+        for _ in 0..2 {
+            for &(n, p, at) in &keys {
+                let kept = slope_weights(n, p, at);
+                let fresh = compute_slope_weights(n, p, at);
+                assert_eq!(kept.len(), n);
+                assert!(
+                    kept.iter()
+                        .zip(&fresh)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "n {n}, p {p}, at {at}"
+                );
+            }
+        }
+        assert_eq!(SLOPE_WEIGHTS.with(|c| c.borrow().len()), SLOPE_WEIGHTS_KEPT);
+    }
 }
