@@ -71,6 +71,9 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
         return w;
     }
     let w: Rc<[f64]> = compute_slope_weights(n, p, at).into();
+    if n > SLOPE_WEIGHTS_MAX_POINTS {
+        return w;
+    }
     SLOPE_WEIGHTS.with(|c| {
         let mut c = c.borrow_mut();
         if c.len() == SLOPE_WEIGHTS_KEPT {
@@ -84,6 +87,10 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
 /// How many weight vectors [`slope_weights`] keeps per thread (the oldest goes first): a
 /// window of `2m + 1` points needs `2m + 1` of them.
 const SLOPE_WEIGHTS_KEPT: usize = 256;
+
+/// Windows longer than this are not kept (at most 256 x 8 KiB per thread; such a window needs
+/// more vectors than are kept anyway).
+const SLOPE_WEIGHTS_MAX_POINTS: usize = 1025;
 
 type SlopeWeightsKey = (usize, usize, usize);
 
@@ -385,7 +392,10 @@ pub fn used(
 
 #[cfg(test)]
 mod tests {
-    use super::{compute_slope_weights, slope_weights, SLOPE_WEIGHTS, SLOPE_WEIGHTS_KEPT};
+    use super::{
+        compute_slope_weights, slope_weights, SLOPE_WEIGHTS, SLOPE_WEIGHTS_KEPT,
+        SLOPE_WEIGHTS_MAX_POINTS,
+    };
 
     #[test]
     fn kept_slope_weights_are_the_computed_ones_bit_for_bit_past_the_cache_size() {
@@ -408,5 +418,13 @@ mod tests {
             }
         }
         assert_eq!(SLOPE_WEIGHTS.with(|c| c.borrow().len()), SLOPE_WEIGHTS_KEPT);
+        // a window past the kept length is computed, not kept
+        let n = SLOPE_WEIGHTS_MAX_POINTS + 2;
+        let long = slope_weights(n, 2, 7);
+        assert!(long
+            .iter()
+            .zip(&compute_slope_weights(n, 2, 7))
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(SLOPE_WEIGHTS.with(|c| c.borrow().iter().all(|((k, _, _), _)| *k != n)));
     }
 }
