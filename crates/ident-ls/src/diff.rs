@@ -59,7 +59,15 @@ impl Default for Differentiation {
 /// every record at one rate for the same ones (each a QR and a solve; 1.4 % of a Table 1
 /// run's instructions before, issue 19). A kept vector is the one [`compute_slope_weights`]
 /// returns for its key, so the cache changes no result.
+///
+/// A window of more than [`SLOPE_WEIGHTS_MAX_POINTS`] points (a long half window at a high
+/// rate) takes [`compute_slope_weights_thin`] instead and is not kept: the pseudo-inverse
+/// against the `n x n` identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so
+/// `O(n^3)` per record (a half window of 3 s at 100 Hz took 2.8 s, of 10 s about 100 s).
 fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
+    if n > SLOPE_WEIGHTS_MAX_POINTS {
+        return compute_slope_weights_thin(n, p, at).into();
+    }
     let key = (n, p, at);
     let kept = SLOPE_WEIGHTS.with(|c| {
         c.borrow()
@@ -71,9 +79,6 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
         return w;
     }
     let w: Rc<[f64]> = compute_slope_weights(n, p, at).into();
-    if n > SLOPE_WEIGHTS_MAX_POINTS {
-        return w;
-    }
     SLOPE_WEIGHTS.with(|c| {
         let mut c = c.borrow_mut();
         if c.len() == SLOPE_WEIGHTS_KEPT {
@@ -88,9 +93,13 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
 /// window of `2m + 1` points needs `2m + 1` of them.
 const SLOPE_WEIGHTS_KEPT: usize = 256;
 
-/// Windows longer than this are not kept (at most 256 x 8 KiB per thread; such a window needs
-/// more vectors than are kept anyway).
-const SLOPE_WEIGHTS_MAX_POINTS: usize = 1025;
+/// Windows up to this many points take [`compute_slope_weights`] and are kept (at most
+/// 256 x 1 KiB per thread); longer ones take [`compute_slope_weights_thin`] and are not kept.
+/// The default half window of 0.05 s is 11 points at 100 Hz and 101 at 1 kHz, so the usual
+/// windows keep the weights they always had, bit for bit; at 129 points the full form costs
+/// about 0.03 s per record, at 601 (3 s at 100 Hz) it took 3.5 s, the thin form 0.2 s for a
+/// window of 2001 points.
+const SLOPE_WEIGHTS_MAX_POINTS: usize = 129;
 
 type SlopeWeightsKey = (usize, usize, usize);
 
@@ -109,6 +118,33 @@ fn compute_slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
     let qr = v.qr();
     let pinv = qr.solve_lstsq(Mat::<f64>::identity(n, n));
     (0..n).map(|k| pinv[(1, k)] / scale).collect()
+}
+
+/// The weights of [`compute_slope_weights`] in `O(n p^2)`: with the thin QR `V = Q R` of the
+/// scaled Vandermonde matrix, row 1 of `pinv(V) = R^-1 Q'` is `u' Q'` where `R' u = e_1` (a
+/// forward substitution on the `(p + 1) x (p + 1)` triangle), so `w = Q u / scale`. The same
+/// weights to rounding (test `thin_slope_weights_agree_with_the_pseudo_inverse_row`), without
+/// the `n x n` right-hand side. `V` has full column rank (`n >= p + 1` distinct nodes), so
+/// `R`'s diagonal has no zero.
+fn compute_slope_weights_thin(n: usize, p: usize, at: usize) -> Vec<f64> {
+    let scale = (n as f64 / 2.0).max(1.0);
+    let v = Mat::<f64>::from_fn(n, p + 1, |k, j| {
+        ((k as f64 - at as f64) / scale).powi(j as i32)
+    });
+    let qr = v.qr();
+    let q = qr.compute_thin_Q();
+    let r = qr.thin_R();
+    let mut u = vec![0.0; p + 1];
+    for i in 0..=p {
+        let mut acc = if i == 1 { 1.0 } else { 0.0 };
+        for (k, uk) in u.iter().enumerate().take(i) {
+            acc -= r[(k, i)] * uk;
+        }
+        u[i] = acc / r[(i, i)];
+    }
+    (0..n)
+        .map(|k| (0..=p).map(|j| q[(k, j)] * u[j]).sum::<f64>() / scale)
+        .collect()
 }
 
 /// The longest half window accepted, s (a smoothing window of minutes would remove the
@@ -393,8 +429,8 @@ pub fn used(
 #[cfg(test)]
 mod tests {
     use super::{
-        compute_slope_weights, slope_weights, SLOPE_WEIGHTS, SLOPE_WEIGHTS_KEPT,
-        SLOPE_WEIGHTS_MAX_POINTS,
+        compute_slope_weights, compute_slope_weights_thin, slope_weights, SLOPE_WEIGHTS,
+        SLOPE_WEIGHTS_KEPT, SLOPE_WEIGHTS_MAX_POINTS,
     };
 
     #[test]
@@ -418,13 +454,49 @@ mod tests {
             }
         }
         assert_eq!(SLOPE_WEIGHTS.with(|c| c.borrow().len()), SLOPE_WEIGHTS_KEPT);
-        // a window past the kept length is computed, not kept
+        // a window past the kept length is computed by the thin form, not kept
         let n = SLOPE_WEIGHTS_MAX_POINTS + 2;
         let long = slope_weights(n, 2, 7);
         assert!(long
             .iter()
-            .zip(&compute_slope_weights(n, 2, 7))
+            .zip(&compute_slope_weights_thin(n, 2, 7))
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         assert!(SLOPE_WEIGHTS.with(|c| c.borrow().iter().all(|((k, _, _), _)| *k != n)));
+    }
+
+    #[test]
+    fn thin_slope_weights_agree_with_the_pseudo_inverse_row() {
+        let mut cases: Vec<(usize, usize, usize)> = Vec::new();
+        for n in [3, 4, 7, 11, 21, 101, 201] {
+            for p in 1..=4usize.min(n - 1) {
+                for at in [0, 1, n / 2, n - 2, n - 1] {
+                    cases.push((n, p, at));
+                }
+            }
+        }
+        // past the switch too, where the record takes the thin form
+        let n = SLOPE_WEIGHTS_MAX_POINTS + 2;
+        cases.extend([(n, 2, 0), (n, 2, n / 2), (n, 4, n - 1)]);
+        for (n, p, at) in cases {
+            let full = compute_slope_weights(n, p, at);
+            let thin = compute_slope_weights_thin(n, p, at);
+            let big = full.iter().fold(0.0f64, |a, w| a.max(w.abs()));
+            for (k, (a, b)) in full.iter().zip(&thin).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-11 * big,
+                    "n {n}, p {p}, at {at}, weight {k}: {a} vs {b}"
+                );
+            }
+            // the weights differentiate a degree-p polynomial exactly (per sample step)
+            let slope: f64 = thin
+                .iter()
+                .enumerate()
+                .map(|(k, w)| w * (0.5 + 2.0 * (k as f64 - at as f64)))
+                .sum();
+            assert!(
+                (slope - 2.0).abs() < 1e-9,
+                "n {n}, p {p}, at {at}: slope {slope}"
+            );
+        }
     }
 }
