@@ -63,7 +63,7 @@ impl Default for Differentiation {
 /// A window of more than [`SLOPE_WEIGHTS_MAX_POINTS`] points (a long half window at a high
 /// rate) takes [`compute_slope_weights_thin`] instead and is not kept: the pseudo-inverse
 /// against the `n x n` identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so
-/// `O(n^3)` per record (a half window of 3 s at 100 Hz took 2.8 s, of 10 s about 100 s).
+/// `O(n^3)` per record (a half window of 3 s at 100 Hz took about 3 s, of 10 s about 100 s).
 fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
     if n > SLOPE_WEIGHTS_MAX_POINTS {
         return compute_slope_weights_thin(n, p, at).into();
