@@ -28,8 +28,6 @@
 use crate::error::IdentError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
-use std::cell::RefCell;
-use std::rc::Rc;
 
 /// Settings of the smoothed differentiator (see the module documentation for its response).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,60 +53,30 @@ impl Default for Differentiation {
 /// Slope weights of a degree-`p` least-squares polynomial through points `0..n` evaluated at
 /// position `at` (in samples): derivative = sum w_k y_k (per sample step).
 ///
-/// Kept per thread by `(n, p, at)`: a record's differentiation asks for `2m + 1` of them and
-/// every record at one rate for the same ones (each a QR and a solve; 1.4 % of a Table 1
-/// run's instructions before, issue 19). A kept vector is the one [`compute_slope_weights`]
-/// returns for its key, so the cache changes no result.
-///
 /// A window of more than [`SLOPE_WEIGHTS_MAX_POINTS`] points (a long half window at a high
-/// rate) takes [`compute_slope_weights_thin`] instead and is not kept: the pseudo-inverse
-/// against the `n x n` identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so
-/// `O(n^3)` per record (a half window of 3 s at 100 Hz took about 3 s, of 10 s about 100 s).
-fn slope_weights(n: usize, p: usize, at: usize) -> Rc<[f64]> {
+/// rate) takes [`compute_slope_weights_thin`]: the pseudo-inverse against the `n x n`
+/// identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so `O(n^3)` per record (a
+/// half window of 3 s at 100 Hz took about 3 s, of 10 s about 100 s).
+///
+/// (Keeping the weights per thread, which saves 1.2 % of a Table 1 run's instructions, was
+/// tried and taken out: it doubled the peak memory of 12 x 100 seeds, 35-47 MB to 64-146 MB,
+/// through glibc's per-thread caches of small blocks; docs/PERFORMANCE.md.)
+fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
     if n > SLOPE_WEIGHTS_MAX_POINTS {
-        return compute_slope_weights_thin(n, p, at).into();
+        compute_slope_weights_thin(n, p, at)
+    } else {
+        compute_slope_weights(n, p, at)
     }
-    let key = (n, p, at);
-    let kept = SLOPE_WEIGHTS.with(|c| {
-        c.borrow()
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, w)| w.clone())
-    });
-    if let Some(w) = kept {
-        return w;
-    }
-    let w: Rc<[f64]> = compute_slope_weights(n, p, at).into();
-    SLOPE_WEIGHTS.with(|c| {
-        let mut c = c.borrow_mut();
-        if c.len() == SLOPE_WEIGHTS_KEPT {
-            c.remove(0);
-        }
-        c.push((key, w.clone()));
-    });
-    w
 }
 
-/// How many weight vectors [`slope_weights`] keeps per thread (the oldest goes first): a
-/// window of `2m + 1` points needs `2m + 1` of them.
-const SLOPE_WEIGHTS_KEPT: usize = 256;
-
-/// Windows up to this many points take [`compute_slope_weights`] and are kept (at most
-/// 256 x 1 KiB per thread); longer ones take [`compute_slope_weights_thin`] and are not kept.
-/// The default half window of 0.05 s is 11 points at 100 Hz and 101 at 1 kHz, so the usual
-/// windows keep the weights they always had, bit for bit; at 129 points the full form costs
-/// about 0.03 s per record, at 601 (3 s at 100 Hz) it took 3.5 s, the thin form 0.2 s for a
-/// window of 2001 points.
+/// Windows up to this many points take [`compute_slope_weights`], longer ones
+/// [`compute_slope_weights_thin`]. The default half window of 0.05 s is 11 points at 100 Hz
+/// and 101 at 1 kHz, so the usual windows keep the weights they always had, bit for bit; at
+/// 129 points the full form costs about 0.03 s per record, at 601 (3 s at 100 Hz) it took
+/// 3.5 s, the thin form 0.2 s for a window of 2001 points.
 const SLOPE_WEIGHTS_MAX_POINTS: usize = 129;
 
-type SlopeWeightsKey = (usize, usize, usize);
-
-thread_local! {
-    static SLOPE_WEIGHTS: RefCell<Vec<(SlopeWeightsKey, Rc<[f64]>)>> =
-        const { RefCell::new(Vec::new()) };
-}
-
-/// [`slope_weights`] computed: the second row of the pseudo-inverse of the scaled
+/// The slope weights of [`slope_weights`]: the second row of the pseudo-inverse of the scaled
 /// Vandermonde matrix (by QR), divided by the scale.
 fn compute_slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
     let scale = (n as f64 / 2.0).max(1.0);
@@ -429,40 +397,8 @@ pub fn used(
 #[cfg(test)]
 mod tests {
     use super::{
-        compute_slope_weights, compute_slope_weights_thin, slope_weights, SLOPE_WEIGHTS,
-        SLOPE_WEIGHTS_KEPT, SLOPE_WEIGHTS_MAX_POINTS,
+        compute_slope_weights, compute_slope_weights_thin, slope_weights, SLOPE_WEIGHTS_MAX_POINTS,
     };
-
-    #[test]
-    fn kept_slope_weights_are_the_computed_ones_bit_for_bit_past_the_cache_size() {
-        let keys: Vec<(usize, usize, usize)> = (3..40)
-            .flat_map(|n| (1..=4).flat_map(move |p| (0..n).map(move |at| (n, p, at))))
-            .filter(|&(n, p, _)| n > p)
-            .collect();
-        assert!(keys.len() > SLOPE_WEIGHTS_KEPT);
-        for _ in 0..2 {
-            for &(n, p, at) in &keys {
-                let kept = slope_weights(n, p, at);
-                let fresh = compute_slope_weights(n, p, at);
-                assert_eq!(kept.len(), n);
-                assert!(
-                    kept.iter()
-                        .zip(&fresh)
-                        .all(|(a, b)| a.to_bits() == b.to_bits()),
-                    "n {n}, p {p}, at {at}"
-                );
-            }
-        }
-        assert_eq!(SLOPE_WEIGHTS.with(|c| c.borrow().len()), SLOPE_WEIGHTS_KEPT);
-        // a window past the kept length is computed by the thin form, not kept
-        let n = SLOPE_WEIGHTS_MAX_POINTS + 2;
-        let long = slope_weights(n, 2, 7);
-        assert!(long
-            .iter()
-            .zip(&compute_slope_weights_thin(n, 2, 7))
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
-        assert!(SLOPE_WEIGHTS.with(|c| c.borrow().iter().all(|((k, _, _), _)| *k != n)));
-    }
 
     #[test]
     fn thin_slope_weights_agree_with_the_pseudo_inverse_row() {
@@ -487,6 +423,17 @@ mod tests {
                     "n {n}, p {p}, at {at}, weight {k}: {a} vs {b}"
                 );
             }
+            // a record takes the full form up to the switch and the thin one past it
+            let used = slope_weights(n, p, at);
+            let want = if n > SLOPE_WEIGHTS_MAX_POINTS {
+                &thin
+            } else {
+                &full
+            };
+            assert!(used
+                .iter()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
             // the weights differentiate a degree-p polynomial exactly (per sample step)
             let slope: f64 = thin
                 .iter()
