@@ -20,12 +20,16 @@
 //! all goes at exit. No result depends on this.
 
 /// glibc's mmap threshold (1 GiB), trim threshold (2 GiB, `mallopt`'s largest) and top pad
-/// (64 MiB) set by [`tune`].
-pub const MMAP_THRESHOLD_BYTES: i32 = 1 << 30;
+/// (64 MiB) set by [`tune`] (`crates/bench/scale_pair.py --cli-allocator` reads these three
+/// lines).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const MMAP_THRESHOLD_BYTES: i32 = 1 << 30;
 /// See [`MMAP_THRESHOLD_BYTES`].
-pub const TRIM_THRESHOLD_BYTES: i32 = i32::MAX;
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const TRIM_THRESHOLD_BYTES: i32 = i32::MAX;
 /// See [`MMAP_THRESHOLD_BYTES`].
-pub const TOP_PAD_BYTES: i32 = 64 << 20;
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const TOP_PAD_BYTES: i32 = 64 << 20;
 
 /// Raises glibc's mmap and trim thresholds and its top pad (the constants above).
 pub fn tune() {

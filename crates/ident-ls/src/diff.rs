@@ -55,8 +55,9 @@ impl Default for Differentiation {
 ///
 /// A window of more than [`SLOPE_WEIGHTS_MAX_POINTS`] points (a long half window at a high
 /// rate) takes [`compute_slope_weights_thin`]: the pseudo-inverse against the `n x n`
-/// identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so `O(n^3)` per record (a
-/// half window of 3 s at 100 Hz took about 3 s, of 10 s about 100 s).
+/// identity costs `8 n^2` bytes and `O(n^2 p)` work per position, so `O(n^3)` per record
+/// (`aeroid identify` of the ATTAS records with a 10 s half window, 501 points at 25 Hz:
+/// 0.40 s before, 0.01 s now; docs/PERFORMANCE.md).
 ///
 /// (Keeping the weights per thread, which saves 1.2 % of a Table 1 run's instructions, was
 /// tried and taken out: it doubled the peak memory of 12 x 100 seeds, 35-47 MB to 64-146 MB,
@@ -71,48 +72,42 @@ fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
 
 /// Windows up to this many points take [`compute_slope_weights`], longer ones
 /// [`compute_slope_weights_thin`]. The default half window of 0.05 s is 11 points at 100 Hz
-/// and 101 at 1 kHz, so the usual windows keep the weights they always had, bit for bit; at
-/// 129 points the full form costs about 0.03 s per record, at 601 (3 s at 100 Hz) it took
-/// 3.5 s, the thin form 0.2 s for a window of 2001 points.
+/// and 101 at 1 kHz, so the usual windows keep the weights they always had, bit for bit.
 const SLOPE_WEIGHTS_MAX_POINTS: usize = 129;
 
 /// The slope weights of [`slope_weights`]: the second row of the pseudo-inverse of the scaled
 /// Vandermonde matrix (by QR), divided by the scale.
 fn compute_slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
-    let scale = (n as f64 / 2.0).max(1.0);
-    let v = Mat::<f64>::from_fn(n, p + 1, |k, j| {
-        ((k as f64 - at as f64) / scale).powi(j as i32)
-    });
+    let (v, scale) = scaled_vandermonde(n, p, at);
     let qr = v.qr();
     let pinv = qr.solve_lstsq(Mat::<f64>::identity(n, n));
     (0..n).map(|k| pinv[(1, k)] / scale).collect()
 }
 
 /// The weights of [`compute_slope_weights`] in `O(n p^2)`: with the thin QR `V = Q R` of the
-/// scaled Vandermonde matrix, row 1 of `pinv(V) = R^-1 Q'` is `u' Q'` where `R' u = e_1` (a
-/// forward substitution on the `(p + 1) x (p + 1)` triangle), so `w = Q u / scale`. The same
-/// weights to rounding (test `thin_slope_weights_agree_with_the_pseudo_inverse_row`), without
-/// the `n x n` right-hand side. `V` has full column rank (`n >= p + 1` distinct nodes), so
-/// `R`'s diagonal has no zero.
+/// scaled Vandermonde matrix, row 1 of `pinv(V) = R^-1 Q'` is `u' Q'` with `u'` row 1 of the
+/// `(p + 1) x (p + 1)` triangle's inverse, so `w = Q u / scale`. The same weights to rounding
+/// (test `thin_slope_weights_agree_with_the_pseudo_inverse_row`), without the `n x n`
+/// right-hand side. `V` has full column rank (`n >= p + 1` distinct nodes), so `R`'s diagonal
+/// has no zero.
 fn compute_slope_weights_thin(n: usize, p: usize, at: usize) -> Vec<f64> {
+    let (v, scale) = scaled_vandermonde(n, p, at);
+    let qr = v.qr();
+    let q = qr.compute_thin_Q();
+    let r_inv = crate::solve::stats::upper_triangular_inverse(qr.thin_R());
+    (0..n)
+        .map(|k| (0..=p).map(|j| q[(k, j)] * r_inv[(1, j)]).sum::<f64>() / scale)
+        .collect()
+}
+
+/// `V[k][j] = ((k - at) / scale)^j` for `k = 0..n`, `j = 0..=p`, with `scale = max(n / 2, 1)`
+/// (the nodes scaled into about `[-2, 2]` so that `V` stays well conditioned), and the scale.
+fn scaled_vandermonde(n: usize, p: usize, at: usize) -> (Mat<f64>, f64) {
     let scale = (n as f64 / 2.0).max(1.0);
     let v = Mat::<f64>::from_fn(n, p + 1, |k, j| {
         ((k as f64 - at as f64) / scale).powi(j as i32)
     });
-    let qr = v.qr();
-    let q = qr.compute_thin_Q();
-    let r = qr.thin_R();
-    let mut u = vec![0.0; p + 1];
-    for i in 0..=p {
-        let mut acc = if i == 1 { 1.0 } else { 0.0 };
-        for (k, uk) in u.iter().enumerate().take(i) {
-            acc -= r[(k, i)] * uk;
-        }
-        u[i] = acc / r[(i, i)];
-    }
-    (0..n)
-        .map(|k| (0..=p).map(|j| q[(k, j)] * u[j]).sum::<f64>() / scale)
-        .collect()
+    (v, scale)
 }
 
 /// The longest half window accepted, s (a smoothing window of minutes would remove the

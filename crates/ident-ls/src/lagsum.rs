@@ -834,7 +834,9 @@ pub fn cross_quadratic_forms(
 ///
 /// # Panics
 ///
-/// With [`LagSumForm::Blocks`] of a length that is not a power of two above twice the lags.
+/// With [`LagSumForm::Blocks`] of a length that is not a power of two above twice the lags,
+/// and when a kernel matrix has fewer than `nx * nx` entries or `cols` fewer than `nx * np`
+/// columns (the shapes above; the crate's callers build them).
 pub fn cross_quadratic_forms_with(
     cols: &[Vec<f64>],
     nx: usize,

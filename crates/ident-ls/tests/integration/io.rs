@@ -272,6 +272,67 @@ fn differentiator_on_a_sine() {
     assert!(d.differentiate(&[1.0, 2.0], dt).is_err());
 }
 
+/// Long windows (a half window of seconds at a high rate: hundreds to thousands of points)
+/// still fit the local polynomial: a polynomial of the fit's degree is differentiated exactly
+/// at every sample, the one-sided edges included, and the same window gives the same
+/// interior response as its continuous limit `|H|/w = 3 (sin x - x cos x) / x^3` predicts
+/// for a slow sine.
+#[test]
+fn long_windows_differentiate_polynomials_exactly_at_every_sample() {
+    for (half_window_s, dt, poly_order) in [(0.7, 0.01, 2), (2.0, 0.01, 2), (1.5, 0.002, 4)] {
+        let d = Differentiation {
+            half_window_s,
+            poly_order,
+        };
+        let m = d.half_width(dt);
+        assert!(
+            2 * m + 1 > 129,
+            "the window must be long: {} points",
+            2 * m + 1
+        );
+        let n = 2 * (2 * m + 1);
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let span = t[n - 1];
+        // a polynomial of the fit's degree in t / span (kept of order one)
+        let coeffs = [0.3, -1.2, 0.8, 0.5, -0.4];
+        let y: Vec<f64> = t
+            .iter()
+            .map(|ti| {
+                let x = ti / span;
+                (0..=poly_order).map(|j| coeffs[j] * x.powi(j as i32)).sum()
+            })
+            .collect();
+        let dy = d.differentiate(&y, dt).unwrap();
+        let mut worst: f64 = 0.0;
+        for (i, ti) in t.iter().enumerate() {
+            let x = ti / span;
+            let truth: f64 = (1..=poly_order)
+                .map(|j| j as f64 * coeffs[j] * x.powi(j as i32 - 1) / span)
+                .sum();
+            worst = worst.max((dy[i] - truth).abs());
+        }
+        assert!(worst < 1e-8, "{half_window_s} s at dt {dt}: error {worst}");
+        // a slow sine: the interior gain is the continuous limit's at x = w m dt
+        let omega = 0.5;
+        let ys: Vec<f64> = t.iter().map(|ti| (omega * ti).sin()).collect();
+        let dys = d.differentiate(&ys, dt).unwrap();
+        let x = omega * m as f64 * dt;
+        let gain = if poly_order <= 2 {
+            3.0 * (x.sin() - x * x.cos()) / x.powi(3)
+        } else {
+            1.0
+        };
+        for i in m..n - m {
+            let truth = omega * gain * (omega * t[i]).cos();
+            assert!(
+                (dys[i] - truth).abs() < 0.02 * omega,
+                "{half_window_s} s: sample {i}: {} vs {truth}",
+                dys[i]
+            );
+        }
+    }
+}
+
 #[test]
 #[ignore]
 fn print_cutoffs() {
