@@ -96,6 +96,49 @@ impl Evaluation {
     }
 }
 
+/// The states of `L` lanes of a batch: `x[i][l]` is state `i` (in the order of
+/// [`State::to_array`]) of lane `l`.
+pub type StateLanes<const L: usize> = [[f64; L]; N_STATES];
+
+/// [`Evaluation`]s of `L` lanes ([`Airframe::evaluate_lanes`]), field by field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)]
+pub struct EvaluationLanes<const L: usize> {
+    /// `xdot[i][l]`: derivative `i` of lane `l`.
+    pub xdot: StateLanes<L>,
+    pub ax_mps2: [f64; L],
+    pub az_mps2: [f64; L],
+    pub axk_mps2: [f64; L],
+    pub thrust_n: [f64; L],
+    pub qbar_pa: [f64; L],
+}
+
+impl<const L: usize> EvaluationLanes<L> {
+    fn zero() -> Self {
+        EvaluationLanes {
+            xdot: [[0.0; L]; N_STATES],
+            ax_mps2: [0.0; L],
+            az_mps2: [0.0; L],
+            axk_mps2: [0.0; L],
+            thrust_n: [0.0; L],
+            qbar_pa: [0.0; L],
+        }
+    }
+
+    /// The evaluation of lane `l` (panics when `l >= L`).
+    #[inline]
+    pub fn lane(&self, l: usize) -> Evaluation {
+        Evaluation {
+            xdot: self.xdot.map(|d| d[l]),
+            ax_mps2: self.ax_mps2[l],
+            az_mps2: self.az_mps2[l],
+            axk_mps2: self.axk_mps2[l],
+            thrust_n: self.thrust_n[l],
+            qbar_pa: self.qbar_pa[l],
+        }
+    }
+}
+
 /// An aircraft flying with a fixed throttle: the nonlinear model to integrate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Airframe {
@@ -151,6 +194,19 @@ impl ThrustPower {
             }
         } else {
             ThrustPower::Real(n)
+        }
+    }
+
+    /// [`ThrustPower::apply`] of each lane (one match for all of them).
+    #[inline(always)]
+    fn apply_lanes<const L: usize>(self, r: [f64; L]) -> [f64; L] {
+        match self {
+            ThrustPower::Zero => [1.0; L],
+            ThrustPower::One => r,
+            ThrustPower::Two => r.map(|r| r * r),
+            ThrustPower::MinusOne => r.map(|r| 1.0 / r),
+            ThrustPower::Int(i) => r.map(|r| r.powi(i)),
+            ThrustPower::Real(n) => r.map(|r| r.powf(n)),
         }
     }
 
@@ -223,58 +279,119 @@ impl Airframe {
     }
 
     /// [`Airframe::evaluate`]; with `FULL = false` the accelerations `ax`, `az`, `axk` are
-    /// left zero (not computed).
+    /// left zero (not computed). The one-lane case of [`Airframe::evaluate_lanes`], so a lane of
+    /// a batch is bit for bit this evaluation.
     #[inline(always)]
     fn evaluate_fast<const FULL: bool>(&self, x: &State, de_rad: f64) -> Evaluation {
+        let x = x.to_array().map(|v| [v]);
+        self.evaluate_lanes_impl::<FULL, 1>(&x, &[de_rad]).lane(0)
+    }
+
+    /// [`Airframe::evaluate`] of `L` states at once (`x[i][l]`: state `i` of lane `l`, in the
+    /// order of [`State::to_array`]), for a batch of simulations of the same airframe: the
+    /// same operations lane by lane, so each lane's result is bit for bit that of
+    /// [`Airframe::evaluate`] of its state. The lanes are written over arrays so that the
+    /// compiler runs them in vector instructions; a simulation step is a chain of dependent
+    /// evaluations (RK4), so lanes run side by side for about the time of one (issue 19).
+    ///
+    /// ```
+    /// use aero_model::research_trim;
+    /// let t = research_trim()?;
+    /// let a = t.state;
+    /// let mut b = t.state;
+    /// b.alpha_rad += 0.01;
+    /// let x = [0, 1, 2, 3, 4].map(|i| [a.to_array()[i], b.to_array()[i]]);
+    /// let e = t.airframe.evaluate_lanes(&x, &[t.elevator_rad; 2]);
+    /// assert_eq!(e.lane(0), t.airframe.evaluate(&a, t.elevator_rad));
+    /// assert_eq!(e.lane(1), t.airframe.evaluate(&b, t.elevator_rad));
+    /// # Ok::<(), aero_model::AeroError>(())
+    /// ```
+    #[inline]
+    pub fn evaluate_lanes<const L: usize>(
+        &self,
+        x: &StateLanes<L>,
+        de_rad: &[f64; L],
+    ) -> EvaluationLanes<L> {
+        self.evaluate_lanes_impl::<true, L>(x, de_rad)
+    }
+
+    /// The state derivatives of [`Airframe::evaluate_lanes`] (what an RK4 stage needs):
+    /// lane by lane, bit for bit [`Airframe::derivative`].
+    #[inline]
+    pub fn derivative_lanes<const L: usize>(
+        &self,
+        x: &StateLanes<L>,
+        de_rad: &[f64; L],
+    ) -> StateLanes<L> {
+        self.evaluate_lanes_impl::<false, L>(x, de_rad).xdot
+    }
+
+    /// The equations of the module docs for `L` lanes (see [`Airframe::evaluate`] for the
+    /// fast forms of the transcendental functions and the hoisted constants).
+    #[inline(always)]
+    fn evaluate_lanes_impl<const FULL: bool, const L: usize>(
+        &self,
+        x: &StateLanes<L>,
+        de_rad: &[f64; L],
+    ) -> EvaluationLanes<L> {
         let h = &self.hoisted;
         let a = &self.aircraft.aero;
-        let v = x.airspeed_mps;
-        let alpha = x.alpha_rad;
-        let r = (v * h.inv_v_trim).max(1e-6);
-        let thrust_n = self.thrust.thrust_trim_n * self.thrust_power.apply(r);
-        let (sin_e, cos_e) = self.thrust_angle_sin_cos;
-        let rho = fastmath::density(x.altitude_m);
-        let qbar = 0.5 * rho * v * v;
-        let qs = qbar * h.s;
-        let k_hat = h.half_c * (1.0 / v);
-        let q_hat = x.q_rad_s * k_hat;
-        let gamma = x.theta_rad - alpha;
-        let (sin_a, cos_a) = fastmath::sin_cos(alpha);
-        let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
-        let cl_static = a.cl0 + a.cl_alpha * alpha + a.cl_alpha2 * alpha * alpha + a.cl_de * de_rad;
-        let cd = a.cd0 + a.cd_k * cl_static * cl_static;
-        let drag = qs * cd;
-        let cl_no_ad = cl_static + a.cl_q * q_hat;
-        let (sin_g, cos_g) = fastmath::sin_cos(gamma);
-        let rhs = -thrust_n * sin_ae - qs * cl_no_ad + h.mg * cos_g + h.m * v * x.q_rad_s;
-        let alphadot = rhs / (h.m * v + qs * a.cl_alphadot * k_hat);
-        let ad_hat = alphadot * k_hat;
-        let cm = a.cm0
-            + a.cm_alpha * alpha
-            + a.cm_alpha2 * alpha * alpha
-            + a.cm_q * q_hat
-            + a.cm_alphadot * ad_hat
-            + a.cm_de * de_rad;
-        let qdot = qs * cm * h.c_over_iyy + thrust_n * h.offset_over_iyy;
-        let axk = (thrust_n * cos_ae - drag) * h.inv_m;
-        let vdot = axk - G0_MPS2 * sin_g;
-        let (ax, az) = if FULL {
-            let lift = qs * (cl_no_ad + a.cl_alphadot * ad_hat);
-            (
-                (thrust_n * cos_e - drag * cos_a + lift * sin_a) * h.inv_m,
-                (-thrust_n * sin_e - drag * sin_a - lift * cos_a) * h.inv_m,
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        Evaluation {
-            xdot: [vdot, alphadot, qdot, x.q_rad_s, v * sin_g],
-            ax_mps2: ax,
-            az_mps2: az,
-            axk_mps2: if FULL { axk } else { 0.0 },
-            thrust_n,
-            qbar_pa: qbar,
+        let [v, alpha, q, theta, altitude] = x;
+        let mut r = [0.0; L];
+        for l in 0..L {
+            r[l] = (v[l] * h.inv_v_trim).max(1e-6);
         }
+        let power = self.thrust_power.apply_lanes(r);
+        let (sin_e, cos_e) = self.thrust_angle_sin_cos;
+        let rho = fastmath::density_lanes(*altitude);
+        let (sin_a, cos_a) = fastmath::sin_cos_lanes(*alpha);
+        let mut gamma = [0.0; L];
+        for l in 0..L {
+            gamma[l] = theta[l] - alpha[l];
+        }
+        let (sin_g, cos_g) = fastmath::sin_cos_lanes(gamma);
+        let mut e = EvaluationLanes::<L>::zero();
+        for l in 0..L {
+            let (v, alpha, q, de_rad) = (v[l], alpha[l], q[l], de_rad[l]);
+            let (sin_a, cos_a, sin_g, cos_g) = (sin_a[l], cos_a[l], sin_g[l], cos_g[l]);
+            let thrust_n = self.thrust.thrust_trim_n * power[l];
+            let qbar = 0.5 * rho[l] * v * v;
+            let qs = qbar * h.s;
+            let k_hat = h.half_c * (1.0 / v);
+            let q_hat = q * k_hat;
+            let (sin_ae, cos_ae) = (sin_a * cos_e + cos_a * sin_e, cos_a * cos_e - sin_a * sin_e);
+            let cl_static =
+                a.cl0 + a.cl_alpha * alpha + a.cl_alpha2 * alpha * alpha + a.cl_de * de_rad;
+            let cd = a.cd0 + a.cd_k * cl_static * cl_static;
+            let drag = qs * cd;
+            let cl_no_ad = cl_static + a.cl_q * q_hat;
+            let rhs = -thrust_n * sin_ae - qs * cl_no_ad + h.mg * cos_g + h.m * v * q;
+            let alphadot = rhs / (h.m * v + qs * a.cl_alphadot * k_hat);
+            let ad_hat = alphadot * k_hat;
+            let cm = a.cm0
+                + a.cm_alpha * alpha
+                + a.cm_alpha2 * alpha * alpha
+                + a.cm_q * q_hat
+                + a.cm_alphadot * ad_hat
+                + a.cm_de * de_rad;
+            let qdot = qs * cm * h.c_over_iyy + thrust_n * h.offset_over_iyy;
+            let axk = (thrust_n * cos_ae - drag) * h.inv_m;
+            let vdot = axk - G0_MPS2 * sin_g;
+            if FULL {
+                let lift = qs * (cl_no_ad + a.cl_alphadot * ad_hat);
+                e.ax_mps2[l] = (thrust_n * cos_e - drag * cos_a + lift * sin_a) * h.inv_m;
+                e.az_mps2[l] = (-thrust_n * sin_e - drag * sin_a - lift * cos_a) * h.inv_m;
+                e.axk_mps2[l] = axk;
+            }
+            e.xdot[0][l] = vdot;
+            e.xdot[1][l] = alphadot;
+            e.xdot[2][l] = qdot;
+            e.xdot[3][l] = q;
+            e.xdot[4][l] = v * sin_g;
+            e.thrust_n[l] = thrust_n;
+            e.qbar_pa[l] = qbar;
+        }
+        e
     }
 
     /// [`Airframe::evaluate`] with libm's `sin_cos` and `pow` (the reference the fast
@@ -293,27 +410,48 @@ impl Airframe {
 
     /// [`Airframe::rk4_step`] with the first stage `k1 = f(x, de)` given (a simulation that has
     /// just evaluated the state for its record passes it on instead of evaluating it twice).
+    /// The one-lane case of [`Airframe::rk4_step_from_lanes`].
     #[inline]
     pub fn rk4_step_from(&self, x: &State, de_rad: f64, dt_s: f64, k1: &[f64; N_STATES]) -> State {
-        let x0 = x.to_array();
-        let f = |s: &[f64; N_STATES]| self.derivative(&State::from_array(*s), de_rad);
-        let k1 = *k1;
-        let k2 = f(&axpy(&x0, 0.5 * dt_s, &k1));
-        let k3 = f(&axpy(&x0, 0.5 * dt_s, &k2));
-        let k4 = f(&axpy(&x0, dt_s, &k3));
-        let mut out = [0.0; N_STATES];
+        let x0 = x.to_array().map(|v| [v]);
+        let k1 = k1.map(|v| [v]);
+        State::from_array(
+            self.rk4_step_from_lanes(&x0, &[de_rad], dt_s, &k1)
+                .map(|v| v[0]),
+        )
+    }
+
+    /// [`Airframe::rk4_step_from`] of `L` lanes at once (see [`Airframe::evaluate_lanes`]):
+    /// lane by lane, bit for bit the one-lane step.
+    #[inline]
+    pub fn rk4_step_from_lanes<const L: usize>(
+        &self,
+        x0: &StateLanes<L>,
+        de_rad: &[f64; L],
+        dt_s: f64,
+        k1: &StateLanes<L>,
+    ) -> StateLanes<L> {
+        let k2 = self.derivative_lanes(&axpy(x0, 0.5 * dt_s, k1), de_rad);
+        let k3 = self.derivative_lanes(&axpy(x0, 0.5 * dt_s, &k2), de_rad);
+        let k4 = self.derivative_lanes(&axpy(x0, dt_s, &k3), de_rad);
+        let mut out = [[0.0; L]; N_STATES];
         for i in 0..N_STATES {
-            out[i] = x0[i] + dt_s / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            for l in 0..L {
+                out[i][l] =
+                    x0[i][l] + dt_s / 6.0 * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
+            }
         }
-        State::from_array(out)
+        out
     }
 }
 
-#[inline]
-fn axpy(x: &[f64; N_STATES], a: f64, y: &[f64; N_STATES]) -> [f64; N_STATES] {
-    let mut o = [0.0; N_STATES];
+#[inline(always)]
+fn axpy<const L: usize>(x: &StateLanes<L>, a: f64, y: &StateLanes<L>) -> StateLanes<L> {
+    let mut o = [[0.0; L]; N_STATES];
     for i in 0..N_STATES {
-        o[i] = x[i] + a * y[i];
+        for l in 0..L {
+            o[i][l] = x[i][l] + a * y[i][l];
+        }
     }
     o
 }

@@ -146,6 +146,44 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] of each of `L` lanes, bit for bit: the same operations lane by lane, written
+/// over arrays so that the compiler runs the lanes in vector instructions (a batch of
+/// simulations, [`crate::Airframe::derivative_lanes`]). When every lane is in the polynomial
+/// domain the kernels run on all lanes and a lane below `TINY` takes `(x, 1)` afterwards, as
+/// the scalar form's first branch; otherwise each lane goes through [`sin_cos`].
+#[inline(always)]
+pub fn sin_cos_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
+    // `<=` is false for NaN, so a NaN lane takes the scalar form (libm) as well
+    if !x.iter().all(|v| v.abs() <= SIN_COS_DOMAIN_RAD) {
+        let mut s = [0.0; L];
+        let mut c = [0.0; L];
+        for l in 0..L {
+            (s[l], c[l]) = sin_cos(x[l]);
+        }
+        return (s, c);
+    }
+    let mut s = [0.0; L];
+    let mut c = [0.0; L];
+    for l in 0..L {
+        let x = x[l];
+        let z = x * x;
+        let v = z * x;
+        let r = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+        s[l] = x + v * (S1 + z * r);
+        let rc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        c[l] = w + (((1.0 - w) - hz) + z * rc);
+    }
+    for l in 0..L {
+        if x[l].abs() < TINY {
+            s[l] = x[l];
+            c[l] = 1.0;
+        }
+    }
+    (s, c)
+}
+
 /// Spacing of [`density`]'s nodes, m.
 pub const DENSITY_NODE_SPACING_M: f64 = 500.0;
 const N_NODES: usize = 23; // 0, 500, ..., 11 000 m
@@ -209,6 +247,35 @@ pub fn density(altitude_m: f64) -> f64 {
         p = p * u + b;
     }
     t.rho[k] * p
+}
+
+/// [`density`] of each of `L` lanes, bit for bit (the same operations lane by lane, as
+/// [`sin_cos_lanes`]); when a lane is outside the nodes' range every lane goes through
+/// [`density`].
+#[inline(always)]
+pub fn density_lanes<const L: usize>(altitude_m: [f64; L]) -> [f64; L] {
+    if !altitude_m.iter().all(|h| (0.0..=TROPOPAUSE_M).contains(h)) {
+        return altitude_m.map(density);
+    }
+    let t = &*DENSITY_TABLE;
+    let mut u = [0.0; L];
+    let mut rho = [0.0; L];
+    for l in 0..L {
+        let h = altitude_m[l];
+        let k = ((h * (1.0 / DENSITY_NODE_SPACING_M) + 0.5) as i32 as usize).min(N_NODES - 1);
+        u[l] = (h - k as f64 * DENSITY_NODE_SPACING_M) * t.lapse_over_t[k];
+        rho[l] = t.rho[k];
+    }
+    let mut p = [t.binom[0]; L];
+    for &b in &t.binom[1..] {
+        for l in 0..L {
+            p[l] = p[l] * u[l] + b;
+        }
+    }
+    for l in 0..L {
+        p[l] *= rho[l];
+    }
+    p
 }
 
 /// [`density`] outside `0..=11 000` m (and for NaN): libm's form.

@@ -42,7 +42,7 @@ pub use aircraft::{
     ActuatorData, AeroCoefficients, Aircraft, Geometry, Limits, MassProperties, Propulsion,
 };
 pub use atmosphere::{density, isa, Atmosphere, G0_MPS2};
-pub use dynamics::{Airframe, Evaluation, State, ThrustSetting};
+pub use dynamics::{Airframe, Evaluation, EvaluationLanes, State, StateLanes, ThrustSetting};
 pub use error::AeroError;
 pub use linear::{
     linearise, Derivatives, DiscreteModel, LinearModel, LinearResponse, Output, NX, NY,

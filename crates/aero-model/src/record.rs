@@ -85,6 +85,29 @@ impl FlightRecord {
         self.alphadot_rad_s.push(s.alphadot_rad_s);
     }
 
+    /// Appends `samples` column by column: the same record as [`FlightRecord::push`] of each,
+    /// in fourteen passes that the compiler vectorises. A simulation that buffers a few dozen
+    /// samples and appends them at once saves the fourteen column pushes per step (issue 19).
+    pub fn extend_from_samples(&mut self, samples: &[Sample]) {
+        fn col(dst: &mut Vec<f64>, samples: &[Sample], f: impl Fn(&Sample) -> f64) {
+            dst.extend(samples.iter().map(f));
+        }
+        col(&mut self.t_s, samples, |s| s.t_s);
+        col(&mut self.airspeed_mps, samples, |s| s.airspeed_mps);
+        col(&mut self.alpha_rad, samples, |s| s.alpha_rad);
+        col(&mut self.q_rad_s, samples, |s| s.q_rad_s);
+        col(&mut self.theta_rad, samples, |s| s.theta_rad);
+        col(&mut self.altitude_m, samples, |s| s.altitude_m);
+        col(&mut self.ax_mps2, samples, |s| s.ax_mps2);
+        col(&mut self.az_mps2, samples, |s| s.az_mps2);
+        col(&mut self.axk_mps2, samples, |s| s.axk_mps2);
+        col(&mut self.nz_g, samples, |s| s.nz_g);
+        col(&mut self.de_rad, samples, |s| s.de_rad);
+        col(&mut self.de_loaded_rad, samples, |s| s.de_loaded_rad);
+        col(&mut self.qdot_rad_s2, samples, |s| s.qdot_rad_s2);
+        col(&mut self.alphadot_rad_s, samples, |s| s.alphadot_rad_s);
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t_s.len()

@@ -9,7 +9,7 @@ use ccar60_validate::{
     simulate_airframe_tests, validate_against_responses_with, TestPlan, TestResponses, Traces,
     Validation,
 };
-use fcs_law::{simulate_closed_loop, ClosedLoopRun};
+use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ClosedLoopRun};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -351,6 +351,48 @@ pub fn departure(plan: &Plan, truth: &FlightRecord) -> Option<String> {
     ))
 }
 
+/// A case's virtual flight test: its loaded excitation and the closed-loop run, or the reason
+/// the flight failed (a diverging airframe, an invalid law).
+#[derive(Debug, Clone)]
+pub struct Flight {
+    /// The excitation loaded onto the elevator module, rad, one value per sample.
+    pub loaded_rad: Vec<f64>,
+    /// The run, or the message of its failure.
+    pub run: std::result::Result<ClosedLoopRun, String>,
+}
+
+/// The excitation case `case` loads onto the elevator module, rad, one value per sample.
+pub fn excitation_samples(plan: &Plan, case: &CasePlan) -> Vec<f64> {
+    let mut v = vec![0.0; case.samples];
+    case.excitation.sample_into(plan.sample_rate_hz, &mut v);
+    v
+}
+
+/// The virtual flight tests of `flights` (each a case's excitation, [`excitation_samples`], and
+/// its noise seed) of one campaign, in one batched simulation
+/// ([`fcs_law::simulate_closed_loop_batch`]: four flights integrated side by side). Each
+/// flight is bit for bit that of the case flown alone.
+pub fn fly_batch(plan: &Plan, r: &Reference, flights: Vec<(Vec<f64>, u64)>) -> Vec<Flight> {
+    let noise: Vec<NoiseModel> = flights
+        .iter()
+        .map(|&(_, seed)| NoiseModel { seed, ..plan.noise })
+        .collect();
+    let refs: Vec<&[f64]> = flights.iter().map(|(l, _)| l.as_slice()).collect();
+    let runs: Vec<std::result::Result<ClosedLoopRun, String>> =
+        match simulate_closed_loop_batch(&r.trim, &plan.law, &refs, plan.dt_s(), &noise) {
+            Ok(runs) => runs
+                .into_iter()
+                .map(|r| r.map_err(|e| e.to_string()))
+                .collect(),
+            Err(e) => flights.iter().map(|_| Err(e.to_string())).collect(),
+        };
+    flights
+        .into_iter()
+        .zip(runs)
+        .map(|((loaded_rad, _), run)| Flight { loaded_rad, run })
+        .collect()
+}
+
 /// The virtual flight test and the identification of one case with one noise seed, up to the
 /// identified model (no validation). Needs only the trim and linearisation of `r`.
 pub fn fly_and_identify(
@@ -360,12 +402,24 @@ pub fn fly_and_identify(
     seed: u64,
     method: Method,
 ) -> Result<CaseOutcome> {
-    let dt = plan.dt_s();
-    let mut loaded = vec![0.0; case.samples];
-    case.excitation
-        .sample_into(plan.sample_rate_hz, &mut loaded);
-    let noise = NoiseModel { seed, ..plan.noise };
-    let run = match simulate_closed_loop(&r.trim, &plan.law, &loaded, dt, &noise) {
+    let flight = fly_batch(plan, r, vec![(excitation_samples(plan, case), seed)])
+        .pop()
+        .expect("one flight per case");
+    identify_flight(plan, r, case, seed, method, flight)
+}
+
+/// The identification of one case's flight ([`fly_batch`]) with one noise seed, up to the
+/// identified model (no validation): the second half of [`fly_and_identify`].
+pub fn identify_flight(
+    plan: &Plan,
+    r: &Reference,
+    case: &CasePlan,
+    seed: u64,
+    method: Method,
+    flight: Flight,
+) -> Result<CaseOutcome> {
+    let loaded = flight.loaded_rad;
+    let run = match flight.run {
         Ok(run) => run,
         Err(e) => {
             // A diverging flight (an unstable airframe flown open loop) is a diagnosis of this

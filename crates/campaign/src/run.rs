@@ -11,8 +11,8 @@
 use crate::error::{input, Result};
 use crate::method::Method;
 use crate::pipeline::{
-    airframe_tests, fly_and_identify, reference_without_tests, validate_case, CaseOutcome,
-    ExcitationReport, ParameterReport, Reference,
+    airframe_tests, excitation_samples, fly_batch, identify_flight, reference_without_tests,
+    validate_case, CaseOutcome, ExcitationReport, Flight, ParameterReport, Reference,
 };
 use crate::plan::Plan;
 use ccar60_validate::{TestResponses, Traces};
@@ -140,6 +140,12 @@ pub struct Report {
     pub reference: BTreeMap<String, f64>,
     /// Cases in campaign order, seeds inner.
     pub cases: Vec<CaseSummary>,
+}
+
+/// The flights of a batch ([`fly_batch`]) for `jobs` jobs on `threads` threads: enough for
+/// every thread to have a batch, at most the four lanes of one integration.
+fn batch_lanes(jobs: usize, threads: usize) -> usize {
+    jobs.div_ceil(threads.max(1)).clamp(1, 4)
 }
 
 fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
@@ -321,16 +327,24 @@ pub fn run_plan(
             Ok(())
         },
         || {
-            // Longest records first, from one queue that every thread takes its next job
+            // Longest records first, from one queue that every thread takes its next batch
             // from: the last jobs to finish are short, so no thread idles long at the end.
-            // Results go back into campaign order.
+            // A batch is up to four jobs of similar length flown side by side
+            // (`fly_batch`), then identified in parallel (an idle thread takes a batch's
+            // identifications). Results go back into campaign order; a job's result does not
+            // depend on its batch.
             let mut order: Vec<usize> = (0..jobs.len()).collect();
             order.sort_by_key(|&j| std::cmp::Reverse(plan.cases[jobs[j].0].samples));
+            let lanes = batch_lanes(jobs.len(), rayon::current_num_threads());
+            let batches: Vec<&[usize]> = order.chunks(lanes).collect();
             let next = AtomicUsize::new(0);
-            let run_job = |j: usize| -> Result<Slot> {
+            // Each case's excitation, computed by the first of its seeds to fly.
+            let excitations: Vec<OnceLock<Vec<f64>>> =
+                plan.cases.iter().map(|_| OnceLock::new()).collect();
+            let run_job = |j: usize, flight: Flight| -> Result<Slot> {
                 let (ci, si) = jobs[j];
                 let seed = plan.noise.seed.wrapping_add(si);
-                let mut o = fly_and_identify(plan, &r, &plan.cases[ci], seed, method)?;
+                let mut o = identify_flight(plan, &r, &plan.cases[ci], seed, method, flight)?;
                 if !validating {
                     return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
                 }
@@ -342,13 +356,35 @@ pub fn run_plan(
                     None => Ok(Slot::Held(Box::new(o), ci)),
                 }
             };
+            let run_batch = |batch: &[usize]| -> Vec<(usize, Result<Slot>)> {
+                let flights: Vec<(Vec<f64>, u64)> = batch
+                    .iter()
+                    .map(|&j| {
+                        let (ci, si) = jobs[j];
+                        let seed = plan.noise.seed.wrapping_add(si);
+                        (
+                            excitations[ci]
+                                .get_or_init(|| excitation_samples(plan, &plan.cases[ci]))
+                                .clone(),
+                            seed,
+                        )
+                    })
+                    .collect();
+                let flights = fly_batch(plan, &r, flights);
+                batch
+                    .par_iter()
+                    .zip(flights)
+                    .map(|(&j, f)| (j, run_job(j, f)))
+                    .collect()
+            };
             let mut slots: Vec<(usize, Result<Slot>)> = (0..rayon::current_num_threads())
                 .into_par_iter()
                 .flat_map_iter(|_| {
                     std::iter::from_fn(|| {
                         let k = next.fetch_add(1, Ordering::Relaxed);
-                        order.get(k).map(|&j| (j, run_job(j)))
+                        batches.get(k).map(|b| run_batch(b))
                     })
+                    .flatten()
                     .collect::<Vec<_>>()
                 })
                 .collect();
@@ -393,7 +429,7 @@ pub fn run_plan(
 
 #[cfg(test)]
 mod tests {
-    use super::case_dir;
+    use super::{batch_lanes, case_dir};
 
     #[test]
     fn seed_counts_beyond_the_limits_are_input_errors_naming_seeds_before_any_work() {
@@ -426,6 +462,17 @@ mod tests {
             "{m}"
         );
         assert!(super::check_seeds(&plan, super::MAX_JOBS / cases).is_ok());
+    }
+
+    #[test]
+    fn batches_give_every_thread_work_and_hold_at_most_four_flights() {
+        assert_eq!(batch_lanes(12, 2), 4);
+        assert_eq!(batch_lanes(1200, 2), 4);
+        assert_eq!(batch_lanes(6, 2), 3);
+        assert_eq!(batch_lanes(2, 2), 1);
+        assert_eq!(batch_lanes(3, 8), 1);
+        assert_eq!(batch_lanes(0, 2), 1);
+        assert_eq!(batch_lanes(5, 0), 4);
     }
 
     #[test]

@@ -17,6 +17,15 @@ pub enum FcsError {
     /// The sample interval is not a positive finite number.
     #[error("invalid sample interval {0} s")]
     InvalidStep(f64),
+    /// A batch of flights ([`crate::simulate_closed_loop_batch`]) with a different number of
+    /// excitations and noise models.
+    #[error("a batch of {flights} flights with {noise_models} noise models (one per flight)")]
+    BatchShape {
+        /// Number of excitations.
+        flights: usize,
+        /// Number of noise models.
+        noise_models: usize,
+    },
     /// The airframe model failed (divergence, linearisation).
     #[error(transparent)]
     Model(#[from] aero_model::AeroError),

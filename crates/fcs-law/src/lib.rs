@@ -7,7 +7,9 @@
 //! integral action and inner q, alpha and Nz loops), open loop, an elevator actuator
 //! (first-order lag, rate and position limits), and the closed-loop simulation that loads the
 //! excitation onto the elevator module (added to the law's command) and records both the
-//! loaded signal and the final deflection.
+//! loaded signal and the final deflection. [`simulate_closed_loop_batch`] flies several such
+//! flights of one airframe and law at once (four integrated side by side), each bit for bit
+//! the flight flown alone.
 //!
 //! ```
 //! use aero_model::{research_airliner, trim, NoiseModel, TrimCondition};
@@ -37,4 +39,4 @@ pub use actuator::Actuator;
 pub use error::FcsError;
 pub use law::{ControlLaw, FbwGains, Feedback, LawState, SimpleGains, MAX_GAIN};
 pub use linear::{ClosedLoopLinear, NCL};
-pub use sim::{simulate_closed_loop, ClosedLoopRun};
+pub use sim::{simulate_closed_loop, simulate_closed_loop_batch, ClosedLoopRun};

@@ -9,7 +9,10 @@
 use crate::actuator::Actuator;
 use crate::error::FcsError;
 use crate::law::{ControlLaw, Feedback, LawState};
-use aero_model::{check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, Trim};
+use aero_model::{
+    check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, Sample, State, StateLanes,
+    Trim,
+};
 
 /// The result of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,44 +49,219 @@ pub fn simulate_closed_loop(
     dt_s: f64,
     noise: &NoiseModel,
 ) -> Result<ClosedLoopRun, FcsError> {
+    check_inputs(law, dt_s)?;
+    let [run] = simulate_lanes::<1>(trim, law, [loaded_rad], dt_s, [noise]);
+    run
+}
+
+/// [`simulate_closed_loop`] of several flights of the same trimmed airframe and law at once:
+/// flight `i` loads `loaded_rad[i]` with sensor noise `noise[i]` (the records may differ in
+/// length). Each flight's result is bit for bit that of [`simulate_closed_loop`] with its
+/// inputs; a flight that diverges is an `Err` of its own and does not stop the others.
+///
+/// The flights run four at a time in the lanes of one integration
+/// ([`aero_model::Airframe::rk4_step_from_lanes`]): an RK4 step is a chain of four dependent
+/// evaluations, and four lanes take about 1.7 times the time of one (issue 19). Flights of
+/// similar length in one call waste the fewest lanes.
+///
+/// ```
+/// use aero_model::{research_trim, NoiseModel};
+/// use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ControlLaw, FbwGains};
+///
+/// let t = research_trim()?;
+/// let law = ControlLaw::Fbw(FbwGains::default());
+/// let doublet: Vec<f64> = (0..300).map(|k| if k < 100 { 0.02 } else if k < 200 { -0.02 } else { 0.0 }).collect();
+/// let step = vec![0.01; 250];
+/// let noise = NoiseModel::none();
+/// let runs = simulate_closed_loop_batch(&t, &law, &[&doublet, &step], 0.01, &[noise, noise])?;
+/// assert_eq!(runs.len(), 2);
+/// assert_eq!(runs[1].as_ref().unwrap(), &simulate_closed_loop(&t, &law, &step, 0.01, &noise)?);
+/// # Ok::<(), fcs_law::FcsError>(())
+/// ```
+///
+/// # Errors
+/// [`FcsError::InvalidStep`] and the law's [`ControlLaw::validate`] errors for the whole call;
+/// [`FcsError::BatchShape`] when `loaded_rad` and `noise` differ in length.
+pub fn simulate_closed_loop_batch(
+    trim: &Trim,
+    law: &ControlLaw,
+    loaded_rad: &[&[f64]],
+    dt_s: f64,
+    noise: &[NoiseModel],
+) -> Result<Vec<Result<ClosedLoopRun, FcsError>>, FcsError> {
+    check_inputs(law, dt_s)?;
+    if loaded_rad.len() != noise.len() {
+        return Err(FcsError::BatchShape {
+            flights: loaded_rad.len(),
+            noise_models: noise.len(),
+        });
+    }
+    let mut out = Vec::with_capacity(loaded_rad.len());
+    let mut start = 0;
+    while start < loaded_rad.len() {
+        let left = loaded_rad.len() - start;
+        let (l, n) = (&loaded_rad[start..], &noise[start..]);
+        match left {
+            1 => out.extend(simulate_lanes::<1>(trim, law, [l[0]], dt_s, [&n[0]])),
+            2 => out.extend(simulate_lanes::<2>(
+                trim,
+                law,
+                [l[0], l[1]],
+                dt_s,
+                [&n[0], &n[1]],
+            )),
+            _ => {
+                // three flights take a four-lane pass with an empty lane
+                let empty: &[f64] = &[];
+                let take = left.min(LANES);
+                let lanes: [&[f64]; LANES] =
+                    std::array::from_fn(|i| if i < take { l[i] } else { empty });
+                let models: [&NoiseModel; LANES] = std::array::from_fn(|i| &n[i.min(take - 1)]);
+                out.extend(
+                    simulate_lanes::<LANES>(trim, law, lanes, dt_s, models)
+                        .into_iter()
+                        .take(take),
+                );
+            }
+        }
+        start += left.min(LANES);
+    }
+    Ok(out)
+}
+
+/// The lanes of one batched integration (four doubles: one AVX2 vector).
+const LANES: usize = 4;
+
+fn check_inputs(law: &ControlLaw, dt_s: f64) -> Result<(), FcsError> {
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return Err(FcsError::InvalidStep(dt_s));
     }
-    law.validate()?;
+    law.validate()
+}
+
+/// One flight of a batch: its actuator, sensors, law state and records.
+struct Lane<'a> {
+    loaded_rad: &'a [f64],
+    actuator: Actuator,
+    sensors: NoiseSource,
+    law_state: LawState,
+    measured: FlightRecord,
+    truth: FlightRecord,
+    /// Samples not yet in the records (appended [`BUFFERED_SAMPLES`] at a time).
+    pending_truth: Vec<Sample>,
+    pending_measured: Vec<Sample>,
+    /// Still flying (not yet at the end of its record, not diverged).
+    active: bool,
+    error: Option<FcsError>,
+}
+
+/// Samples a lane holds before it appends them to its records.
+const BUFFERED_SAMPLES: usize = 64;
+
+impl Lane<'_> {
+    /// Appends the pending samples to the records.
+    fn flush(&mut self) {
+        self.truth.extend_from_samples(&self.pending_truth);
+        self.measured.extend_from_samples(&self.pending_measured);
+        self.pending_truth.clear();
+        self.pending_measured.clear();
+    }
+}
+
+/// The closed loop of the module docs for `L` flights side by side; the airframe of every
+/// lane is integrated in one [`aero_model::Airframe::rk4_step_from_lanes`] per step, all other
+/// work (sensors, law, actuator, records) is each lane's own, in the order of the one-flight
+/// loop, so each lane's bits are those of a flight by itself. A lane that has ended holds the
+/// trim state (inside the fast functions' domains) until the last lane ends.
+fn simulate_lanes<const L: usize>(
+    trim: &Trim,
+    law: &ControlLaw,
+    loaded_rad: [&[f64]; L],
+    dt_s: f64,
+    noise: [&NoiseModel; L],
+) -> [Result<ClosedLoopRun, FcsError>; L] {
     let airframe = &trim.airframe;
     let de_trim = trim.elevator_rad;
     let alpha_trim = trim.state.alpha_rad;
     let nz_trim = trim.nz_g();
-    let mut actuator = Actuator::new(airframe.aircraft.actuator, de_trim, dt_s);
-    let mut sensors = NoiseSource::new(*noise);
-    let mut law_state = LawState::default();
-    let n = loaded_rad.len();
-    let mut measured = FlightRecord::with_capacity(n);
-    let mut truth = FlightRecord::with_capacity(n);
     let rate_hz = 1.0 / dt_s;
-    let mut x = trim.state;
-    for (k, &loaded) in loaded_rad.iter().enumerate() {
+    let mut lanes: [Lane; L] = std::array::from_fn(|l| {
+        let n = loaded_rad[l].len();
+        Lane {
+            loaded_rad: loaded_rad[l],
+            actuator: Actuator::new(airframe.aircraft.actuator, de_trim, dt_s),
+            sensors: NoiseSource::new(*noise[l]),
+            law_state: LawState::default(),
+            measured: FlightRecord::with_capacity(n),
+            truth: FlightRecord::with_capacity(n),
+            pending_truth: Vec::with_capacity(BUFFERED_SAMPLES),
+            pending_measured: Vec::with_capacity(BUFFERED_SAMPLES),
+            active: n > 0,
+            error: None,
+        }
+    });
+    let steps = loaded_rad.iter().map(|l| l.len()).max().unwrap_or(0);
+    let trim_x = trim.state.to_array();
+    let mut x: StateLanes<L> = trim_x.map(|v| [v; L]);
+    for k in 0..steps {
         let t = k as f64 / rate_hz;
-        check_state(t, &x)?;
-        let de = actuator.position_rad();
-        let e = airframe.evaluate(&x, de);
-        let s_true = sample_from(t, &x, de, loaded, &e);
-        let s_meas = sensors.measure(&s_true);
-        truth.push(&s_true);
-        measured.push(&s_meas);
-        let fb = Feedback {
-            dalpha_rad: s_meas.alpha_rad - alpha_trim,
-            q_rad_s: s_meas.q_rad_s,
-            dnz_g: s_meas.nz_g - nz_trim,
-        };
-        let cmd = de_trim + law.command(&mut law_state, &fb, 0.0, dt_s) + loaded;
-        actuator.step(cmd);
-        x = airframe.rk4_step_from(&x, de, dt_s, &e.xdot);
+        let mut de = [de_trim; L];
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.active {
+                if k == lane.loaded_rad.len() {
+                    lane.active = false;
+                } else if let Err(e) = check_state(t, &lane_state(&x, l)) {
+                    lane.error = Some(e.into());
+                    lane.active = false;
+                }
+            }
+            if lane.active {
+                de[l] = lane.actuator.position_rad();
+            } else {
+                for (xi, ti) in x.iter_mut().zip(trim_x) {
+                    xi[l] = ti;
+                }
+            }
+        }
+        let e = airframe.evaluate_lanes(&x, &de);
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if !lane.active {
+                continue;
+            }
+            let loaded = lane.loaded_rad[k];
+            let s_true = sample_from(t, &lane_state(&x, l), de[l], loaded, &e.lane(l));
+            let s_meas = lane.sensors.measure(&s_true);
+            lane.pending_truth.push(s_true);
+            lane.pending_measured.push(s_meas);
+            if lane.pending_truth.len() == BUFFERED_SAMPLES {
+                lane.flush();
+            }
+            let fb = Feedback {
+                dalpha_rad: s_meas.alpha_rad - alpha_trim,
+                q_rad_s: s_meas.q_rad_s,
+                dnz_g: s_meas.nz_g - nz_trim,
+            };
+            let cmd = de_trim + law.command(&mut lane.law_state, &fb, 0.0, dt_s) + loaded;
+            lane.actuator.step(cmd);
+        }
+        x = airframe.rk4_step_from_lanes(&x, &de, dt_s, &e.xdot);
     }
-    Ok(ClosedLoopRun {
-        measured,
-        truth,
-        rate_limited_steps: actuator.rate_limited_steps,
-        position_limited_steps: actuator.position_limited_steps,
+    lanes.map(|mut lane| match lane.error {
+        Some(e) => Err(e),
+        None => Ok(ClosedLoopRun {
+            measured: {
+                lane.flush();
+                lane.measured
+            },
+            truth: lane.truth,
+            rate_limited_steps: lane.actuator.rate_limited_steps,
+            position_limited_steps: lane.actuator.position_limited_steps,
+        }),
     })
+}
+
+/// The state of lane `l`.
+#[inline(always)]
+fn lane_state<const L: usize>(x: &StateLanes<L>, l: usize) -> State {
+    State::from_array(x.map(|v| v[l]))
 }

@@ -228,3 +228,94 @@ fn first_non_finite_agrees_with_a_scalar_scan_at_every_position_and_kind() {
         None
     );
 }
+
+/// Bits of every field of an evaluation (so that NaN compares equal to NaN).
+fn evaluation_bits(e: &aero_model::Evaluation) -> Vec<u64> {
+    e.xdot
+        .iter()
+        .chain([&e.ax_mps2, &e.az_mps2, &e.axk_mps2, &e.thrust_n, &e.qbar_pa])
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+/// A batch's lanes are bit for bit the one-state evaluation, RK4 step and fast functions of
+/// each lane's state: states inside the fast functions' domains, lanes outside them (angles
+/// past 45 deg, altitudes below sea level and in the stratosphere, tiny angles, NaN) mixed
+/// with lanes inside, for two, three and four lanes and thrust laws of every exponent class.
+#[test]
+fn lanes_are_bit_for_bit_the_one_state_evaluation() {
+    fn check<const L: usize>(af: &Airframe, r: &mut rand::rngs::Xoshiro256PlusPlus) {
+        let draw = |r: &mut rand::rngs::Xoshiro256PlusPlus| -> (State, f64) {
+            let mut x = State {
+                airspeed_mps: r.random_range(40.0..120.0),
+                alpha_rad: r.random_range(-0.3..0.6),
+                q_rad_s: r.random_range(-0.5..0.5),
+                theta_rad: r.random_range(-0.5..0.8),
+                altitude_m: r.random_range(0.0..10_000.0),
+            };
+            match r.random_range(0..12) {
+                0 => x.alpha_rad = r.random_range(0.8..1.5),
+                1 => x.theta_rad = r.random_range(-2.0..-1.0),
+                2 => x.altitude_m = r.random_range(-500.0..0.0),
+                3 => x.altitude_m = r.random_range(11_000.0..15_000.0),
+                4 => x.alpha_rad = 1e-10,
+                5 => x.altitude_m = f64::NAN,
+                6 => x.alpha_rad = f64::NAN,
+                _ => {}
+            }
+            (x, r.random_range(-0.3..0.3))
+        };
+        for _ in 0..3000 {
+            let lanes: [(State, f64); L] = std::array::from_fn(|_| draw(r));
+            let x = [0, 1, 2, 3, 4].map(|i| lanes.map(|(s, _)| s.to_array()[i]));
+            let de = lanes.map(|(_, d)| d);
+            let e = af.evaluate_lanes(&x, &de);
+            let d = af.derivative_lanes(&x, &de);
+            let step = af.rk4_step_from_lanes(&x, &de, 0.01, &e.xdot);
+            for (l, (s, de)) in lanes.iter().enumerate() {
+                let one = af.evaluate(s, *de);
+                assert_eq!(
+                    evaluation_bits(&e.lane(l)),
+                    evaluation_bits(&one),
+                    "lane {l} of {s:?}"
+                );
+                let dl: Vec<u64> = d.iter().map(|v| v[l].to_bits()).collect();
+                let d1: Vec<u64> = af.derivative(s, *de).iter().map(|v| v.to_bits()).collect();
+                assert_eq!(dl, d1);
+                let sl: Vec<u64> = step.iter().map(|v| v[l].to_bits()).collect();
+                let s1: Vec<u64> = af
+                    .rk4_step_from(s, *de, 0.01, &one.xdot)
+                    .to_array()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect();
+                assert_eq!(sl, s1, "step of lane {l} of {s:?}");
+            }
+            let (sn, cs) = fastmath::sin_cos_lanes(x[1]);
+            let rho = fastmath::density_lanes(x[4]);
+            for l in 0..L {
+                let (s1, c1) = fastmath::sin_cos(x[1][l]);
+                assert_eq!(
+                    (sn[l].to_bits(), cs[l].to_bits()),
+                    (s1.to_bits(), c1.to_bits())
+                );
+                assert_eq!(rho[l].to_bits(), fastmath::density(x[4][l]).to_bits());
+            }
+        }
+    }
+    let mut r = rng();
+    for exponent in [0.0, 1.0, 2.0, -1.0, 3.0, -0.7] {
+        let mut ac = research_airliner();
+        ac.propulsion.thrust_speed_exponent = exponent;
+        let af = Airframe::new(
+            ac,
+            ThrustSetting {
+                thrust_trim_n: 40_000.0,
+                airspeed_trim_mps: 68.0,
+            },
+        );
+        check::<2>(&af, &mut r);
+        check::<3>(&af, &mut r);
+        check::<4>(&af, &mut r);
+    }
+}

@@ -200,3 +200,39 @@ fn accelerometer_outputs_are_consistent_with_the_state_derivative() {
     let axk_from_body = e.ax_mps2 * x.alpha_rad.cos() + e.az_mps2 * x.alpha_rad.sin();
     assert!((axk_from_body - e.axk_mps2).abs() < 1e-9);
 }
+
+/// Samples appended in one block are the record of the same samples pushed one by one.
+#[test]
+fn a_block_of_samples_appends_the_record_pushes_would() {
+    use aero_model::{FlightRecord, Sample};
+    let samples: Vec<Sample> = (0..150)
+        .map(|k| {
+            let v = k as f64;
+            Sample {
+                t_s: v * 0.01,
+                airspeed_mps: 68.0 + v,
+                alpha_rad: 0.01 * v,
+                q_rad_s: -v,
+                theta_rad: 2.0 * v,
+                altitude_m: 1000.0 - v,
+                ax_mps2: v + 0.5,
+                az_mps2: -9.8 - v,
+                axk_mps2: 3.0 * v,
+                nz_g: 1.0 + v,
+                de_rad: -0.1 * v,
+                de_loaded_rad: 0.2 * v,
+                qdot_rad_s2: 4.0 * v,
+                alphadot_rad_s: 5.0 * v,
+            }
+        })
+        .collect();
+    let mut pushed = FlightRecord::with_capacity(10);
+    samples.iter().for_each(|s| pushed.push(s));
+    let mut blocks = FlightRecord::default();
+    for chunk in samples.chunks(64) {
+        blocks.extend_from_samples(chunk);
+    }
+    blocks.extend_from_samples(&[]);
+    assert_eq!(blocks, pushed);
+    assert_eq!(blocks.sample(149), samples[149]);
+}

@@ -193,3 +193,77 @@ fn a_fast_large_input_hits_the_rate_limit_and_is_reported() {
         assert!((w[1] - w[0]).abs() <= rate * dt * (1.0 + 1e-12));
     }
 }
+
+/// Flights flown as a batch are bit for bit the flights flown one by one, whatever the
+/// batch's size (1 to 6: a four-lane pass, a remainder of one or two, a three-flight pass with
+/// an empty lane), the records' lengths (including an empty one) and each flight's noise seed;
+/// a flight that diverges in a batch is its own error and leaves the others unchanged.
+#[test]
+fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
+    let t = trimmed();
+    let dt = 0.01;
+    let fbw = ControlLaw::Fbw(FbwGains::default());
+    let noise = |seed| NoiseModel {
+        seed,
+        std: [
+            0.1, 1e-3, 1e-3, 1e-3, 1.0, 0.05, 0.05, 0.05, 0.005, 1e-3, 0.0,
+        ],
+    };
+    let sweep = |n: usize, a_deg: f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| {
+                let tau = k as f64 * dt;
+                a_deg.to_radians() * (1.5 * tau - 0.01 * tau * tau).sin()
+            })
+            .collect()
+    };
+    let loads: Vec<Vec<f64>> = vec![
+        sweep(900, 5.0),
+        sweep(700, 2.0),
+        Vec::new(),
+        sweep(901, 8.0),
+        loaded_3211(dt, 1500),
+        sweep(30, 1.0),
+    ];
+    for law in [&fbw, &ControlLaw::OpenLoop] {
+        for size in 1..=loads.len() {
+            let batch: Vec<&[f64]> = loads[..size].iter().map(Vec::as_slice).collect();
+            let models: Vec<NoiseModel> = (0..size as u64).map(|i| noise(10 + i)).collect();
+            let runs = fcs_law::simulate_closed_loop_batch(&t, law, &batch, dt, &models).unwrap();
+            assert_eq!(runs.len(), size);
+            for (i, run) in runs.iter().enumerate() {
+                let alone = simulate_closed_loop(&t, law, batch[i], dt, &models[i]).unwrap();
+                assert_eq!(run.as_ref().unwrap(), &alone, "flight {i} of {size}");
+                assert_eq!(alone.truth.len(), batch[i].len());
+            }
+        }
+    }
+    // a flight that diverges: a statically unstable airframe flown open loop with a pull
+    let mut ac = aero_model::research_airliner();
+    ac.aero.cm_alpha = 0.5;
+    let t = aero_model::trim(&ac, aero_model::RESEARCH_CONDITION).unwrap();
+    let wild = vec![-5f64.to_radians(); 3000];
+    let calm = vec![0.0; 20];
+    let batch: Vec<&[f64]> = vec![&calm, &wild, &loads[5]];
+    let models = [noise(1), noise(2), noise(3)];
+    let law = ControlLaw::OpenLoop;
+    let runs = fcs_law::simulate_closed_loop_batch(&t, &law, &batch, dt, &models).unwrap();
+    let alone = simulate_closed_loop(&t, &law, &wild, dt, &models[1]).unwrap_err();
+    assert_eq!(runs[1].as_ref().unwrap_err().to_string(), alone.to_string());
+    for i in [0, 2] {
+        let alone = simulate_closed_loop(&t, &law, batch[i], dt, &models[i]).unwrap();
+        assert_eq!(runs[i].as_ref().unwrap(), &alone);
+    }
+    // a batch whose noise models do not match its flights is refused
+    let e = fcs_law::simulate_closed_loop_batch(&t, &law, &batch, dt, &models[..2]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            fcs_law::FcsError::BatchShape {
+                flights: 3,
+                noise_models: 2
+            }
+        ),
+        "{e}"
+    );
+}
