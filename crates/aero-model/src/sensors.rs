@@ -111,10 +111,28 @@ impl NoiseSource {
         out
     }
 
-    /// Adds the next draw to a true sample (qdot and alphadot stay true).
+    /// The next `draws.len()` draws of every channel into `draws` (row `k`: the `k`-th next
+    /// draw), channel by channel: the same values as as many [`NoiseSource::next_draw`] calls,
+    /// since each channel has its own stream. A simulation that draws a block ahead runs each
+    /// stream in a tight loop instead of visiting the eleven streams at every sample (issue 19).
+    pub fn fill(&mut self, draws: &mut [[f64; N_CHANNELS]]) {
+        for (i, rng) in self.rngs.iter_mut().enumerate() {
+            let std = self.model.std[i];
+            if std != 0.0 {
+                for d in draws.iter_mut() {
+                    let z: f64 = rng.sample(StandardNormal);
+                    d[i] = std * z;
+                }
+            } else {
+                draws.iter_mut().for_each(|d| d[i] = 0.0);
+            }
+        }
+    }
+
+    /// `truth` with the draw `n` ([`NoiseSource::fill`]) added, as [`NoiseSource::measure`]
+    /// adds its draw (qdot and alphadot stay true).
     #[inline]
-    pub fn measure(&mut self, truth: &Sample) -> Sample {
-        let n = self.next_draw();
+    pub fn add_draw(truth: &Sample, n: &[f64; N_CHANNELS]) -> Sample {
         let mut s = *truth;
         s.airspeed_mps += n[Channel::Airspeed as usize];
         s.alpha_rad += n[Channel::Alpha as usize];
@@ -128,5 +146,12 @@ impl NoiseSource {
         s.de_rad += n[Channel::Elevator as usize];
         s.de_loaded_rad += n[Channel::ElevatorLoaded as usize];
         s
+    }
+
+    /// Adds the next draw to a true sample (qdot and alphadot stay true).
+    #[inline]
+    pub fn measure(&mut self, truth: &Sample) -> Sample {
+        let n = self.next_draw();
+        Self::add_draw(truth, &n)
     }
 }

@@ -9,6 +9,7 @@
 use crate::actuator::Actuator;
 use crate::error::FcsError;
 use crate::law::{ControlLaw, Feedback, LawState};
+use aero_model::sensors::N_CHANNELS;
 use aero_model::{
     check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, Sample, State, StateLanes,
     Trim,
@@ -150,6 +151,8 @@ struct Lane<'a> {
     /// Samples not yet in the records (appended [`BUFFERED_SAMPLES`] at a time).
     pending_truth: Vec<Sample>,
     pending_measured: Vec<Sample>,
+    /// The sensor noise of the pending samples' block, drawn when the block starts.
+    draws: Vec<[f64; N_CHANNELS]>,
     /// Still flying (not yet at the end of its record, not diverged).
     active: bool,
     error: Option<FcsError>,
@@ -196,6 +199,7 @@ fn simulate_lanes<const L: usize>(
             truth: FlightRecord::with_capacity(n),
             pending_truth: Vec::with_capacity(BUFFERED_SAMPLES),
             pending_measured: Vec::with_capacity(BUFFERED_SAMPLES),
+            draws: vec![[0.0; N_CHANNELS]; BUFFERED_SAMPLES],
             active: n > 0,
             error: None,
         }
@@ -230,7 +234,12 @@ fn simulate_lanes<const L: usize>(
             }
             let loaded = lane.loaded_rad[k];
             let s_true = sample_from(t, &lane_state(&x, l), de[l], loaded, &e.lane(l));
-            let s_meas = lane.sensors.measure(&s_true);
+            let j = lane.pending_truth.len();
+            if j == 0 {
+                let rows = BUFFERED_SAMPLES.min(lane.loaded_rad.len() - k);
+                lane.sensors.fill(&mut lane.draws[..rows]);
+            }
+            let s_meas = NoiseSource::add_draw(&s_true, &lane.draws[j]);
             lane.pending_truth.push(s_true);
             lane.pending_measured.push(s_meas);
             if lane.pending_truth.len() == BUFFERED_SAMPLES {
