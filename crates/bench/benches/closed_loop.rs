@@ -1,6 +1,6 @@
 use aero_model::NoiseModel;
 use criterion::{criterion_group, criterion_main, Criterion};
-use fcs_law::{simulate_closed_loop, ControlLaw, FbwGains};
+use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ControlLaw, FbwGains};
 
 fn bench(c: &mut Criterion) {
     let t = aero_model::research_trim().unwrap();
@@ -22,6 +22,22 @@ fn bench(c: &mut Criterion) {
     c.bench_function("closed_loop_50s_100hz_fbw", |b| {
         b.iter(|| {
             simulate_closed_loop(&t, &law, std::hint::black_box(&loaded), dt, &noise).unwrap()
+        })
+    });
+    // four flights of the same length flown side by side (one batched integration; compare
+    // with four times the one-flight figure)
+    let flights: Vec<&[f64]> = vec![&loaded; 4];
+    let models: Vec<NoiseModel> = (1..=4)
+        .map(|seed| {
+            let mut m = noise;
+            m.seed = seed;
+            m
+        })
+        .collect();
+    c.bench_function("closed_loop_batch_of_4_50s_100hz_fbw", |b| {
+        b.iter(|| {
+            simulate_closed_loop_batch(&t, &law, std::hint::black_box(&flights), dt, &models)
+                .unwrap()
         })
     });
 }
