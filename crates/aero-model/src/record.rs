@@ -44,6 +44,76 @@ pub struct FlightRecord {
     pub alphadot_rad_s: Vec<f64>,
 }
 
+/// Samples a [`SampleBlock`] holds.
+pub const SAMPLE_BLOCK: usize = 64;
+
+/// Up to [`SAMPLE_BLOCK`] samples, column by column: a simulation's staging area. Writing a
+/// sample here is fourteen stores at one index; [`FlightRecord::append_block`] then copies
+/// each column at once. Fourteen column pushes per step cost the closed-loop simulation about
+/// a third of its time (issue 19).
+#[derive(Debug, Clone)]
+pub struct SampleBlock {
+    len: usize,
+    cols: [[f64; SAMPLE_BLOCK]; 14],
+}
+
+impl Default for SampleBlock {
+    fn default() -> Self {
+        SampleBlock {
+            len: 0,
+            cols: [[0.0; SAMPLE_BLOCK]; 14],
+        }
+    }
+}
+
+impl SampleBlock {
+    /// Number of samples held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when the block holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// True when the block holds [`SAMPLE_BLOCK`] samples.
+    pub fn is_full(&self) -> bool {
+        self.len == SAMPLE_BLOCK
+    }
+
+    /// Adds a sample (panics when the block is full).
+    #[inline(always)]
+    pub fn push(&mut self, s: &Sample) {
+        let k = self.len;
+        let values = [
+            s.t_s,
+            s.airspeed_mps,
+            s.alpha_rad,
+            s.q_rad_s,
+            s.theta_rad,
+            s.altitude_m,
+            s.ax_mps2,
+            s.az_mps2,
+            s.axk_mps2,
+            s.nz_g,
+            s.de_rad,
+            s.de_loaded_rad,
+            s.qdot_rad_s2,
+            s.alphadot_rad_s,
+        ];
+        for (c, v) in self.cols.iter_mut().zip(values) {
+            c[k] = v;
+        }
+        self.len = k + 1;
+    }
+
+    /// Empties the block.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+}
+
 impl FlightRecord {
     /// An empty record with room for `n` samples.
     pub fn with_capacity(n: usize) -> Self {
@@ -85,27 +155,25 @@ impl FlightRecord {
         self.alphadot_rad_s.push(s.alphadot_rad_s);
     }
 
-    /// Appends `samples` column by column: the same record as [`FlightRecord::push`] of each,
-    /// in fourteen passes that the compiler vectorises. A simulation that buffers a few dozen
-    /// samples and appends them at once saves the fourteen column pushes per step (issue 19).
-    pub fn extend_from_samples(&mut self, samples: &[Sample]) {
-        fn col(dst: &mut Vec<f64>, samples: &[Sample], f: impl Fn(&Sample) -> f64) {
-            dst.extend(samples.iter().map(f));
-        }
-        col(&mut self.t_s, samples, |s| s.t_s);
-        col(&mut self.airspeed_mps, samples, |s| s.airspeed_mps);
-        col(&mut self.alpha_rad, samples, |s| s.alpha_rad);
-        col(&mut self.q_rad_s, samples, |s| s.q_rad_s);
-        col(&mut self.theta_rad, samples, |s| s.theta_rad);
-        col(&mut self.altitude_m, samples, |s| s.altitude_m);
-        col(&mut self.ax_mps2, samples, |s| s.ax_mps2);
-        col(&mut self.az_mps2, samples, |s| s.az_mps2);
-        col(&mut self.axk_mps2, samples, |s| s.axk_mps2);
-        col(&mut self.nz_g, samples, |s| s.nz_g);
-        col(&mut self.de_rad, samples, |s| s.de_rad);
-        col(&mut self.de_loaded_rad, samples, |s| s.de_loaded_rad);
-        col(&mut self.qdot_rad_s2, samples, |s| s.qdot_rad_s2);
-        col(&mut self.alphadot_rad_s, samples, |s| s.alphadot_rad_s);
+    /// Appends the samples of `block` (the same record as [`FlightRecord::push`] of each, in
+    /// order), one contiguous copy per column.
+    pub fn append_block(&mut self, block: &SampleBlock) {
+        let n = block.len;
+        let [t, v, a, q, th, h, ax, az, axk, nz, de, dl, qd, ad] = &block.cols;
+        self.t_s.extend_from_slice(&t[..n]);
+        self.airspeed_mps.extend_from_slice(&v[..n]);
+        self.alpha_rad.extend_from_slice(&a[..n]);
+        self.q_rad_s.extend_from_slice(&q[..n]);
+        self.theta_rad.extend_from_slice(&th[..n]);
+        self.altitude_m.extend_from_slice(&h[..n]);
+        self.ax_mps2.extend_from_slice(&ax[..n]);
+        self.az_mps2.extend_from_slice(&az[..n]);
+        self.axk_mps2.extend_from_slice(&axk[..n]);
+        self.nz_g.extend_from_slice(&nz[..n]);
+        self.de_rad.extend_from_slice(&de[..n]);
+        self.de_loaded_rad.extend_from_slice(&dl[..n]);
+        self.qdot_rad_s2.extend_from_slice(&qd[..n]);
+        self.alphadot_rad_s.extend_from_slice(&ad[..n]);
     }
 
     /// Number of samples.

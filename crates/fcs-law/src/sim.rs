@@ -11,8 +11,8 @@ use crate::error::FcsError;
 use crate::law::{ControlLaw, Feedback, LawState};
 use aero_model::sensors::N_CHANNELS;
 use aero_model::{
-    check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, Sample, State, StateLanes,
-    Trim,
+    check_state, sample_from, FlightRecord, NoiseModel, NoiseSource, SampleBlock, State,
+    StateLanes, Trim, SAMPLE_BLOCK,
 };
 
 /// The result of a closed-loop run.
@@ -148,9 +148,9 @@ struct Lane<'a> {
     law_state: LawState,
     measured: FlightRecord,
     truth: FlightRecord,
-    /// Samples not yet in the records (appended [`BUFFERED_SAMPLES`] at a time).
-    pending_truth: Vec<Sample>,
-    pending_measured: Vec<Sample>,
+    /// Samples not yet in the records (appended a block at a time).
+    pending_truth: SampleBlock,
+    pending_measured: SampleBlock,
     /// The sensor noise of the pending samples' block, drawn when the block starts.
     draws: Vec<[f64; N_CHANNELS]>,
     /// Still flying (not yet at the end of its record, not diverged).
@@ -158,14 +158,11 @@ struct Lane<'a> {
     error: Option<FcsError>,
 }
 
-/// Samples a lane holds before it appends them to its records.
-const BUFFERED_SAMPLES: usize = 64;
-
 impl Lane<'_> {
     /// Appends the pending samples to the records.
     fn flush(&mut self) {
-        self.truth.extend_from_samples(&self.pending_truth);
-        self.measured.extend_from_samples(&self.pending_measured);
+        self.truth.append_block(&self.pending_truth);
+        self.measured.append_block(&self.pending_measured);
         self.pending_truth.clear();
         self.pending_measured.clear();
     }
@@ -197,9 +194,9 @@ fn simulate_lanes<const L: usize>(
             law_state: LawState::default(),
             measured: FlightRecord::with_capacity(n),
             truth: FlightRecord::with_capacity(n),
-            pending_truth: Vec::with_capacity(BUFFERED_SAMPLES),
-            pending_measured: Vec::with_capacity(BUFFERED_SAMPLES),
-            draws: vec![[0.0; N_CHANNELS]; BUFFERED_SAMPLES],
+            pending_truth: SampleBlock::default(),
+            pending_measured: SampleBlock::default(),
+            draws: vec![[0.0; N_CHANNELS]; SAMPLE_BLOCK],
             active: n > 0,
             error: None,
         }
@@ -236,13 +233,13 @@ fn simulate_lanes<const L: usize>(
             let s_true = sample_from(t, &lane_state(&x, l), de[l], loaded, &e.lane(l));
             let j = lane.pending_truth.len();
             if j == 0 {
-                let rows = BUFFERED_SAMPLES.min(lane.loaded_rad.len() - k);
+                let rows = SAMPLE_BLOCK.min(lane.loaded_rad.len() - k);
                 lane.sensors.fill(&mut lane.draws[..rows]);
             }
             let s_meas = NoiseSource::add_draw(&s_true, &lane.draws[j]);
-            lane.pending_truth.push(s_true);
-            lane.pending_measured.push(s_meas);
-            if lane.pending_truth.len() == BUFFERED_SAMPLES {
+            lane.pending_truth.push(&s_true);
+            lane.pending_measured.push(&s_meas);
+            if lane.pending_truth.is_full() {
                 lane.flush();
             }
             let fb = Feedback {

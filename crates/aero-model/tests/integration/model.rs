@@ -204,7 +204,7 @@ fn accelerometer_outputs_are_consistent_with_the_state_derivative() {
 /// Samples appended in one block are the record of the same samples pushed one by one.
 #[test]
 fn a_block_of_samples_appends_the_record_pushes_would() {
-    use aero_model::{FlightRecord, Sample};
+    use aero_model::{FlightRecord, Sample, SampleBlock, SAMPLE_BLOCK};
     let samples: Vec<Sample> = (0..150)
         .map(|k| {
             let v = k as f64;
@@ -229,10 +229,17 @@ fn a_block_of_samples_appends_the_record_pushes_would() {
     let mut pushed = FlightRecord::with_capacity(10);
     samples.iter().for_each(|s| pushed.push(s));
     let mut blocks = FlightRecord::default();
-    for chunk in samples.chunks(64) {
-        blocks.extend_from_samples(chunk);
+    let mut block = SampleBlock::default();
+    for chunk in samples.chunks(SAMPLE_BLOCK) {
+        for s in chunk {
+            block.push(s);
+        }
+        assert_eq!(block.is_full(), chunk.len() == SAMPLE_BLOCK);
+        blocks.append_block(&block);
+        block.clear();
     }
-    blocks.extend_from_samples(&[]);
+    assert!(block.is_empty());
+    blocks.append_block(&block);
     assert_eq!(blocks, pushed);
     assert_eq!(blocks.sample(149), samples[149]);
 }
