@@ -2,7 +2,7 @@
 
 use crate::dynamics::{Airframe, Evaluation, State};
 use crate::error::AeroError;
-use crate::record::{FlightRecord, Sample};
+use crate::record::{FlightRecord, Sample, SampleBlock};
 use crate::sensors::NoiseSource;
 
 /// The sample of the record at state `x` with elevator `de` (truth, no noise).
@@ -76,6 +76,8 @@ pub fn simulate_open_loop(
     mut noise: Option<&mut NoiseSource>,
 ) -> Result<FlightRecord, AeroError> {
     let mut rec = FlightRecord::with_capacity(de_rad.len());
+    // samples staged a block at a time (see `SampleBlock`)
+    let mut block = SampleBlock::default();
     let rate_hz = 1.0 / dt_s;
     let mut x = x0;
     for (k, &de) in de_rad.iter().enumerate() {
@@ -87,8 +89,13 @@ pub fn simulate_open_loop(
             Some(n) => n.measure(&truth),
             None => truth,
         };
-        rec.push(&s);
+        block.push(&s);
+        if block.is_full() {
+            rec.append_block(&block);
+            block.clear();
+        }
         x = airframe.rk4_step_from(&x, de, dt_s, &e.xdot);
     }
+    rec.append_block(&block);
     Ok(rec)
 }
