@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock, PoisonError};
 
 /// Options of a run.
 #[derive(Debug, Clone)]
@@ -140,6 +140,45 @@ pub struct Report {
     pub reference: BTreeMap<String, f64>,
     /// Cases in campaign order, seeds inner.
     pub cases: Vec<CaseSummary>,
+}
+
+/// Each case's excitation for its seeds' flights: computed by the first seed to fly, copied
+/// for the next, handed over (and so dropped) with the last. A case's seeds are adjacent in
+/// the job queue, so only the cases in flight hold theirs.
+struct Excitations<'p> {
+    plan: &'p Plan,
+    /// Per case: the samples once computed, and the seeds still to take them.
+    slots: Vec<Mutex<(Option<Vec<f64>>, u64)>>,
+}
+
+impl<'p> Excitations<'p> {
+    fn new(plan: &'p Plan, seeds: u64) -> Self {
+        Excitations {
+            plan,
+            slots: plan
+                .cases
+                .iter()
+                .map(|_| Mutex::new((None, seeds)))
+                .collect(),
+        }
+    }
+
+    /// Case `ci`'s excitation for one of its seeds.
+    fn take(&self, ci: usize) -> Vec<f64> {
+        let mut slot = self.slots[ci]
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
+        let (cached, left) = &mut *slot;
+        *left = left.saturating_sub(1);
+        let samples = match cached.take() {
+            Some(v) => v,
+            None => excitation_samples(self.plan, &self.plan.cases[ci]),
+        };
+        if *left > 0 {
+            *cached = Some(samples.clone());
+        }
+        samples
+    }
 }
 
 /// The flights of a batch ([`fly_batch`]) for `jobs` jobs on `threads` threads: enough for
@@ -338,9 +377,7 @@ pub fn run_plan(
             let lanes = batch_lanes(jobs.len(), rayon::current_num_threads());
             let batches: Vec<&[usize]> = order.chunks(lanes).collect();
             let next = AtomicUsize::new(0);
-            // Each case's excitation, computed by the first of its seeds to fly.
-            let excitations: Vec<OnceLock<Vec<f64>>> =
-                plan.cases.iter().map(|_| OnceLock::new()).collect();
+            let excitations = Excitations::new(plan, opts.seeds);
             let run_job = |j: usize, flight: Flight| -> Result<Slot> {
                 let (ci, si) = jobs[j];
                 let seed = plan.noise.seed.wrapping_add(si);
@@ -362,12 +399,7 @@ pub fn run_plan(
                     .map(|&j| {
                         let (ci, si) = jobs[j];
                         let seed = plan.noise.seed.wrapping_add(si);
-                        (
-                            excitations[ci]
-                                .get_or_init(|| excitation_samples(plan, &plan.cases[ci]))
-                                .clone(),
-                            seed,
-                        )
+                        (excitations.take(ci), seed)
                     })
                     .collect();
                 let flights = fly_batch(plan, &r, flights);
@@ -462,6 +494,28 @@ mod tests {
             "{m}"
         );
         assert!(super::check_seeds(&plan, super::MAX_JOBS / cases).is_ok());
+    }
+
+    #[test]
+    fn a_cases_excitation_is_computed_once_for_its_seeds_and_dropped_with_the_last() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../configs/campaigns/table1.toml");
+        let plan = crate::load_campaign(&path).unwrap();
+        let fresh = crate::pipeline::excitation_samples(&plan, &plan.cases[1]);
+        let cache = super::Excitations::new(&plan, 3);
+        for seed in 0..3 {
+            assert_eq!(cache.take(1), fresh, "seed {seed}");
+            let held = cache.slots[1].lock().unwrap().0.is_some();
+            assert_eq!(held, seed < 2, "after seed {seed}");
+        }
+        // another case is its own, and one seed keeps nothing
+        let once = super::Excitations::new(&plan, 1);
+        assert_eq!(
+            once.take(0),
+            crate::pipeline::excitation_samples(&plan, &plan.cases[0])
+        );
+        assert!(once.slots[0].lock().unwrap().0.is_none());
+        assert!(cache.slots[0].lock().unwrap().0.is_none());
     }
 
     #[test]
