@@ -11,9 +11,11 @@
 //! * [`ident::load`] / [`LoadedIdent`]: an identification file and its CSV records.
 //! * [`Method`]: the identification methods, one dispatch ([`method::estimate`]).
 //! * [`pipeline`]: one case ([`pipeline::fly_and_identify`], [`pipeline::validate_case`]),
-//!   the trim summary, the simulation of one case, the excitation design.
-//! * [`run_plan`]: every case and seed in parallel, progress and per-case output through a
-//!   [`RunObserver`]; the [`Report`] of summaries.
+//!   the flights of several at once ([`pipeline::fly_batch`], then
+//!   [`pipeline::identify_flight`] each), the trim summary, the simulation of one case, the
+//!   excitation design.
+//! * [`run_plan`]: every case and seed in parallel (flown four at a time), progress and
+//!   per-case output through a [`RunObserver`]; the [`Report`] of summaries.
 //! * [`validate`]: one case's validation; an identified model against a measured flight.
 //! * [`table1`]: the reproduction of the paper's Table 1 and its five conclusions.
 //! * [`paper`]: the paper's published figures (`configs/paper/tables.toml`).
