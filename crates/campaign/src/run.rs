@@ -181,6 +181,30 @@ impl<'p> Excitations<'p> {
     }
 }
 
+/// Records longer than this fly alone: a batch holds its flights' records at once, and past
+/// this length a batch would multiply the memory of a case (`MAX_CASE_MEMORY_BYTES`) for a
+/// gain per sample no larger than that of a short record (100 000 samples: 1000 s at 100 Hz).
+const BATCH_MAX_SAMPLES: usize = 100_000;
+
+/// `order` (jobs, longest records first) cut into batches of up to `lanes` consecutive jobs;
+/// a job of more than [`BATCH_MAX_SAMPLES`] samples is a batch of its own.
+fn batches(order: &[usize], lanes: usize, samples: impl Fn(usize) -> usize) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for &j in order {
+        match out.last_mut() {
+            Some(b)
+                if b.len() < lanes
+                    && samples(j) <= BATCH_MAX_SAMPLES
+                    && samples(b[0]) <= BATCH_MAX_SAMPLES =>
+            {
+                b.push(j)
+            }
+            _ => out.push(vec![j]),
+        }
+    }
+    out
+}
+
 /// The flights of a batch ([`fly_batch`]) for `jobs` jobs on `threads` threads: enough for
 /// every thread to have a batch, at most the four lanes of one integration.
 fn batch_lanes(jobs: usize, threads: usize) -> usize {
@@ -375,7 +399,7 @@ pub fn run_plan(
             let mut order: Vec<usize> = (0..jobs.len()).collect();
             order.sort_by_key(|&j| std::cmp::Reverse(plan.cases[jobs[j].0].samples));
             let lanes = batch_lanes(jobs.len(), rayon::current_num_threads());
-            let batches: Vec<&[usize]> = order.chunks(lanes).collect();
+            let batches = batches(&order, lanes, |j| plan.cases[jobs[j].0].samples);
             let next = AtomicUsize::new(0);
             let excitations = Excitations::new(plan, opts.seeds);
             let run_job = |j: usize, flight: Flight| -> Result<Slot> {
@@ -461,7 +485,7 @@ pub fn run_plan(
 
 #[cfg(test)]
 mod tests {
-    use super::{batch_lanes, case_dir};
+    use super::{batch_lanes, batches, case_dir, BATCH_MAX_SAMPLES};
 
     #[test]
     fn seed_counts_beyond_the_limits_are_input_errors_naming_seeds_before_any_work() {
@@ -516,6 +540,20 @@ mod tests {
         );
         assert!(once.slots[0].lock().unwrap().0.is_none());
         assert!(cache.slots[0].lock().unwrap().0.is_none());
+    }
+
+    #[test]
+    fn batches_are_consecutive_jobs_and_long_records_fly_alone() {
+        let long = BATCH_MAX_SAMPLES + 1;
+        let samples = [long, long, 5000, 5000, 5000, 5000, 5000, 2300, 600];
+        let order: Vec<usize> = (0..samples.len()).collect();
+        let b = batches(&order, 4, |j| samples[j]);
+        assert_eq!(b, vec![vec![0], vec![1], vec![2, 3, 4, 5], vec![6, 7, 8]]);
+        assert_eq!(batches(&order, 1, |j| samples[j]).len(), samples.len());
+        assert!(batches(&[], 4, |j| samples[j]).is_empty());
+        // at the limit a record still shares its batch
+        let at = [BATCH_MAX_SAMPLES; 3];
+        assert_eq!(batches(&[0, 1, 2], 4, |j| at[j]), vec![vec![0, 1, 2]]);
     }
 
     #[test]

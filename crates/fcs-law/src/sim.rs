@@ -62,8 +62,10 @@ pub fn simulate_closed_loop(
 ///
 /// The flights run four at a time in the lanes of one integration
 /// ([`aero_model::Airframe::rk4_step_from_lanes`]): an RK4 step is a chain of four dependent
-/// evaluations, and four lanes take about 1.7 times the time of one (issue 19). Flights of
-/// similar length in one call waste the fewest lanes.
+/// evaluations, and the integration of four lanes takes about 1.7 times the time of one
+/// (issue 19); with each flight's sensors, law and records, a batch of four flights took 2 to
+/// 3.2 times one flight where four flights alone take 4. Flights of similar length in one call
+/// waste the fewest lanes.
 ///
 /// ```
 /// use aero_model::{research_trim, NoiseModel};

@@ -46,3 +46,58 @@ fn channels_are_independent_streams() {
         );
     }
 }
+
+/// Blocks of draws (`fill`, of any sizes, one after another) are the draws one per sample
+/// (`next_draw`) bit for bit, and a sample measured with a block's draw (`add_draw`) is the
+/// sample `measure` gives.
+#[test]
+fn blocks_of_draws_are_the_draws_one_sample_at_a_time() {
+    use aero_model::sensors::N_CHANNELS;
+    use aero_model::Sample;
+    let mut m = NoiseModel::none();
+    for (i, ch) in Channel::ALL.iter().enumerate() {
+        // every other channel noisy, with its own size; the rest silent
+        if i % 2 == 0 {
+            m = m.with(*ch, 0.01 * (i + 1) as f64);
+        }
+    }
+    m.seed = 42;
+    let mut one = NoiseSource::new(m);
+    let mut blocks = NoiseSource::new(m);
+    let mut by_sample = NoiseSource::new(m);
+    let truth = Sample {
+        airspeed_mps: 68.0,
+        alpha_rad: -0.0,
+        nz_g: 1.0,
+        ..Sample::default()
+    };
+    for size in [1, 64, 7, 0, 130, 64, 3] {
+        let mut d = vec![[f64::NAN; N_CHANNELS]; size];
+        blocks.fill(&mut d);
+        for row in &d {
+            let expected = one.next_draw();
+            assert_eq!(row.map(f64::to_bits), expected.map(f64::to_bits));
+            let a = NoiseSource::add_draw(&truth, row);
+            let b = by_sample.measure(&truth);
+            assert_eq!(
+                [
+                    a.airspeed_mps,
+                    a.alpha_rad,
+                    a.nz_g,
+                    a.q_rad_s,
+                    a.de_loaded_rad
+                ]
+                .map(f64::to_bits),
+                [
+                    b.airspeed_mps,
+                    b.alpha_rad,
+                    b.nz_g,
+                    b.q_rad_s,
+                    b.de_loaded_rad
+                ]
+                .map(f64::to_bits)
+            );
+            assert_eq!(a, b);
+        }
+    }
+}

@@ -194,10 +194,97 @@ fn a_fast_large_input_hits_the_rate_limit_and_is_reported() {
     }
 }
 
-/// Flights flown as a batch are bit for bit the flights flown one by one, whatever the
-/// batch's size (1 to 6: a four-lane pass, a remainder of one or two, a three-flight pass with
-/// an empty lane), the records' lengths (including an empty one) and each flight's noise seed;
-/// a flight that diverges in a batch is its own error and leaves the others unchanged.
+/// Every value of a record as bits (so that -0 and +0, or two NaNs, are told apart as `cmp`
+/// of the written files would).
+fn record_bits(r: &aero_model::FlightRecord) -> Vec<u64> {
+    [
+        &r.t_s,
+        &r.airspeed_mps,
+        &r.alpha_rad,
+        &r.q_rad_s,
+        &r.theta_rad,
+        &r.altitude_m,
+        &r.ax_mps2,
+        &r.az_mps2,
+        &r.axk_mps2,
+        &r.nz_g,
+        &r.de_rad,
+        &r.de_loaded_rad,
+        &r.qdot_rad_s2,
+        &r.alphadot_rad_s,
+    ]
+    .iter()
+    .flat_map(|c| c.iter().map(|v| v.to_bits()))
+    .collect()
+}
+
+/// Both records of two runs are the same bits, and so are the limiters' counts.
+fn assert_same_run(a: &fcs_law::ClosedLoopRun, b: &fcs_law::ClosedLoopRun, what: &str) {
+    assert_eq!(a.truth.len(), b.truth.len(), "{what}");
+    assert!(
+        record_bits(&a.truth) == record_bits(&b.truth),
+        "{what}: truth"
+    );
+    assert!(
+        record_bits(&a.measured) == record_bits(&b.measured),
+        "{what}: measured"
+    );
+    assert_eq!(
+        (a.rate_limited_steps, a.position_limited_steps),
+        (b.rate_limited_steps, b.position_limited_steps),
+        "{what}"
+    );
+}
+
+/// The one-flight loop as written before flights were batched (issue 19), from the public
+/// pieces: the sample's check, the airframe's evaluation, the sensors' draw, the law on the
+/// measured signals, the actuator, then the RK4 step with the deflection held.
+fn flight_by_the_book(
+    t: &Trim,
+    law: &ControlLaw,
+    loaded: &[f64],
+    dt: f64,
+    noise: &NoiseModel,
+) -> Result<fcs_law::ClosedLoopRun, String> {
+    let af = &t.airframe;
+    let mut actuator = fcs_law::Actuator::new(af.aircraft.actuator, t.elevator_rad, dt);
+    let mut sensors = aero_model::NoiseSource::new(*noise);
+    let mut state = fcs_law::LawState::default();
+    let mut measured = aero_model::FlightRecord::with_capacity(loaded.len());
+    let mut truth = aero_model::FlightRecord::with_capacity(loaded.len());
+    let rate_hz = 1.0 / dt;
+    let mut x = t.state;
+    for (k, &l) in loaded.iter().enumerate() {
+        let time = k as f64 / rate_hz;
+        aero_model::check_state(time, &x).map_err(|e| e.to_string())?;
+        let de = actuator.position_rad();
+        let e = af.evaluate(&x, de);
+        let s_true = aero_model::sample_from(time, &x, de, l, &e);
+        let s_meas = sensors.measure(&s_true);
+        truth.push(&s_true);
+        measured.push(&s_meas);
+        let fb = fcs_law::Feedback {
+            dalpha_rad: s_meas.alpha_rad - t.state.alpha_rad,
+            q_rad_s: s_meas.q_rad_s,
+            dnz_g: s_meas.nz_g - t.nz_g(),
+        };
+        let cmd = t.elevator_rad + law.command(&mut state, &fb, 0.0, dt) + l;
+        actuator.step(cmd);
+        x = af.rk4_step_from(&x, de, dt, &e.xdot);
+    }
+    Ok(fcs_law::ClosedLoopRun {
+        measured,
+        truth,
+        rate_limited_steps: actuator.rate_limited_steps,
+        position_limited_steps: actuator.position_limited_steps,
+    })
+}
+
+/// Flights flown as a batch are bit for bit the flights flown one by one, and those the
+/// one-flight loop written out step by step, whatever the batch's size (1 to 6: a four-lane
+/// pass, a remainder of one or two, a three-flight pass with an empty lane), the records'
+/// lengths (including an empty one) and each flight's noise seed; a flight that diverges in
+/// the middle of a batch is its own error and leaves the flights still flying unchanged.
 #[test]
 fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
     let t = trimmed();
@@ -221,10 +308,17 @@ fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
         sweep(900, 5.0),
         sweep(700, 2.0),
         Vec::new(),
-        sweep(901, 8.0),
+        // a 10 deg square wave of 0.2 s half-period: faster than the actuator's rate limit
+        (0..901)
+            .map(|k| if (k / 20) % 2 == 0 { 0.17 } else { -0.17 })
+            .collect(),
         loaded_3211(dt, 1500),
         sweep(30, 1.0),
     ];
+    // the square wave drives the actuator into its rate limit, so the counters compared are
+    // not all zero
+    let limited = flight_by_the_book(&t, &fbw, &loads[3], dt, &noise(1)).unwrap();
+    assert!(limited.rate_limited_steps > 0);
     for law in [&fbw, &ControlLaw::OpenLoop] {
         for size in 1..=loads.len() {
             let batch: Vec<&[f64]> = loads[..size].iter().map(Vec::as_slice).collect();
@@ -232,27 +326,45 @@ fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
             let runs = fcs_law::simulate_closed_loop_batch(&t, law, &batch, dt, &models).unwrap();
             assert_eq!(runs.len(), size);
             for (i, run) in runs.iter().enumerate() {
+                let what = format!("flight {i} of {size}");
                 let alone = simulate_closed_loop(&t, law, batch[i], dt, &models[i]).unwrap();
-                assert_eq!(run.as_ref().unwrap(), &alone, "flight {i} of {size}");
+                assert_same_run(run.as_ref().unwrap(), &alone, &what);
+                let book = flight_by_the_book(&t, law, batch[i], dt, &models[i]).unwrap();
+                assert_same_run(&alone, &book, &what);
                 assert_eq!(alone.truth.len(), batch[i].len());
             }
         }
     }
-    // a flight that diverges: a statically unstable airframe flown open loop with a pull
+    // a flight that diverges while two others fly on: a statically unstable airframe flown
+    // open loop, one flight pulled hard, one held at trim, one nudged gently
     let mut ac = aero_model::research_airliner();
     ac.aero.cm_alpha = 0.5;
     let t = aero_model::trim(&ac, aero_model::RESEARCH_CONDITION).unwrap();
     let wild = vec![-5f64.to_radians(); 3000];
-    let calm = vec![0.0; 20];
-    let batch: Vec<&[f64]> = vec![&calm, &wild, &loads[5]];
+    let calm = vec![0.0; 3000];
+    let gentle = vec![1e-6; 2500];
+    let batch: Vec<&[f64]> = vec![&calm, &wild, &gentle];
     let models = [noise(1), noise(2), noise(3)];
     let law = ControlLaw::OpenLoop;
     let runs = fcs_law::simulate_closed_loop_batch(&t, &law, &batch, dt, &models).unwrap();
     let alone = simulate_closed_loop(&t, &law, &wild, dt, &models[1]).unwrap_err();
     assert_eq!(runs[1].as_ref().unwrap_err().to_string(), alone.to_string());
+    let book = flight_by_the_book(&t, &law, &wild, dt, &models[1]).unwrap_err();
+    assert_eq!(alone.to_string(), book);
+    let diverged_at_s = match alone {
+        fcs_law::FcsError::Model(aero_model::AeroError::Diverged { t_s, .. }) => t_s,
+        e => panic!("not a divergence: {e}"),
+    };
     for i in [0, 2] {
         let alone = simulate_closed_loop(&t, &law, batch[i], dt, &models[i]).unwrap();
-        assert_eq!(runs[i].as_ref().unwrap(), &alone);
+        // the others fly on well past the divergence
+        assert!(
+            alone.truth.len() as f64 * dt > diverged_at_s + 5.0,
+            "{diverged_at_s} s"
+        );
+        assert_same_run(runs[i].as_ref().unwrap(), &alone, &format!("flight {i}"));
+        let book = flight_by_the_book(&t, &law, batch[i], dt, &models[i]).unwrap();
+        assert_same_run(&alone, &book, &format!("flight {i}"));
     }
     // a batch whose noise models do not match its flights is refused
     let e = fcs_law::simulate_closed_loop_batch(&t, &law, &batch, dt, &models[..2]).unwrap_err();
