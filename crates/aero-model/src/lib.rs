@@ -49,7 +49,7 @@ pub use linear::{
 };
 pub use matrix::expm;
 pub use modes::{modes, LongitudinalModes, Mode, ModeSummary};
-pub use record::{FlightRecord, Sample, SampleBlock, SAMPLE_BLOCK};
+pub use record::{FlightRecord, Sample, SampleBlock, N_FIELDS, SAMPLE_BLOCK};
 pub use sensors::{Channel, NoiseModel, NoiseSource};
 pub use simulate::{check_state, sample_at, sample_from, simulate_open_loop};
 pub use trim::{trim, Trim, TrimCondition};

@@ -24,6 +24,32 @@ pub struct Sample {
     pub alphadot_rad_s: f64,
 }
 
+/// Number of values of a [`Sample`] (and columns of a [`FlightRecord`]).
+pub const N_FIELDS: usize = 14;
+
+impl Sample {
+    /// The values in the order of [`FlightRecord::columns_mut`].
+    #[inline(always)]
+    pub fn to_array(&self) -> [f64; N_FIELDS] {
+        [
+            self.t_s,
+            self.airspeed_mps,
+            self.alpha_rad,
+            self.q_rad_s,
+            self.theta_rad,
+            self.altitude_m,
+            self.ax_mps2,
+            self.az_mps2,
+            self.axk_mps2,
+            self.nz_g,
+            self.de_rad,
+            self.de_loaded_rad,
+            self.qdot_rad_s2,
+            self.alphadot_rad_s,
+        ]
+    }
+}
+
 /// Column-wise flight record.
 #[derive(Debug, Clone, PartialEq, Default)]
 #[allow(missing_docs)]
@@ -49,19 +75,20 @@ pub const SAMPLE_BLOCK: usize = 64;
 
 /// Up to [`SAMPLE_BLOCK`] samples, column by column: a simulation's staging area. Writing a
 /// sample here is fourteen stores at one index; [`FlightRecord::append_block`] then copies
-/// each column at once. Fourteen column pushes per step cost the closed-loop simulation about
-/// a third of its time (issue 19).
+/// each column at once, instead of fourteen column pushes per step, which were the largest
+/// cost of a closed-loop step after the integration itself (issue 19, docs/PERFORMANCE.md).
 #[derive(Debug, Clone)]
 pub struct SampleBlock {
     len: usize,
-    cols: [[f64; SAMPLE_BLOCK]; 14],
+    /// `cols[f][k]`: value `f` ([`Sample::to_array`] order) of sample `k`.
+    cols: [[f64; SAMPLE_BLOCK]; N_FIELDS],
 }
 
 impl Default for SampleBlock {
     fn default() -> Self {
         SampleBlock {
             len: 0,
-            cols: [[0.0; SAMPLE_BLOCK]; 14],
+            cols: [[0.0; SAMPLE_BLOCK]; N_FIELDS],
         }
     }
 }
@@ -86,23 +113,7 @@ impl SampleBlock {
     #[inline(always)]
     pub fn push(&mut self, s: &Sample) {
         let k = self.len;
-        let values = [
-            s.t_s,
-            s.airspeed_mps,
-            s.alpha_rad,
-            s.q_rad_s,
-            s.theta_rad,
-            s.altitude_m,
-            s.ax_mps2,
-            s.az_mps2,
-            s.axk_mps2,
-            s.nz_g,
-            s.de_rad,
-            s.de_loaded_rad,
-            s.qdot_rad_s2,
-            s.alphadot_rad_s,
-        ];
-        for (c, v) in self.cols.iter_mut().zip(values) {
+        for (c, v) in self.cols.iter_mut().zip(s.to_array()) {
             c[k] = v;
         }
         self.len = k + 1;
@@ -158,22 +169,29 @@ impl FlightRecord {
     /// Appends the samples of `block` (the same record as [`FlightRecord::push`] of each, in
     /// order), one contiguous copy per column.
     pub fn append_block(&mut self, block: &SampleBlock) {
-        let n = block.len;
-        let [t, v, a, q, th, h, ax, az, axk, nz, de, dl, qd, ad] = &block.cols;
-        self.t_s.extend_from_slice(&t[..n]);
-        self.airspeed_mps.extend_from_slice(&v[..n]);
-        self.alpha_rad.extend_from_slice(&a[..n]);
-        self.q_rad_s.extend_from_slice(&q[..n]);
-        self.theta_rad.extend_from_slice(&th[..n]);
-        self.altitude_m.extend_from_slice(&h[..n]);
-        self.ax_mps2.extend_from_slice(&ax[..n]);
-        self.az_mps2.extend_from_slice(&az[..n]);
-        self.axk_mps2.extend_from_slice(&axk[..n]);
-        self.nz_g.extend_from_slice(&nz[..n]);
-        self.de_rad.extend_from_slice(&de[..n]);
-        self.de_loaded_rad.extend_from_slice(&dl[..n]);
-        self.qdot_rad_s2.extend_from_slice(&qd[..n]);
-        self.alphadot_rad_s.extend_from_slice(&ad[..n]);
+        for (dst, src) in self.columns_mut().into_iter().zip(&block.cols) {
+            dst.extend_from_slice(&src[..block.len]);
+        }
+    }
+
+    /// The columns in the order of [`Sample::to_array`].
+    pub fn columns_mut(&mut self) -> [&mut Vec<f64>; N_FIELDS] {
+        [
+            &mut self.t_s,
+            &mut self.airspeed_mps,
+            &mut self.alpha_rad,
+            &mut self.q_rad_s,
+            &mut self.theta_rad,
+            &mut self.altitude_m,
+            &mut self.ax_mps2,
+            &mut self.az_mps2,
+            &mut self.axk_mps2,
+            &mut self.nz_g,
+            &mut self.de_rad,
+            &mut self.de_loaded_rad,
+            &mut self.qdot_rad_s2,
+            &mut self.alphadot_rad_s,
+        ]
     }
 
     /// Number of samples.

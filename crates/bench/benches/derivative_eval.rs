@@ -4,8 +4,13 @@
 //!
 //! Each iteration evaluates 1000 states around the research trim (alpha, gamma, altitude and
 //! airspeed varied as in a flight test), so the figure per evaluation is the time / 1000.
+//!
+//! Group `rk4_chain`: 5000 dependent RK4 steps (one `evaluate` and three `derivative`s each,
+//! the elevator moving) of one state, and of 4 and 8 states side by side in the lanes of
+//! `rk4_step_from_lanes` (issue 19: the chain's latency, not its arithmetic, sets the time
+//! of one state). The figure per state-step is the time / (5000 x lanes).
 
-use aero_model::{research_trim, State};
+use aero_model::{research_trim, State, StateLanes, Trim};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 
@@ -52,6 +57,34 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    let mut g = c.benchmark_group("rk4_chain");
+    g.bench_function("one_state_5000_steps", |b| {
+        b.iter(|| rk4_chain::<1>(black_box(&t)))
+    });
+    g.bench_function("four_lanes_5000_steps", |b| {
+        b.iter(|| rk4_chain::<4>(black_box(&t)))
+    });
+    g.bench_function("eight_lanes_5000_steps", |b| {
+        b.iter(|| rk4_chain::<8>(black_box(&t)))
+    });
+    g.finish();
+}
+
+/// 5000 RK4 steps at 100 Hz of `L` states from trim, each lane's elevator a sine of its own
+/// amplitude.
+fn rk4_chain<const L: usize>(t: &Trim) -> StateLanes<L> {
+    let af = &t.airframe;
+    let dt = 0.01;
+    let mut x: StateLanes<L> = t.state.to_array().map(|v| [v; L]);
+    for k in 0..5000 {
+        let s = (k as f64 * dt * 1.5).sin();
+        let de: [f64; L] =
+            std::array::from_fn(|l| t.elevator_rad + 0.02 * (1.0 + 0.1 * l as f64) * s);
+        let e = af.evaluate_lanes(&x, &de);
+        x = af.rk4_step_from_lanes(&x, &de, dt, &e.xdot);
+    }
+    x
 }
 
 criterion_group!(benches, bench);

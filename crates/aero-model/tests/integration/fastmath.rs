@@ -19,6 +19,19 @@ fn ulps(a: f64, b: f64) -> u64 {
     (ia - ib).unsigned_abs()
 }
 
+/// The research airliner at 40 kN of thrust at 68 m/s, its thrust law's exponent `n`.
+fn airframe_with_thrust_exponent(n: f64) -> Airframe {
+    let mut ac = research_airliner();
+    ac.propulsion.thrust_speed_exponent = n;
+    Airframe::new(
+        ac,
+        ThrustSetting {
+            thrust_trim_n: 40_000.0,
+            airspeed_trim_mps: 68.0,
+        },
+    )
+}
+
 fn rng() -> rand::rngs::Xoshiro256PlusPlus {
     rand::rngs::Xoshiro256PlusPlus::seed_from_u64(19)
 }
@@ -132,14 +145,7 @@ fn density_is_within_ten_ulp_of_libm_and_falls_back_outside() {
 /// state, over the envelope the simulations fly (`evaluate` against `evaluate_libm`).
 #[test]
 fn fast_evaluation_agrees_with_the_libm_one() {
-    let ac = research_airliner();
-    let af = Airframe::new(
-        ac,
-        ThrustSetting {
-            thrust_trim_n: 40_000.0,
-            airspeed_trim_mps: 68.0,
-        },
-    );
+    let af = airframe_with_thrust_exponent(research_airliner().propulsion.thrust_speed_exponent);
     let mut r = rng();
     let mut worst = 0.0f64;
     for _ in 0..20_000 {
@@ -176,15 +182,7 @@ fn fast_evaluation_agrees_with_the_libm_one() {
 fn thrust_law_is_powi_or_powf_bit_for_bit() {
     let mut r = rng();
     for n in [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 0.5, -0.7, 2.5] {
-        let mut ac = research_airliner();
-        ac.propulsion.thrust_speed_exponent = n;
-        let af = Airframe::new(
-            ac,
-            ThrustSetting {
-                thrust_trim_n: 40_000.0,
-                airspeed_trim_mps: 68.0,
-            },
-        );
+        let af = airframe_with_thrust_exponent(n);
         for _ in 0..2000 {
             let v: f64 = r.random_range(1.0..200.0);
             let ratio = (v / 68.0f64).max(1e-6);
@@ -305,15 +303,7 @@ fn lanes_are_bit_for_bit_the_one_state_evaluation() {
     }
     let mut r = rng();
     for exponent in [0.0, 1.0, 2.0, -1.0, 3.0, -0.7] {
-        let mut ac = research_airliner();
-        ac.propulsion.thrust_speed_exponent = exponent;
-        let af = Airframe::new(
-            ac,
-            ThrustSetting {
-                thrust_trim_n: 40_000.0,
-                airspeed_trim_mps: 68.0,
-            },
-        );
+        let af = airframe_with_thrust_exponent(exponent);
         check::<2>(&af, &mut r);
         check::<3>(&af, &mut r);
         check::<4>(&af, &mut r);
