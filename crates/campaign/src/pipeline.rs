@@ -6,8 +6,8 @@ use crate::method::Method;
 use crate::plan::{CasePlan, Plan};
 use aero_model::{linearise, trim, Derivatives, FlightRecord, LinearModel, NoiseModel, Trim};
 use ccar60_validate::{
-    simulate_airframe_tests, validate_against_responses_with, TestPlan, TestResponses, Traces,
-    Validation,
+    sample_models, simulate_airframe_tests, validate_against_responses_sampled,
+    validate_against_responses_with, ModelSamples, TestPlan, TestResponses, Traces, Validation,
 };
 use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ClosedLoopRun};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
@@ -303,7 +303,7 @@ pub fn run_case(
     let mut out = fly_and_identify(plan, r, case, seed, method)?;
     if validate {
         if let Some(tests) = &r.airframe_tests {
-            validate_case(plan, r, tests, &mut out, Traces::Keep);
+            validate_case(plan, r, tests, &mut out, Traces::Keep, None);
         }
     }
     Ok(out)
@@ -312,28 +312,61 @@ pub fn run_case(
 /// The CCAR-60 validation of a case's identified model against the airframe's responses
 /// `tests` (nothing when the case has no model or the campaign does not validate); a failure
 /// of the validation itself becomes the case's diagnosis. `traces`: whether to keep the
-/// overlays (only plots need them).
+/// overlays (only plots need them). `samples`: the model's phugoid samples when computed
+/// beforehand with other cases' models ([`model_samples`]; used without overlays only).
 pub fn validate_case(
     plan: &Plan,
     r: &Reference,
     tests: &TestResponses,
     out: &mut CaseOutcome,
     traces: Traces,
+    samples: Option<&ModelSamples>,
 ) {
     let (Some(v), Some(model)) = (&plan.validation, &out.model) else {
         return;
     };
-    match validate_against_responses_with(
-        model,
-        tests,
-        Some(&r.linear),
-        &v.tolerances,
-        &r.test_plan,
-        traces,
-    ) {
+    let validation = match (traces, samples) {
+        (Traces::Skip, Some(samples)) => validate_against_responses_sampled(
+            model,
+            samples,
+            tests,
+            Some(&r.linear),
+            &v.tolerances,
+            &r.test_plan,
+        ),
+        _ => validate_against_responses_with(
+            model,
+            tests,
+            Some(&r.linear),
+            &v.tolerances,
+            &r.test_plan,
+            traces,
+        ),
+    };
+    match validation {
         Ok(val) => out.validation = Some(val),
         Err(e) => out.error = Some(format!("validation: {e}")),
     }
+}
+
+/// The phugoid samples of the identified models of `outcomes` (`None` for a case without a
+/// model, or when the campaign does not validate), four models at a time
+/// ([`ccar60_validate::sample_models`]); each is what [`validate_case`] would compute for its
+/// model alone.
+pub fn model_samples(
+    plan: &Plan,
+    r: &Reference,
+    outcomes: &[&CaseOutcome],
+) -> Vec<Option<ModelSamples>> {
+    if plan.validation.is_none() {
+        return vec![None; outcomes.len()];
+    }
+    let models: Vec<&LinearModel> = outcomes.iter().filter_map(|o| o.model.as_ref()).collect();
+    let mut samples = sample_models(&models, &r.test_plan).into_iter();
+    outcomes
+        .iter()
+        .map(|o| o.model.as_ref().and_then(|_| samples.next()))
+        .collect()
 }
 
 /// A departure in the (noise-free) record: the angle of attack beyond the aircraft's stall

@@ -11,11 +11,12 @@
 use crate::error::{input, Result};
 use crate::method::Method;
 use crate::pipeline::{
-    airframe_tests, excitation_samples, fly_batch, identify_flight, reference_without_tests,
-    validate_case, CaseOutcome, ExcitationReport, Flight, ParameterReport, Reference,
+    airframe_tests, excitation_samples, fly_batch, identify_flight, model_samples,
+    reference_without_tests, validate_case, CaseOutcome, ExcitationReport, Flight, ParameterReport,
+    Reference,
 };
 use crate::plan::Plan;
-use ccar60_validate::{TestResponses, Traces};
+use ccar60_validate::{ModelSamples, TestResponses, Traces};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -274,10 +275,10 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
 }
 
 /// A case of a run: finished, or flown and identified and waiting for the airframe's
-/// validation responses (with its index in the campaign).
+/// validation responses (with its index in the campaign and its model's phugoid samples).
 enum Slot {
     Done(Box<CaseSummary>),
-    Held(Box<CaseOutcome>, usize),
+    Held(Box<CaseOutcome>, usize, Option<Box<ModelSamples>>),
 }
 
 /// The directory of a case's files under `run --out`: its id, with `_seed<N>` appended when
@@ -402,21 +403,25 @@ pub fn run_plan(
             let batches = batches(&order, lanes, |j| plan.cases[jobs[j].0].samples);
             let next = AtomicUsize::new(0);
             let excitations = Excitations::new(plan, opts.seeds);
-            let run_job = |j: usize, flight: Flight| -> Result<Slot> {
+            let identify = |j: usize, flight: Flight| -> Result<CaseOutcome> {
                 let (ci, si) = jobs[j];
                 let seed = plan.noise.seed.wrapping_add(si);
-                let mut o = identify_flight(plan, &r, &plan.cases[ci], seed, method, flight)?;
-                if !validating {
-                    return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
-                }
-                match ready.get() {
-                    Some(tests) => {
-                        validate_case(plan, &r, tests, &mut o, traces);
-                        finish(o, ci).map(|s| Slot::Done(Box::new(s)))
-                    }
-                    None => Ok(Slot::Held(Box::new(o), ci)),
-                }
+                identify_flight(plan, &r, &plan.cases[ci], seed, method, flight)
             };
+            let finish_job =
+                |j: usize, mut o: CaseOutcome, samples: Option<ModelSamples>| -> Result<Slot> {
+                    let ci = jobs[j].0;
+                    if !validating {
+                        return finish(o, ci).map(|s| Slot::Done(Box::new(s)));
+                    }
+                    match ready.get() {
+                        Some(tests) => {
+                            validate_case(plan, &r, tests, &mut o, traces, samples.as_ref());
+                            finish(o, ci).map(|s| Slot::Done(Box::new(s)))
+                        }
+                        None => Ok(Slot::Held(Box::new(o), ci, samples.map(Box::new))),
+                    }
+                };
             let run_batch = |batch: &[usize]| -> Vec<(usize, Result<Slot>)> {
                 let flights: Vec<(Vec<f64>, u64)> = batch
                     .iter()
@@ -427,10 +432,29 @@ pub fn run_plan(
                     })
                     .collect();
                 let flights = fly_batch(plan, &r, flights);
-                batch
+                let outcomes: Vec<Result<CaseOutcome>> = batch
                     .par_iter()
                     .zip(flights)
-                    .map(|(&j, f)| (j, run_job(j, f)))
+                    .map(|(&j, f)| identify(j, f))
+                    .collect();
+                // The batch's models' phugoid samples side by side (a validation without
+                // overlays reads only those of the phugoid test), then the validations in
+                // parallel.
+                let samples = if validating && traces == Traces::Skip {
+                    let ok: Vec<&CaseOutcome> = outcomes.iter().flatten().collect();
+                    let mut s = model_samples(plan, &r, &ok).into_iter();
+                    outcomes
+                        .iter()
+                        .map(|o| o.as_ref().ok().and_then(|_| s.next().flatten()))
+                        .collect()
+                } else {
+                    vec![None; outcomes.len()]
+                };
+                batch
+                    .par_iter()
+                    .zip(outcomes)
+                    .zip(samples)
+                    .map(|((&j, o), s)| (j, o.and_then(|o| finish_job(j, o, s))))
                     .collect()
             };
             let mut slots: Vec<(usize, Result<Slot>)> = (0..rayon::current_num_threads())
@@ -454,9 +478,9 @@ pub fn run_plan(
         .into_par_iter()
         .map(|slot| match slot? {
             Slot::Done(s) => Ok(*s),
-            Slot::Held(mut o, ci) => {
+            Slot::Held(mut o, ci, samples) => {
                 if let Some(tests) = &tests {
-                    validate_case(plan, &r, tests, &mut o, traces);
+                    validate_case(plan, &r, tests, &mut o, traces, samples.as_deref());
                 } else if let Some(note) = no_tests.get() {
                     o.warnings.push(note.clone());
                 }

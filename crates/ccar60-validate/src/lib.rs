@@ -49,8 +49,8 @@ pub use fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
 pub use report::{ChannelStats, Check, PhugoidCrossCheck, Trace, Validation};
 pub use tolerance::{PhugoidTolerances, RecordBands, ShortPeriodTolerances, ToleranceSet};
 pub use validate::{
-    compare, compare_with, simulate_airframe_tests, simulate_model_tests,
+    compare, compare_with, sample_models, simulate_airframe_tests, simulate_model_tests,
     validate_against_airframe, validate_against_record, validate_against_responses,
-    validate_against_responses_with, ElevatorInput, Response, TestPlan, TestResponses, Traces,
-    MAX_FIT_SAMPLES,
+    validate_against_responses_sampled, validate_against_responses_with, ElevatorInput,
+    ModelSamples, Response, TestPlan, TestResponses, Traces, MAX_FIT_SAMPLES,
 };

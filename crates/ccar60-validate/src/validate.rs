@@ -337,6 +337,7 @@ fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
 }
 
 /// The samples of a model's phugoid response that its fit reads, and the grid they are on.
+#[derive(Debug, Clone, PartialEq)]
 struct SampledPhugoid {
     /// Samples of the whole response (its grid is `k dt_s`, `k = 0..n`).
     n: usize,
@@ -358,6 +359,19 @@ struct SampledPhugoid {
 /// every output is at most `S L < 1e300` (a NaN fails the bound). The caller then computes
 /// the full response, whose checks name the first bad sample.
 fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Option<SampledPhugoid> {
+    let [one] = sampled_phugoid_lanes([model], plan, fit_start);
+    one
+}
+
+/// [`sampled_phugoid`] of `L` models side by side: each step of the recurrence advances every
+/// model (the same operations lane by lane, so each lane's bits are those of its model alone),
+/// since a step of one model is a chain of dependent additions (about 15 cycles) and four
+/// models' chains fit in the same time (issue 19).
+fn sampled_phugoid_lanes<const L: usize>(
+    models: [&LinearModel; L],
+    plan: &TestPlan,
+    fit_start: f64,
+) -> [Option<SampledPhugoid>; L] {
     let n = plan.phugoid_samples();
     let dt_s = plan.dt_s;
     let du = plan.phugoid_input.samples(dt_s, n);
@@ -367,22 +381,31 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
         .position(|k| k as f64 * dt_s >= fit_start - 1e-9)
         .unwrap_or(n);
     let step = decimation_step(n - k0);
-    let s = model
-        .c
-        .iter()
-        .zip(&model.d)
-        .map(|(c, d)| c.iter().map(|v| v.abs()).sum::<f64>() + d.abs())
-        .fold(0.0, f64::max);
-    let limit = 1e300 / (1.0 + s);
-    if limit.is_nan() || limit <= 0.0 {
-        return None;
-    }
-    let dm = model.discretise(dt_s);
+    let limit: [f64; L] = models.map(|model| {
+        let s = model
+            .c
+            .iter()
+            .zip(&model.d)
+            .map(|(c, d)| c.iter().map(|v| v.abs()).sum::<f64>() + d.abs())
+            .fold(0.0, f64::max);
+        1e300 / (1.0 + s)
+    });
+    let usable: [bool; L] = limit.map(|l| !(l.is_nan() || l <= 0.0));
+    // a lane without a usable bound runs with the bound of infinity (and is not returned)
+    let limit =
+        std::array::from_fn::<f64, L, _>(|l| if usable[l] { limit[l] } else { f64::INFINITY });
+    let discrete = models.map(|m| m.discretise(dt_s));
+    // phi[i][j][l]: entry (i, j) of lane l's transition matrix; gamma[i][l] likewise
+    let phi: [[[f64; L]; 4]; 4] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| std::array::from_fn(|l| discrete[l].phi[i][j]))
+    });
+    let gamma: [[f64; L]; 4] =
+        std::array::from_fn(|i| std::array::from_fn(|l| discrete[l].gamma[i]));
     let kept = (n - k0).div_ceil(step);
     let mut t_s = Vec::with_capacity(kept);
-    let mut y = Vec::with_capacity(kept);
-    let mut bounded = true;
-    let mut x = [0.0; 4];
+    let mut y: [Vec<f64>; L] = std::array::from_fn(|_| Vec::with_capacity(kept));
+    let mut bounded = [true; L];
+    let mut x = [[0.0; L]; 4];
     // Runs of steps between the kept samples, in a loop with no call in it (a possible call,
     // such as a `push` that may grow, made the state live on the stack across every step;
     // issue 19). The steps and kept samples are those of one loop over every sample.
@@ -391,21 +414,47 @@ fn sampled_phugoid(model: &LinearModel, plan: &TestPlan, fit_start: f64) -> Opti
     while k < n {
         if k == next {
             t_s.push(k as f64 * dt_s);
-            y.push(model.output(&x, du[k])[Output::Airspeed.index()]);
+            for (l, yl) in y.iter_mut().enumerate() {
+                let xl = [x[0][l], x[1][l], x[2][l], x[3][l]];
+                yl.push(models[l].output(&xl, du[k])[Output::Airspeed.index()]);
+            }
             next += step;
         }
         let end = next.min(n).max(k + 1);
         for &u in &du[k..end] {
-            bounded &= (x[0].abs() <= limit)
-                & (x[1].abs() <= limit)
-                & (x[2].abs() <= limit)
-                & (x[3].abs() <= limit)
-                & (u.abs() <= limit);
-            x = dm.step(&x, u);
+            for l in 0..L {
+                bounded[l] &= (x[0][l].abs() <= limit[l])
+                    & (x[1][l].abs() <= limit[l])
+                    & (x[2][l].abs() <= limit[l])
+                    & (x[3][l].abs() <= limit[l])
+                    & (u.abs() <= limit[l]);
+            }
+            // `DiscreteModel::step`, lane by lane
+            let mut o = [[0.0; L]; 4];
+            for i in 0..4 {
+                let p = &phi[i];
+                for l in 0..L {
+                    o[i][l] = p[0][l] * x[0][l]
+                        + p[1][l] * x[1][l]
+                        + p[2][l] * x[2][l]
+                        + p[3][l] * x[3][l]
+                        + gamma[i][l] * u;
+                }
+            }
+            x = o;
         }
         k = end;
     }
-    bounded.then_some(SampledPhugoid { n, dt_s, t_s, y })
+    let mut y = y.into_iter();
+    std::array::from_fn(|l| {
+        let y = y.next().expect("one series per lane");
+        (usable[l] && bounded[l]).then(|| SampledPhugoid {
+            n,
+            dt_s,
+            t_s: t_s.clone(),
+            y,
+        })
+    })
 }
 
 /// Responses of a linear model to the plan's inputs (exact ZOH discretisation, from zero
@@ -748,11 +797,11 @@ fn check_column(
 }
 
 fn same_grid(a: &Response, b: &Response, what: &str) -> Result<(), ValidationError> {
+    // (`fold` rather than `any`: no early exit, so the pass is vectorised)
     if a.t_s.len() != b.t_s.len()
-        || a.t_s
-            .iter()
-            .zip(&b.t_s)
-            .any(|(x, y)| (x - y).abs() > 1e-9 * (1.0 + x.abs()))
+        || a.t_s.iter().zip(&b.t_s).fold(false, |off, (x, y)| {
+            off | ((x - y).abs() > 1e-9 * (1.0 + x.abs()))
+        })
     {
         return Err(ValidationError::BadData {
             what: what.into(),
@@ -764,11 +813,11 @@ fn same_grid(a: &Response, b: &Response, what: &str) -> Result<(), ValidationErr
 
 /// [`same_grid`] against the grid `k dt_s`, `k = 0..n`, that [`linear_response`] builds.
 fn same_uniform_grid(a: &Response, n: usize, dt_s: f64, what: &str) -> Result<(), ValidationError> {
+    // (`fold` rather than `any`: no early exit, so the pass over the 150-s test is vectorised)
     if a.t_s.len() != n
-        || a.t_s
-            .iter()
-            .enumerate()
-            .any(|(k, x)| (x - k as f64 * dt_s).abs() > 1e-9 * (1.0 + x.abs()))
+        || a.t_s.iter().enumerate().fold(false, |off, (k, x)| {
+            off | ((x - k as f64 * dt_s).abs() > 1e-9 * (1.0 + x.abs()))
+        })
     {
         return Err(ValidationError::BadData {
             what: what.into(),
@@ -1081,13 +1130,117 @@ pub fn validate_against_responses_with(
     plan: &TestPlan,
     traces: Traces,
 ) -> Result<Validation, ValidationError> {
+    validate_prepared(model, None, reference, reference_linear, tol, plan, traces)
+}
+
+/// What a validation without overlays ([`Traces::Skip`]) reads of one model's phugoid
+/// response, computed beforehand for several models at once by [`sample_models`]; it holds a
+/// copy of its model and plan, and [`validate_against_responses_sampled`] uses it only with
+/// those.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSamples {
+    model: LinearModel,
+    plan: TestPlan,
+    phugoid: Option<SampledPhugoid>,
+}
+
+/// The phugoid samples of `models` that [`validate_against_responses_sampled`] reads, four
+/// models at a time in the lanes of one recurrence (each model's samples are bit for bit
+/// those it has alone): the 150-s phugoid test is a chain of dependent steps per model,
+/// about 5 % of a Table 1 campaign of many seeds when each model ran alone (issue 19).
+///
+/// A model with non-finite entries, or a plan that fails [`TestPlan::validate`], gets samples
+/// without the phugoid: its validation computes what it needs (and reports the error) itself.
+///
+/// ```
+/// use ccar60_validate::{sample_models, simulate_airframe_tests, validate_against_responses_sampled,
+///     validate_against_responses_with, TestPlan, ToleranceSet, Traces};
+///
+/// let t = aero_model::research_trim()?;
+/// let plan = TestPlan { dt_s: 0.05, ..TestPlan::default() };
+/// let reference = simulate_airframe_tests(&t, &plan)?;
+/// let truth = aero_model::linearise(&t)?;
+/// let mut slower = truth.clone();
+/// slower.a[0][0] *= 1.5; // two identified models, say
+/// let samples = sample_models(&[&truth, &slower], &plan);
+/// let tol = ToleranceSet::ccar60();
+/// for (model, s) in [&truth, &slower].into_iter().zip(&samples) {
+///     let v = validate_against_responses_sampled(model, s, &reference, None, &tol, &plan)?;
+///     assert_eq!(v, validate_against_responses_with(model, &reference, None, &tol, &plan, Traces::Skip)?);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn sample_models(models: &[&LinearModel], plan: &TestPlan) -> Vec<ModelSamples> {
+    let usable = plan.validate().is_ok();
+    let fit_start = plan.phugoid_fit_start_s();
+    let good: Vec<usize> = (0..models.len())
+        .filter(|&i| usable && check_model(models[i]).is_ok())
+        .collect();
+    let mut phugoids: Vec<Option<SampledPhugoid>> = vec![None; models.len()];
+    for chunk in good.chunks(4) {
+        // a chunk of fewer than four fills its empty lanes with its first model
+        let lanes: [&LinearModel; 4] =
+            std::array::from_fn(|l| models[chunk[l.min(chunk.len() - 1)]]);
+        let out = sampled_phugoid_lanes(lanes, plan, fit_start);
+        for (&i, p) in chunk.iter().zip(out) {
+            phugoids[i] = p;
+        }
+    }
+    models
+        .iter()
+        .zip(phugoids)
+        .map(|(m, phugoid)| ModelSamples {
+            model: (*m).clone(),
+            plan: *plan,
+            phugoid,
+        })
+        .collect()
+}
+
+/// [`validate_against_responses_with`] without overlays ([`Traces::Skip`]), with the model's
+/// phugoid samples computed beforehand by [`sample_models`]: the same result. Samples of
+/// another model or plan are not used (the phugoid is then computed here, as without them).
+pub fn validate_against_responses_sampled(
+    model: &LinearModel,
+    samples: &ModelSamples,
+    reference: &TestResponses,
+    reference_linear: Option<&LinearModel>,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+) -> Result<Validation, ValidationError> {
+    let mine = (samples.model == *model && samples.plan == *plan).then_some(samples);
+    validate_prepared(
+        model,
+        mine,
+        reference,
+        reference_linear,
+        tol,
+        plan,
+        Traces::Skip,
+    )
+}
+
+/// [`validate_against_responses_with`], with the model's samples when they were computed
+/// beforehand (for this model and plan).
+fn validate_prepared(
+    model: &LinearModel,
+    samples: Option<&ModelSamples>,
+    reference: &TestResponses,
+    reference_linear: Option<&LinearModel>,
+    tol: &ToleranceSet,
+    plan: &TestPlan,
+    traces: Traces,
+) -> Result<Validation, ValidationError> {
     tol.validate()?;
     plan.validate()?;
     check_model(model)?;
     let fit_start = plan.phugoid_fit_start_s();
-    let sampled = match traces {
-        Traces::Skip => sampled_phugoid(model, plan, fit_start),
-        Traces::Keep => None,
+    let sampled = match (traces, samples) {
+        (Traces::Skip, Some(s)) => s.phugoid.as_ref().map(std::borrow::Cow::Borrowed),
+        (Traces::Skip, None) => {
+            sampled_phugoid(model, plan, fit_start).map(std::borrow::Cow::Owned)
+        }
+        (Traces::Keep, _) => None,
     };
     let mut v = match sampled {
         Some(phugoid) => {
@@ -1457,4 +1610,72 @@ fn fit_decimated(t: &[f64], y: &[f64]) -> Result<crate::fit::SinusoidFit, Valida
     let td: Vec<f64> = t.iter().step_by(step).copied().collect();
     let yd: Vec<f64> = y.iter().step_by(step).copied().collect();
     fit_damped_sinusoid(&td, &yd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bits of a sampled phugoid (so that -0 and +0, or two NaNs, are told apart).
+    fn bits(p: &Option<SampledPhugoid>) -> Option<(usize, u64, Vec<u64>, Vec<u64>)> {
+        p.as_ref().map(|p| {
+            (
+                p.n,
+                p.dt_s.to_bits(),
+                p.t_s.iter().map(|v| v.to_bits()).collect(),
+                p.y.iter().map(|v| v.to_bits()).collect(),
+            )
+        })
+    }
+
+    #[test]
+    fn phugoid_lanes_are_bit_for_bit_each_model_alone() {
+        let l = aero_model::linearise(&aero_model::research_trim().unwrap()).unwrap();
+        let mut models = vec![l.clone()];
+        let mut m = l.clone();
+        m.a[2][1] *= 2.0;
+        models.push(m);
+        let mut m = l.clone();
+        m.a[0][0] = -1.0;
+        models.push(m);
+        // overflows within the test: no samples
+        let mut m = l.clone();
+        m.a[2][2] = 8.0;
+        models.push(m);
+        // beyond the bound that makes the response certainly finite: no samples
+        let mut m = l.clone();
+        m.c[0][0] = 1e305;
+        models.push(m);
+        let mut m = l.clone();
+        m.c[0][0] = f64::INFINITY;
+        models.push(m);
+        for plan in [
+            TestPlan::default(),
+            TestPlan {
+                dt_s: 0.5,
+                ..TestPlan::default()
+            },
+        ] {
+            let fit_start = plan.phugoid_fit_start_s();
+            let alone: Vec<_> = models
+                .iter()
+                .map(|m| sampled_phugoid(m, &plan, fit_start))
+                .collect();
+            assert!(alone[0].is_some() && alone[1].is_some() && alone[2].is_some());
+            assert!(alone[3].is_none() && alone[4].is_none() && alone[5].is_none());
+            // every window of four models, so that each model sits in every lane
+            for start in 0..models.len() {
+                let idx: [usize; 4] = std::array::from_fn(|l| (start + l) % models.len());
+                let lanes = sampled_phugoid_lanes(idx.map(|i| &models[i]), &plan, fit_start);
+                for (lane, &i) in lanes.iter().zip(&idx) {
+                    assert_eq!(bits(lane), bits(&alone[i]), "model {i}, dt {}", plan.dt_s);
+                }
+            }
+            // the public batch: chunks of four and a short one
+            let refs: Vec<&LinearModel> = models.iter().collect();
+            for (s, a) in sample_models(&refs, &plan).iter().zip(&alone) {
+                assert_eq!(bits(&s.phugoid), bits(a));
+            }
+        }
+    }
 }

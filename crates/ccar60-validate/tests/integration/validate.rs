@@ -446,10 +446,15 @@ fn record_errors_name_the_column_and_row() {
 
 /// Without overlays the model's phugoid response is streamed (only the samples its fit reads
 /// are kept); the validation must be the one with overlays, less the overlays, bit for bit,
-/// and a model whose response overflows must get the full response's error.
+/// and a model whose response overflows must get the full response's error. The samples of
+/// several models computed side by side (`sample_models`, four lanes and a short chunk) must
+/// give each model the same validation, and samples of another model must not be used.
 #[test]
 fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_bit() {
-    use ccar60_validate::{simulate_airframe_tests, validate_against_responses_with, Traces};
+    use ccar60_validate::{
+        sample_models, simulate_airframe_tests, validate_against_responses_sampled,
+        validate_against_responses_with, Traces,
+    };
     let (t, l) = airliner();
     let tol = ToleranceSet::ccar60();
     let mut models = vec![("linearisation", l.clone())];
@@ -469,6 +474,10 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
     let mut m = l.clone();
     m.c[0][0] = 1e305;
     models.push(("huge output row", m));
+    // a model the validation refuses (non-finite entry)
+    let mut m = l.clone();
+    m.b[1] = f64::NAN;
+    models.push(("non-finite", m));
     let plans = [
         plan(),
         TestPlan::default(),
@@ -484,11 +493,36 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
             .unwrap()
             .with_phugoid_fit(p)
             .unwrap();
-        for (name, m) in &models {
+        let refs: Vec<&LinearModel> = models.iter().map(|(_, m)| m).collect();
+        let samples = sample_models(&refs, p);
+        assert_eq!(samples.len(), models.len());
+        for (k, (name, m)) in models.iter().enumerate() {
             let keep =
                 validate_against_responses_with(m, &reference, Some(&l), &tol, p, Traces::Keep);
             let skip =
                 validate_against_responses_with(m, &reference, Some(&l), &tol, p, Traces::Skip);
+            let sampled =
+                validate_against_responses_sampled(m, &samples[k], &reference, Some(&l), &tol, p);
+            assert_eq!(
+                format!("{sampled:?}"),
+                format!("{skip:?}"),
+                "{name}, dt {}",
+                p.dt_s
+            );
+            // another model's samples: the model's own validation all the same
+            let other = &samples[(k + 1) % samples.len()];
+            let crossed =
+                validate_against_responses_sampled(m, other, &reference, Some(&l), &tol, p);
+            assert_eq!(
+                format!("{crossed:?}"),
+                format!("{skip:?}"),
+                "{name}, dt {}",
+                p.dt_s
+            );
+            if *name == "non-finite" {
+                assert!(skip.is_err(), "{name}");
+                continue;
+            }
             let keep = keep.map(|mut v| {
                 assert!(!v.traces.is_empty(), "{name}");
                 v.traces.clear();
