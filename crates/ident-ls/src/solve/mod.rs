@@ -904,6 +904,75 @@ fn centred_dot(a: &[f64], ma: f64, b: &[f64], mb: f64) -> f64 {
     s
 }
 
+/// Per column of `cols` (each `n` long): its sum in index order from `-0.0` (the bits of
+/// `iter().sum::<f64>()`) and its largest magnitude (`fold(0.0, max(|v|))`), the chains of
+/// up to [`MOMENT_LANES`] columns side by side in one pass over the rows.
+fn column_moments(cols: &[&[f64]], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut sums = Vec::with_capacity(cols.len());
+    let mut scales = Vec::with_capacity(cols.len());
+    for group in cols.chunks(MOMENT_LANES) {
+        // a group of fewer columns repeats its first column in the empty lanes
+        let c: [&[f64]; MOMENT_LANES] =
+            std::array::from_fn(|l| &group[l.min(group.len() - 1)][..n]);
+        let mut s = [-0.0f64; MOMENT_LANES];
+        let mut m = [0.0f64; MOMENT_LANES];
+        for i in 0..n {
+            for l in 0..MOMENT_LANES {
+                let v = c[l][i];
+                s[l] += v;
+                m[l] = m[l].max(v.abs());
+            }
+        }
+        sums.extend_from_slice(&s[..group.len()]);
+        scales.extend_from_slice(&m[..group.len()]);
+    }
+    (sums, scales)
+}
+
+/// Columns whose sums [`column_moments`] runs side by side (two AVX2 vectors of chains).
+const MOMENT_LANES: usize = 8;
+
+/// Pairs whose cross products [`centred_gram`] accumulates in one pass over the rows.
+const GRAM_PAIRS: usize = 4;
+
+/// [`centred_dot`] of every pair `a <= b` of `cols` (each `n` long) with means `means`, at
+/// `[a * q + b]` (`q` columns; the lower triangle is zero), [`GRAM_PAIRS`] pairs per pass
+/// over the rows: every pair keeps its four accumulators of [`centred_dot`] and gets the same
+/// terms in the same order, so the same bits.
+fn centred_gram(cols: &[&[f64]], means: &[f64], n: usize) -> Vec<f64> {
+    let q = cols.len();
+    let cols: Vec<&[f64]> = cols.iter().map(|c| &c[..n]).collect();
+    let pairs: Vec<(usize, usize)> = (0..q).flat_map(|a| (a..q).map(move |b| (a, b))).collect();
+    let chunks = n / 4;
+    let mut gram = vec![0.0; q * q];
+    for block in pairs.chunks(GRAM_PAIRS) {
+        // a block of fewer pairs repeats its first pair in the empty slots
+        let pick: [(usize, usize); GRAM_PAIRS] =
+            std::array::from_fn(|k| block[k.min(block.len() - 1)]);
+        let x: [(&[f64], f64); GRAM_PAIRS] = pick.map(|(a, _)| (cols[a], means[a]));
+        let y: [(&[f64], f64); GRAM_PAIRS] = pick.map(|(_, b)| (cols[b], means[b]));
+        let mut acc = [[0.0f64; 4]; GRAM_PAIRS];
+        for i in 0..chunks {
+            for k in 0..GRAM_PAIRS {
+                let ((xa, ma), (yb, mb)) = (x[k], y[k]);
+                let (u, v) = (&xa[4 * i..4 * i + 4], &yb[4 * i..4 * i + 4]);
+                for j in 0..4 {
+                    acc[k][j] += (u[j] - ma) * (v[j] - mb);
+                }
+            }
+        }
+        for (k, &(a, b)) in block.iter().enumerate() {
+            let acc = acc[k];
+            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            for i in 4 * chunks..n {
+                s += (cols[a][i] - means[a]) * (cols[b][i] - means[b]);
+            }
+            gram[a * q + b] = s;
+        }
+    }
+    gram
+}
+
 /// `sum_i sum_j h_i R(i-j) h_j'` within segments (see [`crate::lagsum::quadratic_forms`])
 /// (`cols` are the columns of `H`).
 pub(crate) fn colored_middle<C: AsRef<[f64]>>(
@@ -943,19 +1012,55 @@ fn diagnostics_named(idx: &[usize], corr: &Mat<f64>, vif: &[f64], names: &[Strin
 }
 
 /// The indices of the non-constant columns, their correlation matrix and their VIFs.
+///
+/// Per column: the mean (the sum in index order, as `iter().sum()`), the largest magnitude,
+/// and the centred cross products of every pair ([`centred_dot`]'s order). Columns of one
+/// length go through [`column_moments`] and [`centred_gram`], which run the columns' chains
+/// side by side in one pass each instead of a pass per column and per pair (a sum in index
+/// order is a chain of dependent additions, and the pairs re-read their columns from memory;
+/// issue 19); every value has the bits of the pass it replaces.
 fn column_diagnostics<C: AsRef<[f64]>>(cols: &[C]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
+    let cols: Vec<&[f64]> = cols.iter().map(|c| c.as_ref()).collect();
+    let n = cols.first().map_or(0, |c| c.len());
+    let same_length = cols.iter().all(|c| c.len() == n);
+    let (sums, scales) = if same_length {
+        column_moments(&cols, n)
+    } else {
+        cols.iter()
+            .map(|c| {
+                (
+                    c.iter().sum::<f64>(),
+                    c.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+                )
+            })
+            .unzip()
+    };
+    let means: Vec<f64> = cols
+        .iter()
+        .zip(&sums)
+        .map(|(c, s)| s / c.len() as f64)
+        .collect();
+    let q_all = cols.len();
+    // centred cross products of every pair (a <= b), row-major upper triangle
+    let gram: Vec<f64> = if same_length {
+        centred_gram(&cols, &means, n)
+    } else {
+        let mut g = vec![0.0; q_all * q_all];
+        for a in 0..q_all {
+            for b in a..q_all {
+                g[a * q_all + b] = centred_dot(cols[a], means[a], cols[b], means[b]);
+            }
+        }
+        g
+    };
     let mut idx = Vec::new();
-    let mut kept: Vec<(&[f64], f64)> = Vec::new();
     let mut sds = Vec::new();
-    for (j, col) in cols.iter().enumerate() {
-        let col = col.as_ref();
-        let n = col.len();
-        let mean = col.iter().sum::<f64>() / n as f64;
-        let sd = centred_dot(col, mean, col, mean).sqrt();
-        let scale = col.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for j in 0..q_all {
+        let n = cols[j].len();
+        let sd = gram[j * q_all + j].sqrt();
+        let scale = scales[j];
         if sd > 1e-12 * scale * (n as f64).sqrt() && sd > 0.0 {
             idx.push(j);
-            kept.push((col, mean));
             sds.push(sd);
         }
     }
@@ -963,8 +1068,7 @@ fn column_diagnostics<C: AsRef<[f64]>>(cols: &[C]) -> (Vec<usize>, Mat<f64>, Vec
     let mut corr = Mat::<f64>::zeros(q, q);
     for a in 0..q {
         for b in a..q {
-            let ((ca, ma), (cb, mb)) = (kept[a], kept[b]);
-            let r = centred_dot(ca, ma, cb, mb) / (sds[a] * sds[b]);
+            let r = gram[idx[a] * q_all + idx[b]] / (sds[a] * sds[b]);
             corr[(a, b)] = r;
             corr[(b, a)] = r;
         }
@@ -1019,7 +1123,79 @@ fn small_inverse_diagonal(m: &Mat<f64>) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::{centred_dot, dot};
+    use super::{centred_dot, column_diagnostics, dot};
+    use faer::Mat;
+
+    /// The diagnostics as they were computed before issue 19's one-pass form: a pass per
+    /// column for its mean, scale and spread, and a pass per pair.
+    fn column_diagnostics_by_pairs(cols: &[Vec<f64>]) -> (Vec<usize>, Mat<f64>, Vec<f64>) {
+        let mut idx = Vec::new();
+        let mut kept: Vec<(&[f64], f64)> = Vec::new();
+        let mut sds = Vec::new();
+        for (j, col) in cols.iter().enumerate() {
+            let n = col.len();
+            let mean = col.iter().sum::<f64>() / n as f64;
+            let sd = centred_dot(col, mean, col, mean).sqrt();
+            let scale = col.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if sd > 1e-12 * scale * (n as f64).sqrt() && sd > 0.0 {
+                idx.push(j);
+                kept.push((col, mean));
+                sds.push(sd);
+            }
+        }
+        let q = idx.len();
+        let corr = Mat::<f64>::from_fn(q, q, |a, b| {
+            let (a, b) = (a.min(b), a.max(b));
+            let ((ca, ma), (cb, mb)) = (kept[a], kept[b]);
+            centred_dot(ca, ma, cb, mb) / (sds[a] * sds[b])
+        });
+        let vif = match q {
+            0 => Vec::new(),
+            1 => vec![1.0],
+            _ => super::small_inverse_diagonal(&corr),
+        };
+        (idx, corr, vif)
+    }
+
+    #[test]
+    fn the_one_pass_diagnostics_have_the_bits_of_a_pass_per_column_and_pair() {
+        let bits = |(idx, corr, vif): (Vec<usize>, Mat<f64>, Vec<f64>)| {
+            let q = corr.nrows();
+            let c: Vec<u64> = (0..q * q).map(|k| corr[(k / q, k % q)].to_bits()).collect();
+            (idx, c, vif.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+        };
+        for n in [0usize, 1, 2, 3, 4, 5, 7, 8, 9, 17, 1000, 1003] {
+            for q in 0..=9 {
+                let mut cols: Vec<Vec<f64>> =
+                    (0..q).map(|j| series(n, 0.3 + 0.41 * j as f64)).collect();
+                // a constant column, one of negative zeros, one with a NaN: dropped or NaN
+                if q > 2 {
+                    cols[1] = vec![2.5; n];
+                }
+                if q > 4 {
+                    cols[3] = vec![-0.0; n];
+                }
+                if q > 6 && n > 2 {
+                    cols[5][n / 2] = f64::NAN;
+                }
+                // two nearly collinear columns
+                if q > 7 {
+                    cols[7] = cols[0].iter().map(|v| 2.0 * v + 1e-9).collect();
+                }
+                assert_eq!(
+                    bits(column_diagnostics(&cols)),
+                    bits(column_diagnostics_by_pairs(&cols)),
+                    "n = {n}, q = {q}"
+                );
+            }
+        }
+        // columns of different lengths (the pairwise path)
+        let cols = vec![series(9, 1.0), series(7, 2.0), series(8, 3.0)];
+        assert_eq!(
+            bits(column_diagnostics(&cols)),
+            bits(column_diagnostics_by_pairs(&cols))
+        );
+    }
 
     /// A deterministic, irregular series (no generator needed for a bit comparison).
     fn series(n: usize, k: f64) -> Vec<f64> {
