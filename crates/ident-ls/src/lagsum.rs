@@ -389,6 +389,8 @@ pub fn quadratic_forms_with<C: AsRef<[f64]>>(
     let p = cols.len();
     let l = acov.len().saturating_sub(1);
     let mut mid = vec![0.0; p * p];
+    // the pairs of columns `a <= c` whose transforms' weighted cross sums make `mid`
+    let pairs: Vec<(usize, usize)> = (0..p).flat_map(|a| (a..p).map(move |c| (a, c))).collect();
     let longest = segments.iter().copied().max().unwrap_or(0);
     let mut g = vec![0.0; longest];
     let mut start = 0;
@@ -467,44 +469,44 @@ pub fn quadratic_forms_with<C: AsRef<[f64]>>(
             })
             .collect();
         let scale = 1.0 / n as f64;
-        for a in 0..p {
-            let ha = &spectra[a][..];
-            // Up to four columns at once, each with its own accumulator summed in bin order
-            // (the sums of one column at a time, with the additions of four independent
-            // chains interleaved instead of waiting on one).
-            let mut c0 = a;
-            while c0 < p {
-                let width = (p - c0).min(4);
-                let col = |j: usize| &spectra[c0 + j][..bins];
-                let mut acc = [0.0f64; 4];
-                match width {
-                    4 => {
-                        acc = weighted_cross_sums::<4>(
-                            ha,
-                            [col(0), col(1), col(2), col(3)],
-                            &weighted,
-                        )
-                    }
-                    3 => acc[..3].copy_from_slice(&weighted_cross_sums::<3>(
-                        ha,
-                        [col(0), col(1), col(2)],
+        // Four pairs at once, each with its own accumulator summed in bin order (the sums of
+        // one pair at a time, with the additions of four independent chains interleaved
+        // instead of waiting on one).
+        let spec = |c: usize| &spectra[c][..bins];
+        for block in pairs.chunks(4) {
+            let acc: [f64; 4] = match *block {
+                [p0, p1, p2, p3] => weighted_cross_sums::<4>(
+                    [spec(p0.0), spec(p1.0), spec(p2.0), spec(p3.0)],
+                    [spec(p0.1), spec(p1.1), spec(p2.1), spec(p3.1)],
+                    &weighted,
+                ),
+                [p0, p1, p2] => {
+                    let [x, y, z] = weighted_cross_sums::<3>(
+                        [spec(p0.0), spec(p1.0), spec(p2.0)],
+                        [spec(p0.1), spec(p1.1), spec(p2.1)],
                         &weighted,
-                    )),
-                    2 => acc[..2].copy_from_slice(&weighted_cross_sums::<2>(
-                        ha,
-                        [col(0), col(1)],
+                    );
+                    [x, y, z, 0.0]
+                }
+                [p0, p1] => {
+                    let [x, y] = weighted_cross_sums::<2>(
+                        [spec(p0.0), spec(p1.0)],
+                        [spec(p0.1), spec(p1.1)],
                         &weighted,
-                    )),
-                    _ => acc[0] = weighted_cross_sums::<1>(ha, [col(0)], &weighted)[0],
+                    );
+                    [x, y, 0.0, 0.0]
                 }
-                for (j, &v) in acc.iter().enumerate().take(width) {
-                    let c = c0 + j;
-                    mid[a * p + c] += v * scale;
-                    if c != a {
-                        mid[c * p + a] += v * scale;
-                    }
+                [p0] => {
+                    let [x] = weighted_cross_sums::<1>([spec(p0.0)], [spec(p0.1)], &weighted);
+                    [x, 0.0, 0.0, 0.0]
                 }
-                c0 += width;
+                _ => unreachable!("chunks of one to four pairs"),
+            };
+            for (&(a, c), &v) in block.iter().zip(&acc) {
+                mid[a * p + c] += v * scale;
+                if c != a {
+                    mid[c * p + a] += v * scale;
+                }
             }
         }
     }
@@ -668,23 +670,25 @@ fn forms_in_blocks<C: AsRef<[f64]>>(
     mid.iter_mut().zip(&share).for_each(|(m, v)| *m += v);
 }
 
-/// `sum_f Re(a_f conj(c_f)) w_f` for `W` columns `c` at once, each summed in bin order.
+/// `sum_f Re(a_f conj(c_f)) w_f` for `W` pairs `(a[j], c[j])` at once, each summed in bin
+/// order.
 #[inline(always)]
 fn weighted_cross_sums<const W: usize>(
-    a: &[Complex<f64>],
+    a: [&[Complex<f64>]; W],
     c: [&[Complex<f64>]; W],
     w: &[f64],
 ) -> [f64; W] {
     let mut acc = [0.0f64; W];
     // Every slice cut to the bins first, so that the loop below has no bounds checks (the
     // same operations in the same order).
-    let n = a.len();
-    let (a, w) = (&a[..n], &w[..n]);
+    let n = w.len();
+    let a = a.map(|s| &s[..n]);
     let c = c.map(|s| &s[..n]);
     for f in 0..n {
-        let (h, wf) = (a[f], w[f]);
+        let wf = w[f];
         for j in 0..W {
-            let cross = h.re * c[j][f].re + h.im * c[j][f].im;
+            let (h, g) = (a[j][f], c[j][f]);
+            let cross = h.re * g.re + h.im * g.im;
             acc[j] += cross * wf;
         }
     }
