@@ -267,22 +267,50 @@ pub struct TestResponses {
     pub phugoid: Response,
     /// Short-period test.
     pub short_period: Response,
-    /// The damped-sinusoid fit of the phugoid airspeed and the fit start it was made from,
-    /// when computed once beforehand ([`TestResponses::with_phugoid_fit`]): a campaign
-    /// compares many models with one reference.
+    /// The plan these responses were prepared for as a reference
+    /// ([`TestResponses::with_phugoid_fit`]: the checks [`compare`] makes of a reference
+    /// passed, and the damped-sinusoid fit of the phugoid airspeed): a campaign compares many
+    /// models with one reference, and [`compare`] against that plan neither checks nor fits
+    /// the reference again (the result is the same). Responses changed after their
+    /// preparation must be prepared again.
     #[cfg_attr(feature = "serde", serde(skip))]
-    pub phugoid_fit: Option<(f64, crate::fit::SinusoidFit)>,
+    pub phugoid_fit: Option<(TestPlan, crate::fit::SinusoidFit)>,
 }
 
 impl TestResponses {
-    /// Fits the phugoid airspeed once for `plan` and keeps the fit, so that [`compare`] with
-    /// these responses as the reference does not fit them again (the result is the same).
+    /// Prepares these responses as the reference of comparisons to `plan`: fits the phugoid
+    /// airspeed once and keeps the fit, and, when they pass the checks [`compare`] makes of a
+    /// reference (every sample finite, the phugoid test on the plan's grid) and the plan its
+    /// own, keeps the plan, so that [`compare`] to it does not check or fit them again (the
+    /// result is the same; responses that fail a check keep no plan, and each comparison
+    /// reports the failure, as without the preparation).
+    ///
+    /// # Errors
+    /// The fit of the phugoid airspeed failing.
     pub fn with_phugoid_fit(mut self, plan: &TestPlan) -> Result<Self, ValidationError> {
         let fit_start = plan.phugoid_fit_start_s();
         let fit = phugoid_fit(&self.phugoid, fit_start)?;
-        self.phugoid_fit = Some((fit_start, fit));
+        let checked = plan.validate().is_ok()
+            && check_reference(&self, plan.phugoid_samples(), plan.dt_s).is_ok();
+        self.phugoid_fit = checked.then_some((*plan, fit));
         Ok(self)
     }
+
+    /// Whether these responses were prepared for `plan` ([`TestResponses::with_phugoid_fit`]).
+    fn prepared_fit(&self, plan: &TestPlan) -> Option<&crate::fit::SinusoidFit> {
+        match &self.phugoid_fit {
+            Some((p, fit)) if p == plan => Some(fit),
+            _ => None,
+        }
+    }
+}
+
+/// The checks of a reference's own responses that [`compare`] makes: every sample finite, and
+/// the phugoid test on the grid `k dt_s`, `k = 0..n` (that of the model's response).
+fn check_reference(reference: &TestResponses, n: usize, dt_s: f64) -> Result<(), ValidationError> {
+    check_response(&reference.phugoid, "reference phugoid")?;
+    check_response(&reference.short_period, "reference short period")?;
+    same_uniform_grid(&reference.phugoid, n, dt_s, "phugoid test")
 }
 
 fn phugoid_fit(r: &Response, fit_start: f64) -> Result<crate::fit::SinusoidFit, ValidationError> {
@@ -905,18 +933,27 @@ fn compare_sides(
         ModelSide::Full(m) => &m.short_period,
         ModelSide::Sampled { short_period, .. } => *short_period,
     };
-    check_response(&reference.phugoid, "reference phugoid")?;
+    // A reference prepared for this plan has passed its own checks (in this order, with the
+    // model's in between: the first failure is the one reported).
+    let prepared = reference.prepared_fit(plan);
+    if prepared.is_none() {
+        check_response(&reference.phugoid, "reference phugoid")?;
+    }
     if let ModelSide::Full(m) = &model {
         check_response(&m.phugoid, "model phugoid")?;
     }
     // (a sampled phugoid is finite at every sample by construction)
-    check_response(&reference.short_period, "reference short period")?;
+    if prepared.is_none() {
+        check_response(&reference.short_period, "reference short period")?;
+    }
     check_response(model_short_period, "model short period")?;
     match &model {
         ModelSide::Full(m) => same_grid(&reference.phugoid, &m.phugoid, "phugoid test")?,
-        ModelSide::Sampled { phugoid, .. } => {
+        // (the samples are on the plan's grid, which a prepared reference was checked on)
+        ModelSide::Sampled { phugoid, .. } if prepared.is_none() => {
             same_uniform_grid(&reference.phugoid, phugoid.n, phugoid.dt_s, "phugoid test")?
         }
+        ModelSide::Sampled { .. } => {}
     }
     same_grid(
         &reference.short_period,
@@ -927,9 +964,9 @@ fn compare_sides(
 
     // Phugoid.
     let fit_start = plan.phugoid_fit_start_s();
-    let rf = match &reference.phugoid_fit {
-        Some((start, fit)) if *start == fit_start => *fit,
-        _ => phugoid_fit(&reference.phugoid, fit_start)
+    let rf = match prepared {
+        Some(fit) => *fit,
+        None => phugoid_fit(&reference.phugoid, fit_start)
             .map_err(|e| renamed(e, "reference phugoid airspeed"))?,
     };
     let model_fit = match &model {

@@ -489,10 +489,9 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
     ];
     let mut overflow_errors = 0;
     for p in &plans {
-        let reference = simulate_airframe_tests(&t, p)
-            .unwrap()
-            .with_phugoid_fit(p)
-            .unwrap();
+        let unprepared = simulate_airframe_tests(&t, p).unwrap();
+        let reference = unprepared.clone().with_phugoid_fit(p).unwrap();
+        assert!(reference.phugoid_fit.is_some());
         let refs: Vec<&LinearModel> = models.iter().map(|(_, m)| m).collect();
         let samples = sample_models(&refs, p);
         assert_eq!(samples.len(), models.len());
@@ -503,6 +502,15 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
                 validate_against_responses_with(m, &reference, Some(&l), &tol, p, Traces::Skip);
             let sampled =
                 validate_against_responses_sampled(m, &samples[k], &reference, Some(&l), &tol, p);
+            // the prepared reference skips its own checks and fit: the same validation
+            let plain =
+                validate_against_responses_with(m, &unprepared, Some(&l), &tol, p, Traces::Skip);
+            assert_eq!(
+                format!("{plain:?}"),
+                format!("{skip:?}"),
+                "{name}, dt {}",
+                p.dt_s
+            );
             assert_eq!(
                 format!("{sampled:?}"),
                 format!("{skip:?}"),
@@ -542,4 +550,49 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
     }
     // the overflowing model errs at every rate; nothing else does
     assert_eq!(overflow_errors, plans.len());
+}
+
+/// A reference that fails the checks of a comparison keeps no plan when prepared, and every
+/// comparison with it reports the failure as it would without the preparation; a prepared
+/// reference is used only with its own plan.
+#[test]
+fn a_reference_is_trusted_only_for_the_plan_it_was_prepared_for_and_only_when_it_passed() {
+    use ccar60_validate::{simulate_airframe_tests, validate_against_responses_with, Traces};
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let p = plan();
+    let good = simulate_airframe_tests(&t, &p).unwrap();
+    // a non-finite pitch rate after the fit start: the fit (of the airspeed) still succeeds
+    let mut bad = good.clone();
+    let k = bad.phugoid.q_rad_s.len() - 3;
+    bad.phugoid.q_rad_s[k] = f64::NAN;
+    let prepared_bad = bad.clone().with_phugoid_fit(&p).unwrap();
+    assert!(prepared_bad.phugoid_fit.is_none());
+    for traces in [Traces::Skip, Traces::Keep] {
+        let e = validate_against_responses_with(&l, &prepared_bad, Some(&l), &tol, &p, traces)
+            .unwrap_err();
+        assert!(e.to_string().contains("reference phugoid q_rad_s"), "{e}");
+        assert_eq!(
+            e.to_string(),
+            validate_against_responses_with(&l, &bad, Some(&l), &tol, &p, traces)
+                .unwrap_err()
+                .to_string()
+        );
+    }
+    // prepared for another plan: checked and fitted again, the same result as unprepared
+    let other = TestPlan {
+        phugoid_fit_delay_s: p.phugoid_fit_delay_s + 1.0,
+        ..p
+    };
+    let for_other = good.clone().with_phugoid_fit(&other).unwrap();
+    assert_eq!(
+        format!(
+            "{:?}",
+            validate_against_responses_with(&l, &for_other, Some(&l), &tol, &p, Traces::Skip)
+        ),
+        format!(
+            "{:?}",
+            validate_against_responses_with(&l, &good, Some(&l), &tol, &p, Traces::Skip)
+        )
+    );
 }
