@@ -37,6 +37,7 @@ pub mod record;
 pub mod sensors;
 pub mod simulate;
 pub mod trim;
+mod ziggurat;
 
 pub use aircraft::{
     ActuatorData, AeroCoefficients, Aircraft, Geometry, Limits, MassProperties, Propulsion,

@@ -5,9 +5,7 @@
 //! result depends on nothing but the seed (not on threads or time).
 
 use crate::record::Sample;
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::{RngExt, SeedableRng};
-use rand_distr::StandardNormal;
+use crate::ziggurat::{LaneRng, Lanes};
 
 /// A measured channel of the flight record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -82,18 +80,45 @@ fn splitmix64(mut z: u64) -> u64 {
 #[derive(Debug, Clone)]
 pub struct NoiseSource {
     model: NoiseModel,
-    rngs: Vec<Xoshiro256PlusPlus>,
+    /// The channels' streams four at a time: channel `c` is lane `c % 4` of group `c / 4`
+    /// (the last group's fourth lane is a stream nobody reads).
+    groups: [Lanes; GROUPS],
+}
+
+/// Groups of four streams that hold the channels.
+const GROUPS: usize = N_CHANNELS.div_ceil(4);
+
+/// [`NoiseSource::fill`] of the `W` channels from `first` on, the lanes of `lanes`.
+#[inline(always)]
+fn fill_group<const W: usize>(
+    lanes: &mut Lanes,
+    std: &[f64; N_CHANNELS],
+    first: usize,
+    draws: &mut [[f64; N_CHANNELS]],
+) {
+    let std: [f64; W] = std::array::from_fn(|l| std[first + l]);
+    if std == [0.0; W] {
+        draws.iter_mut().for_each(|d| d[first..first + W].fill(0.0));
+        return;
+    }
+    lanes.standard_normals(draws.len(), |row, z| {
+        let d = &mut draws[row];
+        for l in 0..W {
+            d[first + l] = if std[l] != 0.0 { std[l] * z[l] } else { 0.0 };
+        }
+    });
 }
 
 impl NoiseSource {
     /// Starts the streams of `model`.
     pub fn new(model: NoiseModel) -> Self {
-        let rngs = (0..N_CHANNELS)
-            .map(|i| {
-                Xoshiro256PlusPlus::seed_from_u64(splitmix64(model.seed ^ splitmix64(i as u64 + 1)))
-            })
-            .collect();
-        NoiseSource { model, rngs }
+        let groups = std::array::from_fn(|g| {
+            Lanes::new(std::array::from_fn(|l| {
+                let i = (4 * g + l) as u64;
+                LaneRng::seed_from_u64(splitmix64(model.seed ^ splitmix64(i + 1)))
+            }))
+        });
+        NoiseSource { model, groups }
     }
 
     /// The next noise draw of every channel (zero where the channel has no noise).
@@ -104,29 +129,27 @@ impl NoiseSource {
             // A channel without noise has a stream nobody reads: skip its draw (the other
             // channels' streams are their own, so they do not change).
             if self.model.std[i] != 0.0 {
-                let z: f64 = self.rngs[i].sample(StandardNormal);
-                *o = self.model.std[i] * z;
+                let (g, l) = (i / 4, i % 4);
+                let mut rng = self.groups[g].lane(l);
+                *o = self.model.std[i] * rng.standard_normal();
+                self.groups[g].set_lane(l, rng);
             }
         }
         out
     }
 
     /// The next `draws.len()` draws of every channel into `draws` (row `k`: the `k`-th next
-    /// draw), channel by channel: the same values as as many [`NoiseSource::next_draw`] calls,
-    /// since each channel has its own stream. A simulation that draws a block ahead runs each
-    /// stream in a tight loop instead of visiting the eleven streams at every sample (issue 19).
+    /// draw): the same values as as many [`NoiseSource::next_draw`] calls, since each channel
+    /// has its own stream. The streams run four at a time in the lanes of one generator
+    /// (`ziggurat.rs`), a row after another, so a simulation that draws a block ahead does not
+    /// visit the eleven streams one by one at every sample (issue 19). A channel without
+    /// noise reads `0.0` (its stream, which nobody reads, may advance).
     pub fn fill(&mut self, draws: &mut [[f64; N_CHANNELS]]) {
-        for (i, rng) in self.rngs.iter_mut().enumerate() {
-            let std = self.model.std[i];
-            if std != 0.0 {
-                for d in draws.iter_mut() {
-                    let z: f64 = rng.sample(StandardNormal);
-                    d[i] = std * z;
-                }
-            } else {
-                draws.iter_mut().for_each(|d| d[i] = 0.0);
-            }
-        }
+        let [g0, g1, g2] = &mut self.groups;
+        let std = &self.model.std;
+        fill_group::<4>(g0, std, 0, draws);
+        fill_group::<4>(g1, std, 4, draws);
+        fill_group::<{ N_CHANNELS - 8 }>(g2, std, 8, draws);
     }
 
     /// `truth` with the draw `n` ([`NoiseSource::fill`]) added, as [`NoiseSource::measure`]
