@@ -1,4 +1,5 @@
-use aero_model::NoiseModel;
+use aero_model::sensors::N_CHANNELS;
+use aero_model::{NoiseModel, NoiseSource};
 use criterion::{criterion_group, criterion_main, Criterion};
 use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ControlLaw, FbwGains};
 
@@ -19,6 +20,12 @@ fn bench(c: &mut Criterion) {
             0.1, 1e-3, 1e-3, 1e-3, 1.0, 0.05, 0.05, 0.05, 0.005, 1e-3, 0.0,
         ],
     };
+    // the sensor draws of one block of 64 samples (the ten noisy channels above)
+    let mut source = NoiseSource::new(noise);
+    let mut draws = vec![[0.0; N_CHANNELS]; 64];
+    c.bench_function("sensor_noise_block_of_64_samples", |b| {
+        b.iter(|| source.fill(std::hint::black_box(&mut draws)))
+    });
     c.bench_function("closed_loop_50s_100hz_fbw", |b| {
         b.iter(|| {
             simulate_closed_loop(&t, &law, std::hint::black_box(&loaded), dt, &noise).unwrap()

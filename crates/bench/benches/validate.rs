@@ -1,10 +1,11 @@
 //! The per-case cost of the CCAR-60 validation in a campaign: the damped-sinusoid fit of a
 //! phugoid and the whole validation of one identified model against the airframe's responses
-//! (computed once per campaign, outside the timing).
+//! (computed once per campaign, outside the timing); the model's phugoid samples of one and of
+//! four models (the four side by side, as a campaign's batch computes them).
 use aero_model::linearise;
 use ccar60_validate::{
-    fit_damped_sinusoid, simulate_airframe_tests, simulate_model_tests, validate_against_responses,
-    TestPlan, ToleranceSet,
+    fit_damped_sinusoid, sample_models, simulate_airframe_tests, simulate_model_tests,
+    validate_against_responses, validate_against_responses_with, TestPlan, ToleranceSet, Traces,
 };
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -41,6 +42,34 @@ fn bench(c: &mut Criterion) {
         .collect();
     c.bench_function("no_oscillation_fit_400_samples", |b| {
         b.iter(|| fit_damped_sinusoid(std::hint::black_box(&t), &flat).unwrap_err())
+    });
+    // four different models (their phugoid damping and period apart)
+    let models: Vec<aero_model::LinearModel> = (0..4)
+        .map(|k| {
+            let mut m = linear.clone();
+            m.a[0][0] *= 1.0 + 0.1 * k as f64;
+            m
+        })
+        .collect();
+    let refs: Vec<&aero_model::LinearModel> = models.iter().collect();
+    c.bench_function("phugoid_samples_of_1_model", |b| {
+        b.iter(|| sample_models(std::hint::black_box(&refs[..1]), &plan))
+    });
+    c.bench_function("phugoid_samples_of_4_models", |b| {
+        b.iter(|| sample_models(std::hint::black_box(&refs), &plan))
+    });
+    c.bench_function("validate_one_model_without_overlays", |b| {
+        b.iter(|| {
+            validate_against_responses_with(
+                std::hint::black_box(&linear),
+                &airframe,
+                Some(&linear),
+                &tol,
+                &plan,
+                Traces::Skip,
+            )
+            .unwrap()
+        })
     });
     c.bench_function("validate_one_model_against_airframe_responses", |b| {
         b.iter(|| {
