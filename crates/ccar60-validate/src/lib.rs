@@ -13,7 +13,10 @@
 //! - [`ToleranceSet`]: tolerances as data (`configs/tolerances/*.toml`).
 //! - [`validate_against_airframe`] (virtual flight test against the nonlinear airframe),
 //!   [`validate_against_record`] (proof of match against a measured record) and [`compare`]
-//!   (two sets of responses to a [`TestPlan`]).
+//!   (two sets of responses to a [`TestPlan`]); for many models against one reference (a
+//!   campaign), [`TestResponses::with_phugoid_fit`] prepares the reference once and
+//!   [`sample_models`] / [`validate_against_responses_sampled`] compute the models' phugoid
+//!   samples four at a time.
 //! - [`Validation`]: the Table 2 rows ([`Check`]), overlays for plots ([`Trace`]),
 //!   per-channel statistics ([`ChannelStats`]), rendered by
 //!   [`Validation::render_text`] / [`Validation::render_markdown`] or serialised with serde
