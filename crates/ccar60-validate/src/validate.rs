@@ -267,23 +267,33 @@ pub struct TestResponses {
     pub phugoid: Response,
     /// Short-period test.
     pub short_period: Response,
-    /// The plan these responses were prepared for as a reference
-    /// ([`TestResponses::with_phugoid_fit`]: the checks [`compare`] makes of a reference
-    /// passed, and the damped-sinusoid fit of the phugoid airspeed): a campaign compares many
-    /// models with one reference, and [`compare`] against that plan neither checks nor fits
-    /// the reference again (the result is the same). Responses changed after their
-    /// preparation must be prepared again.
+    /// The plan these responses were prepared for as a reference, and the damped-sinusoid
+    /// fit of their phugoid airspeed ([`TestResponses::with_phugoid_fit`]; private, so only
+    /// that preparation sets it).
     #[cfg_attr(feature = "serde", serde(skip))]
-    pub phugoid_fit: Option<(TestPlan, crate::fit::SinusoidFit)>,
+    pub(crate) phugoid_fit: Option<(TestPlan, crate::fit::SinusoidFit)>,
 }
 
 impl TestResponses {
-    /// Prepares these responses as the reference of comparisons to `plan`: fits the phugoid
-    /// airspeed once and keeps the fit, and, when they pass the checks [`compare`] makes of a
+    /// The responses of both tests, not prepared ([`TestResponses::with_phugoid_fit`]).
+    pub fn new(phugoid: Response, short_period: Response) -> Self {
+        TestResponses {
+            phugoid,
+            short_period,
+            phugoid_fit: None,
+        }
+    }
+
+    /// Prepares these responses as the reference of comparisons to `plan` (a campaign
+    /// compares many models with one reference): fits the phugoid airspeed once, and keeps
+    /// the fit and the plan only when the responses pass the checks [`compare`] makes of a
     /// reference (every sample finite, the phugoid test on the plan's grid) and the plan its
-    /// own, keeps the plan, so that [`compare`] to it does not check or fit them again (the
-    /// result is the same; responses that fail a check keep no plan, and each comparison
-    /// reports the failure, as without the preparation).
+    /// own. [`compare`] to that plan then neither checks nor fits them again (the result is
+    /// the same); it still checks that every channel has one value per sample, so responses
+    /// changed afterwards in length are checked in full. Responses changed afterwards in
+    /// their values must be prepared again: the kept fit and checks are those of the values
+    /// prepared. Responses that fail a check keep nothing, and each comparison reports the
+    /// failure, as without the preparation.
     ///
     /// # Errors
     /// The fit of the phugoid airspeed failing.
@@ -297,12 +307,41 @@ impl TestResponses {
     }
 
     /// Whether these responses were prepared for `plan` ([`TestResponses::with_phugoid_fit`]).
+    pub fn is_prepared_for(&self, plan: &TestPlan) -> bool {
+        self.prepared_fit(plan).is_some()
+    }
+
+    /// The fit of a preparation for `plan`, when the responses still have the shape they were
+    /// prepared with (one value per sample in every channel, the plan's number of phugoid
+    /// samples).
     fn prepared_fit(&self, plan: &TestPlan) -> Option<&crate::fit::SinusoidFit> {
         match &self.phugoid_fit {
-            Some((p, fit)) if p == plan => Some(fit),
+            Some((p, fit))
+                if p == plan
+                    && self.phugoid.t_s.len() == plan.phugoid_samples()
+                    && one_value_per_sample(&self.phugoid)
+                    && one_value_per_sample(&self.short_period) =>
+            {
+                Some(fit)
+            }
             _ => None,
         }
     }
+}
+
+/// Every channel of `r` has one value per time (the length part of [`check_response`]).
+fn one_value_per_sample(r: &Response) -> bool {
+    let n = r.t_s.len();
+    [
+        &r.de_rad,
+        &r.airspeed_mps,
+        &r.alpha_rad,
+        &r.q_rad_s,
+        &r.theta_rad,
+        &r.nz_g,
+    ]
+    .iter()
+    .all(|c| c.len() == n)
 }
 
 /// The checks of a reference's own responses that [`compare`] makes: every sample finite, and
@@ -419,6 +458,9 @@ fn sampled_phugoid_lanes<const L: usize>(
         1e300 / (1.0 + s)
     });
     let usable: [bool; L] = limit.map(|l| !(l.is_nan() || l <= 0.0));
+    if !usable.contains(&true) {
+        return std::array::from_fn(|_| None);
+    }
     // a lane without a usable bound runs with the bound of infinity (and is not returned)
     let limit =
         std::array::from_fn::<f64, L, _>(|l| if usable[l] { limit[l] } else { f64::INFINITY });

@@ -101,3 +101,68 @@ fn blocks_of_draws_are_the_draws_one_sample_at_a_time() {
         }
     }
 }
+
+/// The noise of every channel is `rand_distr`'s standard normal on `rand`'s Xoshiro256++,
+/// seeded from the campaign seed and the channel's index as the module documents, times the
+/// channel's standard deviation (zero where it is zero), whichever way it is drawn: blocks and
+/// single draws interleaved, zero and non-zero deviations in one group of four channels.
+#[test]
+fn the_noise_is_rand_distr_s_standard_normal_on_rand_s_generator_per_channel() {
+    use aero_model::sensors::N_CHANNELS;
+    use rand::rngs::Xoshiro256PlusPlus;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::StandardNormal;
+    fn splitmix64(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    for seed in [0u64, 7, 1 << 33, u64::MAX] {
+        let mut model = NoiseModel {
+            seed,
+            std: [0.0; N_CHANNELS],
+        };
+        // channel 2 and 9 without noise, one inside the first group of four, one in the last
+        for (c, s) in model.std.iter_mut().enumerate() {
+            *s = if c == 2 || c == 9 {
+                0.0
+            } else {
+                0.01 * (c + 1) as f64
+            };
+        }
+        let mut reference: Vec<Xoshiro256PlusPlus> = (0..N_CHANNELS as u64)
+            .map(|i| Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ splitmix64(i + 1))))
+            .collect();
+        let mut expected = |c: usize, rng: &mut Vec<Xoshiro256PlusPlus>| -> f64 {
+            if model.std[c] == 0.0 {
+                0.0
+            } else {
+                let z: f64 = rng[c].sample(StandardNormal);
+                model.std[c] * z
+            }
+        };
+        let mut source = NoiseSource::new(model);
+        for block in [1usize, 64, 3, 0, 200, 64] {
+            let mut draws = vec![[f64::NAN; N_CHANNELS]; block];
+            source.fill(&mut draws);
+            for row in &draws {
+                for (c, v) in row.iter().enumerate() {
+                    assert_eq!(
+                        v.to_bits(),
+                        expected(c, &mut reference).to_bits(),
+                        "channel {c}"
+                    );
+                }
+            }
+            let single = source.next_draw();
+            for (c, v) in single.iter().enumerate() {
+                assert_eq!(
+                    v.to_bits(),
+                    expected(c, &mut reference).to_bits(),
+                    "channel {c}"
+                );
+            }
+        }
+    }
+}

@@ -491,7 +491,7 @@ fn a_validation_without_overlays_is_the_one_with_them_less_the_overlays_bit_for_
     for p in &plans {
         let unprepared = simulate_airframe_tests(&t, p).unwrap();
         let reference = unprepared.clone().with_phugoid_fit(p).unwrap();
-        assert!(reference.phugoid_fit.is_some());
+        assert!(reference.is_prepared_for(p));
         let refs: Vec<&LinearModel> = models.iter().map(|(_, m)| m).collect();
         let samples = sample_models(&refs, p);
         assert_eq!(samples.len(), models.len());
@@ -567,7 +567,7 @@ fn a_reference_is_trusted_only_for_the_plan_it_was_prepared_for_and_only_when_it
     let k = bad.phugoid.q_rad_s.len() - 3;
     bad.phugoid.q_rad_s[k] = f64::NAN;
     let prepared_bad = bad.clone().with_phugoid_fit(&p).unwrap();
-    assert!(prepared_bad.phugoid_fit.is_none());
+    assert!(!prepared_bad.is_prepared_for(&p));
     for traces in [Traces::Skip, Traces::Keep] {
         let e = validate_against_responses_with(&l, &prepared_bad, Some(&l), &tol, &p, traces)
             .unwrap_err();
@@ -579,20 +579,106 @@ fn a_reference_is_trusted_only_for_the_plan_it_was_prepared_for_and_only_when_it
                 .to_string()
         );
     }
-    // prepared for another plan: checked and fitted again, the same result as unprepared
-    let other = TestPlan {
-        phugoid_fit_delay_s: p.phugoid_fit_delay_s + 1.0,
+    // prepared for another plan (another fit start; the same fit start with another record
+    // length): checked and fitted again, the same result as unprepared
+    let unprepared = format!(
+        "{:?}",
+        validate_against_responses_with(&l, &good, Some(&l), &tol, &p, Traces::Skip)
+    );
+    for other in [
+        TestPlan {
+            phugoid_fit_delay_s: p.phugoid_fit_delay_s + 1.0,
+            ..p
+        },
+        TestPlan {
+            phugoid_record_s: p.phugoid_record_s - 10.0,
+            ..p
+        },
+    ] {
+        let for_other = simulate_airframe_tests(&t, &other)
+            .unwrap()
+            .with_phugoid_fit(&other)
+            .unwrap();
+        assert!(for_other.is_prepared_for(&other) && !for_other.is_prepared_for(&p));
+        let swapped = good.clone().with_phugoid_fit(&other).unwrap();
+        // the responses of `p` prepared for `other`: off `other`'s grid when the record
+        // differs, so not prepared at all; otherwise prepared for `other` only
+        if other.phugoid_record_s != p.phugoid_record_s {
+            assert!(!swapped.is_prepared_for(&other));
+        }
+        assert_eq!(
+            format!(
+                "{:?}",
+                validate_against_responses_with(&l, &swapped, Some(&l), &tol, &p, Traces::Skip)
+            ),
+            unprepared
+        );
+        // the responses of `other` compared to `p`: the grid check of the comparison fails
+        let e = validate_against_responses_with(&l, &for_other, Some(&l), &tol, &p, Traces::Skip);
+        if other.phugoid_record_s != p.phugoid_record_s {
+            assert!(
+                format!("{e:?}").contains("not on the same time grid"),
+                "{e:?}"
+            );
+        }
+    }
+    // a reference that fails only the grid check keeps no plan, and reports the failure
+    let mut off_grid = good.clone();
+    off_grid.phugoid.t_s[5] += 1e-3;
+    let off_grid = off_grid.with_phugoid_fit(&p).unwrap();
+    assert!(!off_grid.is_prepared_for(&p));
+    let e = validate_against_responses_with(&l, &off_grid, Some(&l), &tol, &p, Traces::Skip)
+        .unwrap_err();
+    assert!(e.to_string().contains("not on the same time grid"), "{e}");
+    // a prepared reference changed in length afterwards is checked in full (no panic)
+    let mut shortened = good.clone().with_phugoid_fit(&p).unwrap();
+    shortened.short_period.theta_rad.truncate(10);
+    let mut unshortened = good.clone();
+    unshortened.short_period.theta_rad.truncate(10);
+    for traces in [Traces::Skip, Traces::Keep] {
+        let e = validate_against_responses_with(&l, &shortened, Some(&l), &tol, &p, traces)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            validate_against_responses_with(&l, &unshortened, Some(&l), &tol, &p, traces)
+                .unwrap_err()
+                .to_string()
+        );
+    }
+    let mut emptied = good.clone().with_phugoid_fit(&p).unwrap();
+    emptied.phugoid = Default::default();
+    assert!(
+        validate_against_responses_with(&l, &emptied, Some(&l), &tol, &p, Traces::Skip).is_err()
+    );
+}
+
+/// Model samples are used only with the plan they were made for.
+#[test]
+fn model_samples_of_another_plan_are_not_used() {
+    use ccar60_validate::{
+        sample_models, simulate_airframe_tests, validate_against_responses_sampled,
+        validate_against_responses_with, Traces,
+    };
+    let (t, l) = airliner();
+    let tol = ToleranceSet::ccar60();
+    let p = plan();
+    let q = TestPlan {
+        phugoid_record_s: p.phugoid_record_s - 20.0,
         ..p
     };
-    let for_other = good.clone().with_phugoid_fit(&other).unwrap();
+    let reference = simulate_airframe_tests(&t, &q)
+        .unwrap()
+        .with_phugoid_fit(&q)
+        .unwrap();
+    let of_p = sample_models(&[&l], &p);
     assert_eq!(
         format!(
             "{:?}",
-            validate_against_responses_with(&l, &for_other, Some(&l), &tol, &p, Traces::Skip)
+            validate_against_responses_sampled(&l, &of_p[0], &reference, Some(&l), &tol, &q)
         ),
         format!(
             "{:?}",
-            validate_against_responses_with(&l, &good, Some(&l), &tol, &p, Traces::Skip)
+            validate_against_responses_with(&l, &reference, Some(&l), &tol, &q, Traces::Skip)
         )
     );
 }
