@@ -134,7 +134,7 @@ fn the_noise_is_rand_distr_s_standard_normal_on_rand_s_generator_per_channel() {
         let mut reference: Vec<Xoshiro256PlusPlus> = (0..N_CHANNELS as u64)
             .map(|i| Xoshiro256PlusPlus::seed_from_u64(splitmix64(seed ^ splitmix64(i + 1))))
             .collect();
-        let mut expected = |c: usize, rng: &mut Vec<Xoshiro256PlusPlus>| -> f64 {
+        let expected = |c: usize, rng: &mut Vec<Xoshiro256PlusPlus>| -> f64 {
             if model.std[c] == 0.0 {
                 0.0
             } else {
