@@ -403,6 +403,53 @@ fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
     r
 }
 
+/// [`linear_response`] of four models side by side (the recurrence in lanes, as
+/// [`sampled_phugoid_lanes`]; each lane bit for bit its model alone).
+fn linear_response_lanes(models: [&LinearModel; 4], dt_s: f64, du: &[f64]) -> [Response; 4] {
+    let n = du.len();
+    let discrete = models.map(|m| m.discretise(dt_s));
+    let phi: [[[f64; 4]; 4]; 4] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| std::array::from_fn(|l| discrete[l].phi[i][j]))
+    });
+    let gamma: [[f64; 4]; 4] =
+        std::array::from_fn(|i| std::array::from_fn(|l| discrete[l].gamma[i]));
+    let t_s: Vec<f64> = (0..n).map(|k| k as f64 * dt_s).collect();
+    let mut r: [Response; 4] = std::array::from_fn(|_| Response {
+        t_s: t_s.clone(),
+        airspeed_mps: Vec::with_capacity(n),
+        alpha_rad: Vec::with_capacity(n),
+        q_rad_s: Vec::with_capacity(n),
+        theta_rad: Vec::with_capacity(n),
+        nz_g: Vec::with_capacity(n),
+        de_rad: du.to_vec(),
+    });
+    let mut x = [[0.0; 4]; 4];
+    for &u in du {
+        for (l, rl) in r.iter_mut().enumerate() {
+            let y = models[l].output(&[x[0][l], x[1][l], x[2][l], x[3][l]], u);
+            rl.airspeed_mps.push(y[Output::Airspeed.index()]);
+            rl.alpha_rad.push(y[Output::Alpha.index()]);
+            rl.q_rad_s.push(y[Output::Q.index()]);
+            rl.theta_rad.push(y[Output::Theta.index()]);
+            rl.nz_g.push(y[Output::Nz.index()]);
+        }
+        // `DiscreteModel::step`, lane by lane
+        let mut o = [[0.0; 4]; 4];
+        for i in 0..4 {
+            let p = &phi[i];
+            for l in 0..4 {
+                o[i][l] = p[0][l] * x[0][l]
+                    + p[1][l] * x[1][l]
+                    + p[2][l] * x[2][l]
+                    + p[3][l] * x[3][l]
+                    + gamma[i][l] * u;
+            }
+        }
+        x = o;
+    }
+    r
+}
+
 /// The samples of a model's phugoid response that its fit reads, and the grid they are on.
 #[derive(Debug, Clone, PartialEq)]
 struct SampledPhugoid {
@@ -1221,6 +1268,8 @@ pub struct ModelSamples {
     model: LinearModel,
     plan: TestPlan,
     phugoid: Option<SampledPhugoid>,
+    /// The model's short-period response (with the phugoid samples).
+    short_period: Option<Response>,
 }
 
 /// The phugoid samples of `models` that [`validate_against_responses_sampled`] reads, four
@@ -1256,22 +1305,35 @@ pub fn sample_models(models: &[&LinearModel], plan: &TestPlan) -> Vec<ModelSampl
         .filter(|&i| usable && check_model(models[i]).is_ok())
         .collect();
     let mut phugoids: Vec<Option<SampledPhugoid>> = vec![None; models.len()];
+    let mut short_periods: Vec<Option<Response>> = vec![None; models.len()];
+    let sp_input = if good.is_empty() {
+        Vec::new()
+    } else {
+        plan.short_period_input
+            .samples(plan.dt_s, plan.short_period_samples())
+    };
     for chunk in good.chunks(4) {
         // a chunk of fewer than four fills its empty lanes with its first model
         let lanes: [&LinearModel; 4] =
             std::array::from_fn(|l| models[chunk[l.min(chunk.len() - 1)]]);
         let out = sampled_phugoid_lanes(lanes, plan, fit_start);
-        for (&i, p) in chunk.iter().zip(out) {
+        let sp = linear_response_lanes(lanes, plan.dt_s, &sp_input);
+        for ((&i, p), r) in chunk.iter().zip(out).zip(sp) {
+            // the short period only with the phugoid: a model without samples takes the
+            // full path (`simulate_model_tests`)
+            short_periods[i] = p.as_ref().map(|_| r);
             phugoids[i] = p;
         }
     }
     models
         .iter()
         .zip(phugoids)
-        .map(|(m, phugoid)| ModelSamples {
+        .zip(short_periods)
+        .map(|((m, phugoid), short_period)| ModelSamples {
             model: (*m).clone(),
             plan: *plan,
             phugoid,
+            short_period,
         })
         .collect()
 }
@@ -1314,19 +1376,26 @@ fn validate_prepared(
     plan.validate()?;
     check_model(model)?;
     let fit_start = plan.phugoid_fit_start_s();
-    let sampled = match (traces, samples) {
-        (Traces::Skip, Some(s)) => s.phugoid.as_ref().map(std::borrow::Cow::Borrowed),
-        (Traces::Skip, None) => {
-            sampled_phugoid(model, plan, fit_start).map(std::borrow::Cow::Owned)
-        }
-        (Traces::Keep, _) => None,
-    };
-    let mut v = match sampled {
-        Some(phugoid) => {
+    use std::borrow::Cow;
+    let sampled: Option<(Cow<SampledPhugoid>, Cow<Response>)> = match (traces, samples) {
+        (Traces::Skip, Some(s)) => s
+            .phugoid
+            .as_ref()
+            .zip(s.short_period.as_ref())
+            .map(|(p, r)| (Cow::Borrowed(p), Cow::Borrowed(r))),
+        (Traces::Skip, None) => sampled_phugoid(model, plan, fit_start).map(|p| {
             let sp = plan
                 .short_period_input
                 .samples(plan.dt_s, plan.short_period_samples());
-            let short_period = linear_response(model, plan.dt_s, sp);
+            (
+                Cow::Owned(p),
+                Cow::Owned(linear_response(model, plan.dt_s, sp)),
+            )
+        }),
+        (Traces::Keep, _) => None,
+    };
+    let mut v = match sampled {
+        Some((phugoid, short_period)) => {
             let model = ModelSide::Sampled {
                 phugoid: &phugoid,
                 short_period: &short_period,
@@ -1750,10 +1819,42 @@ mod tests {
                     assert_eq!(bits(lane), bits(&alone[i]), "model {i}, dt {}", plan.dt_s);
                 }
             }
+            // the short period side by side, against each model's `linear_response`
+            let sp = plan
+                .short_period_input
+                .samples(plan.dt_s, plan.short_period_samples());
+            let response_bits = |r: &Response| -> Vec<u64> {
+                [
+                    &r.t_s,
+                    &r.de_rad,
+                    &r.airspeed_mps,
+                    &r.alpha_rad,
+                    &r.q_rad_s,
+                    &r.theta_rad,
+                    &r.nz_g,
+                ]
+                .iter()
+                .flat_map(|c| c.iter().map(|v| v.to_bits()).chain([u64::MAX]))
+                .collect()
+            };
+            for start in 0..models.len() {
+                let idx: [usize; 4] = std::array::from_fn(|l| (start + l) % models.len());
+                let lanes = linear_response_lanes(idx.map(|i| &models[i]), plan.dt_s, &sp);
+                for (lane, &i) in lanes.iter().zip(&idx) {
+                    let one = linear_response(&models[i], plan.dt_s, sp.clone());
+                    assert_eq!(response_bits(lane), response_bits(&one), "model {i}");
+                }
+            }
             // the public batch: chunks of four and a short one
             let refs: Vec<&LinearModel> = models.iter().collect();
-            for (s, a) in sample_models(&refs, &plan).iter().zip(&alone) {
+            for ((s, a), m) in sample_models(&refs, &plan).iter().zip(&alone).zip(&models) {
                 assert_eq!(bits(&s.phugoid), bits(a));
+                // the short period with the phugoid only
+                assert_eq!(s.short_period.is_some(), a.is_some());
+                if let Some(r) = &s.short_period {
+                    let one = linear_response(m, plan.dt_s, sp.clone());
+                    assert_eq!(response_bits(r), response_bits(&one));
+                }
             }
         }
     }
