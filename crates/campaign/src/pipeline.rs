@@ -274,6 +274,67 @@ pub fn manoeuvre_of(
     Manoeuvre::new(name.to_string(), rec.t_s.clone(), s)
 }
 
+/// [`manoeuvre_of`] moving the record's columns into the manoeuvre instead of copying them
+/// (the same manoeuvre, the same errors): [`restore_record`] gives them back after the
+/// estimate, and on an error they are back in `rec` already. A case's identification does
+/// not copy its record (ten columns of every sample; issue 19).
+fn manoeuvre_taking(
+    name: &str,
+    rec: &mut FlightRecord,
+    with_density: bool,
+) -> Result<Manoeuvre, ident_ls::IdentError> {
+    let density: Option<Vec<f64>> = with_density.then(|| {
+        rec.altitude_m
+            .iter()
+            .map(|&h| aero_model::density(h))
+            .collect()
+    });
+    let take = std::mem::take::<Vec<f64>>;
+    let mut s = BTreeMap::new();
+    s.insert(Signal::Airspeed, take(&mut rec.airspeed_mps));
+    s.insert(Signal::Alpha, take(&mut rec.alpha_rad));
+    s.insert(Signal::Q, take(&mut rec.q_rad_s));
+    s.insert(Signal::Theta, take(&mut rec.theta_rad));
+    s.insert(Signal::Elevator, take(&mut rec.de_rad));
+    s.insert(Signal::Az, take(&mut rec.az_mps2));
+    s.insert(Signal::Ax, take(&mut rec.ax_mps2));
+    s.insert(Signal::Axk, take(&mut rec.axk_mps2));
+    s.insert(Signal::Altitude, take(&mut rec.altitude_m));
+    if let Some(d) = density {
+        s.insert(Signal::Density, d);
+    }
+    let t_s = take(&mut rec.t_s);
+    let m = Manoeuvre {
+        name: name.to_string(),
+        t_s,
+        signals: s,
+        named: BTreeMap::new(),
+    };
+    match Manoeuvre::check_parts(name, &m.t_s, &m.signals) {
+        Ok(()) => Ok(m),
+        Err(e) => {
+            restore_record(rec, m);
+            Err(e)
+        }
+    }
+}
+
+/// Puts the columns [`manoeuvre_taking`] moved out of `rec` back.
+fn restore_record(rec: &mut FlightRecord, m: Manoeuvre) {
+    let mut s = m.signals;
+    let mut back = |sig: Signal| s.remove(&sig).unwrap_or_default();
+    rec.airspeed_mps = back(Signal::Airspeed);
+    rec.alpha_rad = back(Signal::Alpha);
+    rec.q_rad_s = back(Signal::Q);
+    rec.theta_rad = back(Signal::Theta);
+    rec.de_rad = back(Signal::Elevator);
+    rec.az_mps2 = back(Signal::Az);
+    rec.ax_mps2 = back(Signal::Ax);
+    rec.axk_mps2 = back(Signal::Axk);
+    rec.altitude_m = back(Signal::Altitude);
+    rec.t_s = m.t_s;
+}
+
 /// The reference condition of the identified model: the trimmed flight the test starts from.
 pub fn reference_condition(plan: &Plan, r: &Reference) -> ReferenceCondition {
     let t = &r.trim;
@@ -518,7 +579,8 @@ pub fn identify_flight(
         .equations
         .iter()
         .any(|e| e.output.is_coefficient());
-    let m = match manoeuvre_of(&case.name, &out.run.measured, coefficients) {
+    let mut measured = std::mem::take(&mut out.run.measured);
+    let m = match manoeuvre_taking(&case.name, &mut measured, coefficients) {
         Ok(mut m) => {
             // The injected excitation is known exactly: a signal of the manoeuvre (the
             // instrument of `iv`).
@@ -526,11 +588,17 @@ pub fn identify_flight(
             m
         }
         Err(e) => {
+            out.run.measured = measured;
             out.error = Some(format!("identification: {e}"));
             return Ok(out);
         }
     };
-    let est = match crate::method::estimate(method, &[m], &plan.identification) {
+    let ms = [m];
+    let estimated = crate::method::estimate(method, &ms, &plan.identification);
+    let [m] = ms;
+    restore_record(&mut measured, m);
+    out.run.measured = measured;
+    let est = match estimated {
         Ok(e) => e,
         Err(e) => {
             out.error = Some(format!("identification: {e}"));

@@ -109,21 +109,37 @@ impl Manoeuvre {
         signals: BTreeMap<Signal, Vec<f64>>,
     ) -> Result<Self, IdentError> {
         let name = name.into();
+        Self::check_parts(&name, &t_s, &signals)?;
+        Ok(Manoeuvre {
+            name,
+            t_s,
+            signals,
+            named: BTreeMap::new(),
+        })
+    }
+
+    /// The checks of [`Manoeuvre::new`] on borrowed parts (the same errors, in the same
+    /// order), for a caller that builds the manoeuvre from columns it wants back on failure.
+    pub fn check_parts(
+        name: &str,
+        t_s: &[f64],
+        signals: &BTreeMap<Signal, Vec<f64>>,
+    ) -> Result<(), IdentError> {
         if t_s.len() < MIN_SAMPLES {
             return Err(IdentError::data(
-                &name,
+                name,
                 None,
                 None,
                 None,
                 format!("{} samples; at least {MIN_SAMPLES} are needed", t_s.len()),
             ));
         }
-        check_time(&t_s)
-            .map_err(|(i, m)| IdentError::data(&name, Some("time"), Some(i + 1), None, m))?;
-        for (sig, v) in &signals {
+        check_time(t_s)
+            .map_err(|(i, m)| IdentError::data(name, Some("time"), Some(i + 1), None, m))?;
+        for (sig, v) in signals {
             if v.len() != t_s.len() {
                 return Err(IdentError::data(
-                    &name,
+                    name,
                     Some(sig.name()),
                     None,
                     None,
@@ -132,7 +148,7 @@ impl Manoeuvre {
             }
             if let Some(i) = aero_model::fastmath::first_non_finite(v) {
                 return Err(IdentError::data(
-                    &name,
+                    name,
                     Some(sig.name()),
                     Some(i + 1),
                     None,
@@ -140,12 +156,7 @@ impl Manoeuvre {
                 ));
             }
         }
-        Ok(Manoeuvre {
-            name,
-            t_s,
-            signals,
-            named: BTreeMap::new(),
-        })
+        Ok(())
     }
 
     /// Number of samples.
