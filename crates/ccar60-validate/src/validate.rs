@@ -332,16 +332,19 @@ impl TestResponses {
 /// Every channel of `r` has one value per time (the length part of [`check_response`]).
 fn one_value_per_sample(r: &Response) -> bool {
     let n = r.t_s.len();
+    channels(r).iter().all(|(_, c)| c.len() == n)
+}
+
+/// The channels of a response beside its time, with their field names.
+fn channels(r: &Response) -> [(&'static str, &Vec<f64>); 6] {
     [
-        &r.de_rad,
-        &r.airspeed_mps,
-        &r.alpha_rad,
-        &r.q_rad_s,
-        &r.theta_rad,
-        &r.nz_g,
+        ("de_rad", &r.de_rad),
+        ("airspeed_mps", &r.airspeed_mps),
+        ("alpha_rad", &r.alpha_rad),
+        ("q_rad_s", &r.q_rad_s),
+        ("theta_rad", &r.theta_rad),
+        ("nz_g", &r.nz_g),
     ]
-    .iter()
-    .all(|c| c.len() == n)
 }
 
 /// The checks of a reference's own responses that [`compare`] makes: every sample finite, and
@@ -876,15 +879,7 @@ fn short_period_checks(
 
 fn check_response(r: &Response, what: &str) -> Result<(), ValidationError> {
     let n = r.t_s.len();
-    let cols: [(&str, &Vec<f64>); 6] = [
-        ("de_rad", &r.de_rad),
-        ("airspeed_mps", &r.airspeed_mps),
-        ("alpha_rad", &r.alpha_rad),
-        ("q_rad_s", &r.q_rad_s),
-        ("theta_rad", &r.theta_rad),
-        ("nz_g", &r.nz_g),
-    ];
-    for (name, c) in cols {
+    for (name, c) in channels(r) {
         check_column(&|| format!("{what} {name}"), c, n, "samples")?;
     }
     Ok(())
@@ -1824,18 +1819,10 @@ mod tests {
                 .short_period_input
                 .samples(plan.dt_s, plan.short_period_samples());
             let response_bits = |r: &Response| -> Vec<u64> {
-                [
-                    &r.t_s,
-                    &r.de_rad,
-                    &r.airspeed_mps,
-                    &r.alpha_rad,
-                    &r.q_rad_s,
-                    &r.theta_rad,
-                    &r.nz_g,
-                ]
-                .iter()
-                .flat_map(|c| c.iter().map(|v| v.to_bits()).chain([u64::MAX]))
-                .collect()
+                std::iter::once(&r.t_s)
+                    .chain(channels(r).map(|(_, c)| c))
+                    .flat_map(|c| c.iter().map(|v| v.to_bits()).chain([u64::MAX]))
+                    .collect()
             };
             for start in 0..models.len() {
                 let idx: [usize; 4] = std::array::from_fn(|l| (start + l) % models.len());
