@@ -46,7 +46,8 @@ pub use atmosphere::{density, isa, Atmosphere, G0_MPS2};
 pub use dynamics::{Airframe, Evaluation, EvaluationLanes, State, StateLanes, ThrustSetting};
 pub use error::AeroError;
 pub use linear::{
-    linearise, Derivatives, DiscreteModel, LinearModel, LinearResponse, Output, NX, NY,
+    linearise, Derivatives, DiscreteLanes, DiscreteModel, LinearModel, LinearResponse, Output, NX,
+    NY,
 };
 pub use matrix::expm;
 pub use modes::{modes, LongitudinalModes, Mode, ModeSummary};

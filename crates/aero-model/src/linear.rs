@@ -243,6 +243,62 @@ impl DiscreteModel {
     }
 }
 
+/// `L` discrete models stepped side by side with one input: entry `(i, j)` of lane `l`'s
+/// transition matrix is `phi[i][j][l]`, the state `x[i][l]`. [`DiscreteLanes::step`] does the
+/// operations of [`DiscreteModel::step`] lane by lane, so each lane is bit for bit its model
+/// stepped alone; a step of one model is a chain of dependent additions, and the lanes' chains
+/// run in the same time (the CCAR-60 validation of a campaign's models, issue 19).
+///
+/// ```
+/// use aero_model::{linearise, research_trim, DiscreteLanes};
+/// let l = linearise(&research_trim()?)?;
+/// let mut other = l.clone();
+/// other.a[0][0] *= 2.0;
+/// let (a, b) = (l.discretise(0.01), other.discretise(0.01));
+/// let lanes = DiscreteLanes::new([&a, &b]);
+/// let x0 = [0.1, 0.01, 0.0, 0.02];
+/// let x = lanes.step(&x0.map(|v| [v; 2]), 0.003);
+/// assert_eq!(x.map(|v| v[0]), a.step(&x0, 0.003));
+/// assert_eq!(x.map(|v| v[1]), b.step(&x0, 0.003));
+/// # Ok::<(), aero_model::AeroError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiscreteLanes<const L: usize> {
+    /// Transition matrices, `phi[i][j][l]`.
+    pub phi: [[[f64; L]; NX]; NX],
+    /// Input vectors, `gamma[i][l]`.
+    pub gamma: [[f64; L]; NX],
+}
+
+impl<const L: usize> DiscreteLanes<L> {
+    /// The lanes of `models`, in order.
+    pub fn new(models: [&DiscreteModel; L]) -> Self {
+        DiscreteLanes {
+            phi: std::array::from_fn(|i| {
+                std::array::from_fn(|j| std::array::from_fn(|l| models[l].phi[i][j]))
+            }),
+            gamma: std::array::from_fn(|i| std::array::from_fn(|l| models[l].gamma[i])),
+        }
+    }
+
+    /// One step of every lane with the input `u`: [`DiscreteModel::step`], lane by lane.
+    #[inline]
+    pub fn step(&self, x: &[[f64; L]; NX], u: f64) -> [[f64; L]; NX] {
+        let mut o = [[0.0; L]; NX];
+        for (i, oi) in o.iter_mut().enumerate() {
+            let p = &self.phi[i];
+            for l in 0..L {
+                oi[l] = p[0][l] * x[0][l]
+                    + p[1][l] * x[1][l]
+                    + p[2][l] * x[2][l]
+                    + p[3][l] * x[3][l]
+                    + self.gamma[i][l] * u;
+            }
+        }
+        o
+    }
+}
+
 /// Time histories of a linear simulation.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LinearResponse {

@@ -245,6 +245,20 @@ fn excitation_report(c: &CasePlan) -> ExcitationReport {
     }
 }
 
+/// The columns of a measured record an identification manoeuvre reads, and their signals.
+type Column = fn(&mut FlightRecord) -> &mut Vec<f64>;
+const MANOEUVRE_COLUMNS: [(Signal, Column); 9] = [
+    (Signal::Airspeed, |r| &mut r.airspeed_mps),
+    (Signal::Alpha, |r| &mut r.alpha_rad),
+    (Signal::Q, |r| &mut r.q_rad_s),
+    (Signal::Theta, |r| &mut r.theta_rad),
+    (Signal::Elevator, |r| &mut r.de_rad),
+    (Signal::Az, |r| &mut r.az_mps2),
+    (Signal::Ax, |r| &mut r.ax_mps2),
+    (Signal::Axk, |r| &mut r.axk_mps2),
+    (Signal::Altitude, |r| &mut r.altitude_m),
+];
+
 /// The measured record as an identification manoeuvre (SI signals); the air density (from the
 /// measured altitude) only `with_density`, for the coefficient forms that need it.
 pub fn manoeuvre_of(
@@ -252,32 +266,13 @@ pub fn manoeuvre_of(
     rec: &FlightRecord,
     with_density: bool,
 ) -> Result<Manoeuvre, ident_ls::IdentError> {
-    let mut s = BTreeMap::new();
-    s.insert(Signal::Airspeed, rec.airspeed_mps.clone());
-    s.insert(Signal::Alpha, rec.alpha_rad.clone());
-    s.insert(Signal::Q, rec.q_rad_s.clone());
-    s.insert(Signal::Theta, rec.theta_rad.clone());
-    s.insert(Signal::Elevator, rec.de_rad.clone());
-    s.insert(Signal::Az, rec.az_mps2.clone());
-    s.insert(Signal::Ax, rec.ax_mps2.clone());
-    s.insert(Signal::Axk, rec.axk_mps2.clone());
-    s.insert(Signal::Altitude, rec.altitude_m.clone());
-    if with_density {
-        s.insert(
-            Signal::Density,
-            rec.altitude_m
-                .iter()
-                .map(|&h| aero_model::density(h))
-                .collect(),
-        );
-    }
-    Manoeuvre::new(name.to_string(), rec.t_s.clone(), s)
+    manoeuvre_taking(name, &mut rec.clone(), with_density)
 }
 
-/// [`manoeuvre_of`] moving the record's columns into the manoeuvre instead of copying them
-/// (the same manoeuvre, the same errors): [`restore_record`] gives them back after the
-/// estimate, and on an error they are back in `rec` already. A case's identification does
-/// not copy its record (ten columns of every sample; issue 19).
+/// [`manoeuvre_of`] moving the record's columns ([`MANOEUVRE_COLUMNS`]) into the manoeuvre
+/// instead of copying them (the same manoeuvre, the same errors): [`restore_record`] gives
+/// them back after the estimate, and on an error they are back in `rec` already. A case's
+/// identification does not copy its record (ten columns of every sample; issue 19).
 fn manoeuvre_taking(
     name: &str,
     rec: &mut FlightRecord,
@@ -289,25 +284,17 @@ fn manoeuvre_taking(
             .map(|&h| aero_model::density(h))
             .collect()
     });
-    let take = std::mem::take::<Vec<f64>>;
-    let mut s = BTreeMap::new();
-    s.insert(Signal::Airspeed, take(&mut rec.airspeed_mps));
-    s.insert(Signal::Alpha, take(&mut rec.alpha_rad));
-    s.insert(Signal::Q, take(&mut rec.q_rad_s));
-    s.insert(Signal::Theta, take(&mut rec.theta_rad));
-    s.insert(Signal::Elevator, take(&mut rec.de_rad));
-    s.insert(Signal::Az, take(&mut rec.az_mps2));
-    s.insert(Signal::Ax, take(&mut rec.ax_mps2));
-    s.insert(Signal::Axk, take(&mut rec.axk_mps2));
-    s.insert(Signal::Altitude, take(&mut rec.altitude_m));
+    let mut signals: BTreeMap<Signal, Vec<f64>> = MANOEUVRE_COLUMNS
+        .iter()
+        .map(|(sig, col)| (*sig, std::mem::take(col(rec))))
+        .collect();
     if let Some(d) = density {
-        s.insert(Signal::Density, d);
+        signals.insert(Signal::Density, d);
     }
-    let t_s = take(&mut rec.t_s);
     let m = Manoeuvre {
         name: name.to_string(),
-        t_s,
-        signals: s,
+        t_s: std::mem::take(&mut rec.t_s),
+        signals,
         named: BTreeMap::new(),
     };
     match Manoeuvre::check_parts(name, &m.t_s, &m.signals) {
@@ -321,17 +308,10 @@ fn manoeuvre_taking(
 
 /// Puts the columns [`manoeuvre_taking`] moved out of `rec` back.
 fn restore_record(rec: &mut FlightRecord, m: Manoeuvre) {
-    let mut s = m.signals;
-    let mut back = |sig: Signal| s.remove(&sig).unwrap_or_default();
-    rec.airspeed_mps = back(Signal::Airspeed);
-    rec.alpha_rad = back(Signal::Alpha);
-    rec.q_rad_s = back(Signal::Q);
-    rec.theta_rad = back(Signal::Theta);
-    rec.de_rad = back(Signal::Elevator);
-    rec.az_mps2 = back(Signal::Az);
-    rec.ax_mps2 = back(Signal::Ax);
-    rec.axk_mps2 = back(Signal::Axk);
-    rec.altitude_m = back(Signal::Altitude);
+    let mut signals = m.signals;
+    for (sig, col) in MANOEUVRE_COLUMNS {
+        *col(rec) = signals.remove(&sig).unwrap_or_default();
+    }
     rec.t_s = m.t_s;
 }
 

@@ -6,7 +6,8 @@ use crate::fit::{fit_damped_sinusoid, AmplitudeChange, SinusoidFit};
 use crate::report::{ChannelStats, Check, PhugoidCrossCheck, Trace, Validation};
 use crate::tolerance::ToleranceSet;
 use aero_model::{
-    modes, simulate_open_loop, FlightRecord, LinearModel, Mode, ModeSummary, Output, Trim,
+    modes, simulate_open_loop, DiscreteLanes, FlightRecord, LinearModel, Mode, ModeSummary, Output,
+    Trim,
 };
 
 /// One knot, m/s.
@@ -317,7 +318,7 @@ impl TestResponses {
     fn prepared_fit(&self, plan: &TestPlan) -> Option<&crate::fit::SinusoidFit> {
         match &self.phugoid_fit {
             Some((p, fit))
-                if p == plan
+                if same_plan(p, plan)
                     && self.phugoid.t_s.len() == plan.phugoid_samples()
                     && one_value_per_sample(&self.phugoid)
                     && one_value_per_sample(&self.short_period) =>
@@ -327,6 +328,74 @@ impl TestResponses {
             _ => None,
         }
     }
+}
+
+/// `a` and `b` hold the same doubles bit for bit (`==` would take -0 for +0 and refuse NaN),
+/// so precomputed samples and preparations are used only with exactly their own inputs.
+fn same_model(a: &LinearModel, b: &LinearModel) -> bool {
+    let bits = |m: &LinearModel| -> Vec<u64> {
+        m.a.iter()
+            .flatten()
+            .chain(&m.b)
+            .chain(m.c.iter().flatten())
+            .chain(&m.d)
+            .chain(&m.y_ref)
+            .chain([&m.airspeed_ref_mps])
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    bits(a) == bits(b)
+}
+
+/// [`same_model`] for plans.
+fn same_plan(a: &TestPlan, b: &TestPlan) -> bool {
+    let input = |e: &ElevatorInput| -> [u64; 4] {
+        match *e {
+            ElevatorInput::Doublet {
+                amplitude_rad,
+                start_s,
+                step_s,
+            } => [
+                0,
+                amplitude_rad.to_bits(),
+                start_s.to_bits(),
+                step_s.to_bits(),
+            ],
+            ElevatorInput::Pulse {
+                amplitude_rad,
+                start_s,
+                width_s,
+            } => [
+                1,
+                amplitude_rad.to_bits(),
+                start_s.to_bits(),
+                width_s.to_bits(),
+            ],
+        }
+    };
+    // (every field named: a new field of the plan must be added here)
+    let bits = |p: &TestPlan| {
+        let TestPlan {
+            dt_s,
+            phugoid_input,
+            phugoid_record_s,
+            phugoid_fit_delay_s,
+            short_period_input,
+            short_period_window_s,
+        } = *p;
+        (
+            [
+                dt_s,
+                phugoid_record_s,
+                phugoid_fit_delay_s,
+                short_period_window_s,
+            ]
+            .map(f64::to_bits),
+            input(&phugoid_input),
+            input(&short_period_input),
+        )
+    };
+    bits(a) == bits(b)
 }
 
 /// Every channel of `r` has one value per time (the length part of [`check_response`]).
@@ -380,44 +449,22 @@ fn check_model(model: &LinearModel) -> Result<(), ValidationError> {
 /// The model's response from zero deviation, as [`LinearModel::simulate`] computes it, written
 /// straight into the channels the tests compare.
 fn linear_response(model: &LinearModel, dt_s: f64, du: Vec<f64>) -> Response {
-    let n = du.len();
-    let dm = model.discretise(dt_s);
-    let channel = || Vec::with_capacity(n);
-    let mut r = Response {
-        t_s: (0..n).map(|k| k as f64 * dt_s).collect(),
-        airspeed_mps: channel(),
-        alpha_rad: channel(),
-        q_rad_s: channel(),
-        theta_rad: channel(),
-        nz_g: channel(),
-        de_rad: Vec::new(),
-    };
-    let mut x = [0.0; 4];
-    for &u in &du {
-        let y = model.output(&x, u);
-        r.airspeed_mps.push(y[Output::Airspeed.index()]);
-        r.alpha_rad.push(y[Output::Alpha.index()]);
-        r.q_rad_s.push(y[Output::Q.index()]);
-        r.theta_rad.push(y[Output::Theta.index()]);
-        r.nz_g.push(y[Output::Nz.index()]);
-        x = dm.step(&x, u);
-    }
-    r.de_rad = du;
+    let [r] = linear_response_lanes([model], dt_s, &du);
     r
 }
 
-/// [`linear_response`] of four models side by side (the recurrence in lanes, as
-/// [`sampled_phugoid_lanes`]; each lane bit for bit its model alone).
-fn linear_response_lanes(models: [&LinearModel; 4], dt_s: f64, du: &[f64]) -> [Response; 4] {
+/// [`linear_response`] of `L` models side by side ([`DiscreteLanes`]: each lane bit for bit
+/// its model alone).
+fn linear_response_lanes<const L: usize>(
+    models: [&LinearModel; L],
+    dt_s: f64,
+    du: &[f64],
+) -> [Response; L] {
     let n = du.len();
     let discrete = models.map(|m| m.discretise(dt_s));
-    let phi: [[[f64; 4]; 4]; 4] = std::array::from_fn(|i| {
-        std::array::from_fn(|j| std::array::from_fn(|l| discrete[l].phi[i][j]))
-    });
-    let gamma: [[f64; 4]; 4] =
-        std::array::from_fn(|i| std::array::from_fn(|l| discrete[l].gamma[i]));
+    let dm = DiscreteLanes::new(discrete.each_ref());
     let t_s: Vec<f64> = (0..n).map(|k| k as f64 * dt_s).collect();
-    let mut r: [Response; 4] = std::array::from_fn(|_| Response {
+    let mut r: [Response; L] = std::array::from_fn(|_| Response {
         t_s: t_s.clone(),
         airspeed_mps: Vec::with_capacity(n),
         alpha_rad: Vec::with_capacity(n),
@@ -426,29 +473,17 @@ fn linear_response_lanes(models: [&LinearModel; 4], dt_s: f64, du: &[f64]) -> [R
         nz_g: Vec::with_capacity(n),
         de_rad: du.to_vec(),
     });
-    let mut x = [[0.0; 4]; 4];
+    let mut x = [[0.0; L]; 4];
     for &u in du {
         for (l, rl) in r.iter_mut().enumerate() {
-            let y = models[l].output(&[x[0][l], x[1][l], x[2][l], x[3][l]], u);
+            let y = models[l].output(&x.map(|v| v[l]), u);
             rl.airspeed_mps.push(y[Output::Airspeed.index()]);
             rl.alpha_rad.push(y[Output::Alpha.index()]);
             rl.q_rad_s.push(y[Output::Q.index()]);
             rl.theta_rad.push(y[Output::Theta.index()]);
             rl.nz_g.push(y[Output::Nz.index()]);
         }
-        // `DiscreteModel::step`, lane by lane
-        let mut o = [[0.0; 4]; 4];
-        for i in 0..4 {
-            let p = &phi[i];
-            for l in 0..4 {
-                o[i][l] = p[0][l] * x[0][l]
-                    + p[1][l] * x[1][l]
-                    + p[2][l] * x[2][l]
-                    + p[3][l] * x[3][l]
-                    + gamma[i][l] * u;
-            }
-        }
-        x = o;
+        x = dm.step(&x, u);
     }
     r
 }
@@ -515,12 +550,7 @@ fn sampled_phugoid_lanes<const L: usize>(
     let limit =
         std::array::from_fn::<f64, L, _>(|l| if usable[l] { limit[l] } else { f64::INFINITY });
     let discrete = models.map(|m| m.discretise(dt_s));
-    // phi[i][j][l]: entry (i, j) of lane l's transition matrix; gamma[i][l] likewise
-    let phi: [[[f64; L]; 4]; 4] = std::array::from_fn(|i| {
-        std::array::from_fn(|j| std::array::from_fn(|l| discrete[l].phi[i][j]))
-    });
-    let gamma: [[f64; L]; 4] =
-        std::array::from_fn(|i| std::array::from_fn(|l| discrete[l].gamma[i]));
+    let dm = DiscreteLanes::new(discrete.each_ref());
     let kept = (n - k0).div_ceil(step);
     let mut t_s = Vec::with_capacity(kept);
     let mut y: [Vec<f64>; L] = std::array::from_fn(|_| Vec::with_capacity(kept));
@@ -535,8 +565,7 @@ fn sampled_phugoid_lanes<const L: usize>(
         if k == next {
             t_s.push(k as f64 * dt_s);
             for (l, yl) in y.iter_mut().enumerate() {
-                let xl = [x[0][l], x[1][l], x[2][l], x[3][l]];
-                yl.push(models[l].output(&xl, du[k])[Output::Airspeed.index()]);
+                yl.push(models[l].output(&x.map(|v| v[l]), du[k])[Output::Airspeed.index()]);
             }
             next += step;
         }
@@ -549,19 +578,7 @@ fn sampled_phugoid_lanes<const L: usize>(
                     & (x[3][l].abs() <= limit[l])
                     & (u.abs() <= limit[l]);
             }
-            // `DiscreteModel::step`, lane by lane
-            let mut o = [[0.0; L]; 4];
-            for i in 0..4 {
-                let p = &phi[i];
-                for l in 0..L {
-                    o[i][l] = p[0][l] * x[0][l]
-                        + p[1][l] * x[1][l]
-                        + p[2][l] * x[2][l]
-                        + p[3][l] * x[3][l]
-                        + gamma[i][l] * u;
-                }
-            }
-            x = o;
+            x = dm.step(&x, u);
         }
         k = end;
     }
@@ -1344,7 +1361,8 @@ pub fn validate_against_responses_sampled(
     tol: &ToleranceSet,
     plan: &TestPlan,
 ) -> Result<Validation, ValidationError> {
-    let mine = (samples.model == *model && samples.plan == *plan).then_some(samples);
+    let mine =
+        (same_model(&samples.model, model) && same_plan(&samples.plan, plan)).then_some(samples);
     validate_prepared(
         model,
         mine,
@@ -1772,6 +1790,41 @@ mod tests {
     }
 
     #[test]
+    fn precomputed_inputs_match_only_bit_for_bit() {
+        let l = aero_model::linearise(&aero_model::research_trim().unwrap()).unwrap();
+        assert!(same_model(&l, &l.clone()));
+        let mut m = l.clone();
+        m.a[3][3] = if l.a[3][3] == 0.0 && l.a[3][3].is_sign_positive() {
+            -0.0
+        } else {
+            0.0
+        };
+        assert!(!same_model(&l, &m));
+        let mut m = l.clone();
+        m.y_ref[0] = f64::from_bits(l.y_ref[0].to_bits() ^ 1);
+        assert!(!same_model(&l, &m));
+        let p = TestPlan::default();
+        assert!(same_plan(&p, &p.clone()));
+        for q in [
+            TestPlan { dt_s: 0.02, ..p },
+            TestPlan {
+                short_period_window_s: p.short_period_window_s + 1.0,
+                ..p
+            },
+            TestPlan {
+                phugoid_input: ElevatorInput::Doublet {
+                    amplitude_rad: 0.01,
+                    start_s: 1.0,
+                    step_s: 2.0,
+                },
+                ..p
+            },
+        ] {
+            assert!(!same_plan(&p, &q));
+        }
+    }
+
+    #[test]
     fn phugoid_lanes_are_bit_for_bit_each_model_alone() {
         let l = aero_model::linearise(&aero_model::research_trim().unwrap()).unwrap();
         let mut models = vec![l.clone()];
@@ -1814,7 +1867,36 @@ mod tests {
                     assert_eq!(bits(lane), bits(&alone[i]), "model {i}, dt {}", plan.dt_s);
                 }
             }
-            // the short period side by side, against each model's `linear_response`
+            // the phugoid samples are `LinearModel::simulate`'s airspeed at their times (the
+            // one-model form against aero-model's own simulation, not against itself)
+            let du = plan
+                .phugoid_input
+                .samples(plan.dt_s, plan.phugoid_samples());
+            for (m, a) in models.iter().zip(&alone) {
+                let Some(a) = a else { continue };
+                let v = m
+                    .simulate(plan.dt_s, [0.0; 4], &du)
+                    .channel(Output::Airspeed);
+                for (t, y) in a.t_s.iter().zip(&a.y) {
+                    let k = (t / plan.dt_s).round() as usize;
+                    assert_eq!(t.to_bits(), (k as f64 * plan.dt_s).to_bits());
+                    assert_eq!(y.to_bits(), v[k].to_bits(), "sample {k}");
+                }
+            }
+            // a model's response as `LinearModel::simulate` gives it, in the test's channels
+            let simulated = |m: &LinearModel, du: &[f64]| -> Response {
+                let r = m.simulate(plan.dt_s, [0.0; 4], du);
+                Response {
+                    t_s: (0..du.len()).map(|k| k as f64 * plan.dt_s).collect(),
+                    de_rad: du.to_vec(),
+                    airspeed_mps: r.channel(Output::Airspeed),
+                    alpha_rad: r.channel(Output::Alpha),
+                    q_rad_s: r.channel(Output::Q),
+                    theta_rad: r.channel(Output::Theta),
+                    nz_g: r.channel(Output::Nz),
+                }
+            };
+            // the short period side by side, against `LinearModel::simulate` of each model
             let sp = plan
                 .short_period_input
                 .samples(plan.dt_s, plan.short_period_samples());
@@ -1828,8 +1910,10 @@ mod tests {
                 let idx: [usize; 4] = std::array::from_fn(|l| (start + l) % models.len());
                 let lanes = linear_response_lanes(idx.map(|i| &models[i]), plan.dt_s, &sp);
                 for (lane, &i) in lanes.iter().zip(&idx) {
-                    let one = linear_response(&models[i], plan.dt_s, sp.clone());
-                    assert_eq!(response_bits(lane), response_bits(&one), "model {i}");
+                    assert_eq!(
+                        response_bits(lane),
+                        response_bits(&simulated(&models[i], &sp))
+                    );
                 }
             }
             // the public batch: chunks of four and a short one
@@ -1839,8 +1923,7 @@ mod tests {
                 // the short period with the phugoid only
                 assert_eq!(s.short_period.is_some(), a.is_some());
                 if let Some(r) = &s.short_period {
-                    let one = linear_response(m, plan.dt_s, sp.clone());
-                    assert_eq!(response_bits(r), response_bits(&one));
+                    assert_eq!(response_bits(r), response_bits(&simulated(m, &sp)));
                 }
             }
         }

@@ -243,3 +243,42 @@ fn a_block_of_samples_appends_the_record_pushes_would() {
     assert_eq!(blocks, pushed);
     assert_eq!(blocks.sample(149), samples[149]);
 }
+
+/// Each lane of a batched discrete step is bit for bit its model's `DiscreteModel::step`, over
+/// many steps (so a lane reading another lane's matrix or state fails), for one to four lanes.
+#[test]
+fn discrete_lanes_step_each_model_as_alone() {
+    use aero_model::{linearise, research_trim, DiscreteLanes, DiscreteModel};
+    let l = linearise(&research_trim().unwrap()).unwrap();
+    let models: Vec<DiscreteModel> = (0..4)
+        .map(|k| {
+            let mut m = l.clone();
+            m.a[0][0] *= 1.0 + 0.3 * k as f64;
+            m.a[2][1] -= 0.1 * k as f64;
+            m.b[2] *= 1.0 - 0.2 * k as f64;
+            m.discretise(0.02)
+        })
+        .collect();
+    fn run<const L: usize>(models: [&DiscreteModel; L]) {
+        let lanes = DiscreteLanes::new(models);
+        let mut alone: [[f64; 4]; L] =
+            std::array::from_fn(|l| [0.1 * l as f64, -0.01, 0.002 * l as f64, 0.03]);
+        let mut x: [[f64; L]; 4] = std::array::from_fn(|i| std::array::from_fn(|l| alone[l][i]));
+        for k in 0..3000 {
+            let u = 0.02 * ((k as f64) * 0.013).sin();
+            x = lanes.step(&x, u);
+            for (l, a) in alone.iter_mut().enumerate() {
+                *a = models[l].step(a, u);
+                assert_eq!(
+                    x.map(|v| v[l].to_bits()),
+                    a.map(f64::to_bits),
+                    "step {k}, lane {l}"
+                );
+            }
+        }
+    }
+    run([&models[0]]);
+    run([&models[1], &models[0]]);
+    run([&models[2], &models[0], &models[3]]);
+    run([&models[3], &models[2], &models[1], &models[0]]);
+}
