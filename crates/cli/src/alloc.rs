@@ -18,6 +18,22 @@
 //!
 //! Memory the run has freed is kept for its later cases instead of being returned at once; it
 //! all goes at exit. No result depends on this.
+//!
+//! **Huge pages.** Even reused, every page of a heap is touched a first time, and each first
+//! touch of a 4 KiB page is a page fault (the kernel maps and zeroes the page): one Table 1
+//! run took 4 200 of them, about a quarter of its CPU time (`perf record`: page-fault
+//! handling in the kernel under `memmove`, `memset` and the first stores of each buffer).
+//! The kernel can serve a region advised `MADV_HUGEPAGE` with 2 MiB pages instead, one fault
+//! for 512 small ones, where transparent huge pages are enabled for advised regions (the
+//! default, `madvise`, in `/sys/kernel/mm/transparent_hugepage/enabled`; under `never` the
+//! advice does nothing, under `always` it is already so). glibc advises its heaps itself only
+//! under the `glibc.malloc.hugetlb=1` tunable, which an environment variable sets before the
+//! process starts; so [`advise_main_heap`] advises the main heap once it has grown by its top
+//! pad, and [`advise_thread_heap`] (run at the start of each worker thread) the heap of the
+//! thread's own arena. A thread heap's first 2 MiB hold the arena's header, touched before
+//! the advice, and stay in small pages. One Table 1 run then takes about 1 350 page faults
+//! and 20-24 ms instead of 26-28 (docs/PERFORMANCE.md, issue 19). The advice changes where
+//! memory comes from, never its contents: no result depends on it.
 
 /// glibc's mmap threshold (1 GiB), trim threshold (2 GiB, `mallopt`'s largest) and top pad
 /// (64 MiB) set by [`tune`] (`crates/bench/scale_pair.py --cli-allocator` reads these three
@@ -41,5 +57,92 @@ pub fn tune() {
         libc::mallopt(libc::M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES);
         libc::mallopt(libc::M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES);
         libc::mallopt(libc::M_TOP_PAD, TOP_PAD_BYTES);
+    }
+}
+
+/// The size of glibc's per-thread heaps on 64-bit targets (`HEAP_MAX_SIZE`, twice the largest
+/// mmap threshold glibc picks by itself); each is mapped at an address that is a multiple of it.
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+const THREAD_HEAP_BYTES: usize = 64 << 20;
+
+/// The first block [`advise_main_heap`] allocates: larger than the main heap's initial top, so
+/// glibc grows the heap by it and the top pad at once.
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+const FIRST_BLOCK_BYTES: usize = 256 << 10;
+
+/// The start of the main heap's advised range, once [`advise_main_heap`] has advised it; a
+/// thread whose block lies in the main heap (`start..` the current program break) has no heap
+/// of its own to advise.
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+static MAIN_HEAP_START: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
+/// Advises transparent huge pages for the main heap (see the module's overview); call it after
+/// [`tune`], before the other threads start.
+///
+/// It allocates and frees one block larger than the heap's initial top, so that glibc extends
+/// the heap by the block and the top pad (64 MiB), then advises the heap from that block to
+/// the program break. When the main heap is not the contiguous one below the break (glibc
+/// falls back to `mmap` if the break cannot grow), nothing is advised, neither here nor in the
+/// thread heaps.
+pub fn advise_main_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+    // SAFETY: `malloc` and `free` of a block that is never read or written; `sbrk(0)` only reads
+    // the program break; `madvise(MADV_HUGEPAGE)` changes how the kernel backs the range's
+    // future pages, not their contents, and on a range that is not mapped it only fails.
+    unsafe {
+        let block = libc::malloc(FIRST_BLOCK_BYTES);
+        if block.is_null() {
+            return;
+        }
+        let start = (block as usize) & !(page_bytes() - 1);
+        libc::free(block);
+        let brk = libc::sbrk(0) as usize;
+        if brk <= start || brk - start > 1 << 30 {
+            return;
+        }
+        if libc::madvise(start as *mut libc::c_void, brk - start, libc::MADV_HUGEPAGE) == 0 {
+            let _ = MAIN_HEAP_START.set(start);
+        }
+    }
+}
+
+/// Advises transparent huge pages for the calling thread's heap (see the module's overview):
+/// the 64 MiB heap that holds the thread's first small block. It does nothing when that block
+/// lies in the main heap (glibc shares its arenas once there are more threads than it makes
+/// arenas for), or when [`advise_main_heap`] advised nothing.
+pub fn advise_thread_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+    // SAFETY: as in `advise_main_heap`; the range is the one glibc mapped for the arena that
+    // served the block (its heaps are aligned to their size).
+    unsafe {
+        let Some(&main_start) = MAIN_HEAP_START.get() else {
+            return;
+        };
+        let block = libc::malloc(64);
+        if block.is_null() {
+            return;
+        }
+        let at = block as usize;
+        libc::free(block);
+        let brk = libc::sbrk(0) as usize;
+        if (main_start..brk).contains(&at) {
+            return;
+        }
+        let heap = at & !(THREAD_HEAP_BYTES - 1);
+        libc::madvise(
+            heap as *mut libc::c_void,
+            THREAD_HEAP_BYTES,
+            libc::MADV_HUGEPAGE,
+        );
+    }
+}
+
+/// The system's page size (4 KiB where `sysconf` cannot tell).
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+fn page_bytes() -> usize {
+    // SAFETY: `sysconf` only reads a system setting.
+    match unsafe { libc::sysconf(libc::_SC_PAGESIZE) } {
+        n if n > 0 && (n as usize).is_power_of_two() => n as usize,
+        _ => 4096,
     }
 }

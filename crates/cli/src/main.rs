@@ -305,6 +305,7 @@ fn run(cli: Cli) -> anyhow::Result<String> {
 
 fn main() -> ExitCode {
     alloc::tune();
+    alloc::advise_main_heap();
     interrupt::install();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -314,6 +315,11 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    // The worker threads (as many as rayon would make: RAYON_NUM_THREADS or the cores) advise
+    // their own heaps first. Built once, here; if a pool already exists it is kept.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .start_handler(|_| alloc::advise_thread_heap())
+        .build_global();
     match run(cli) {
         Ok(text) => {
             let mut out = std::io::stdout().lock();
