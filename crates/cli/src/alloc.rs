@@ -31,9 +31,11 @@
 //! process starts; so [`advise_main_heap`] advises the main heap once it has grown by its top
 //! pad, and [`advise_thread_heap`] (run at the start of each worker thread) the heap of the
 //! thread's own arena. A thread heap's first 2 MiB hold the arena's header, touched before
-//! the advice, and stay in small pages. One Table 1 run then takes about 1 350 page faults
-//! and 20-24 ms instead of 26-28 (docs/PERFORMANCE.md, issue 19). The advice changes where
-//! memory comes from, never its contents: no result depends on it.
+//! the advice, so they can only be small pages: the thread takes them as one block it never
+//! frees (address space only, its pages untouched), and its later blocks come from huge pages.
+//! One Table 1 run then takes about 330 page faults instead of 4 200, and 19.7 ms instead of
+//! 25.6 (medians of 100 interleaved runs; docs/PERFORMANCE.md, issue 19). The advice changes
+//! where memory comes from, never its contents: no result depends on it.
 
 /// glibc's mmap threshold (1 GiB), trim threshold (2 GiB, `mallopt`'s largest) and top pad
 /// (64 MiB) set by [`tune`] (`crates/bench/scale_pair.py --cli-allocator` reads these three
@@ -64,6 +66,11 @@ pub fn tune() {
 /// mmap threshold glibc picks by itself); each is mapped at an address that is a multiple of it.
 #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
 const THREAD_HEAP_BYTES: usize = 64 << 20;
+
+/// A transparent huge page on x86_64 and most aarch64 kernels (2 MiB): the part of a thread
+/// heap [`advise_thread_heap`] sets aside.
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+const HUGE_PAGE_BYTES: usize = 2 << 20;
 
 /// The first block [`advise_main_heap`] allocates: larger than the main heap's initial top, so
 /// glibc grows the heap by it and the top pad at once.
@@ -107,9 +114,10 @@ pub fn advise_main_heap() {
 }
 
 /// Advises transparent huge pages for the calling thread's heap (see the module's overview):
-/// the 64 MiB heap that holds the thread's first small block. It does nothing when that block
-/// lies in the main heap (glibc shares its arenas once there are more threads than it makes
-/// arenas for), or when [`advise_main_heap`] advised nothing.
+/// the 64 MiB heap that holds the thread's first small block; then takes the heap's first
+/// 2 MiB (small pages, its header's) as a block that is never freed. It does nothing when
+/// that block lies in the main heap (glibc shares its arenas once there are more threads than
+/// it makes arenas for), or when [`advise_main_heap`] advised nothing.
 pub fn advise_thread_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
     // SAFETY: as in `advise_main_heap`; the range is the one glibc mapped for the arena that
@@ -134,6 +142,8 @@ pub fn advise_thread_heap() {
             THREAD_HEAP_BYTES,
             libc::MADV_HUGEPAGE,
         );
+        // Kept for the thread's life (`black_box`: the compiler may drop an unused malloc).
+        std::hint::black_box(libc::malloc(HUGE_PAGE_BYTES));
     }
 }
 
