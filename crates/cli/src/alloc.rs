@@ -29,8 +29,8 @@
 //! advice does nothing, under `always` it is already so). glibc advises its heaps itself only
 //! under the `glibc.malloc.hugetlb=1` tunable, which an environment variable sets before the
 //! process starts; so [`advise_main_heap`] advises the main heap once it has grown by its top
-//! pad, and [`advise_thread_heap`] (run at the start of each worker thread) the heap of the
-//! thread's own arena. A thread heap's first 2 MiB hold the arena's header, touched before
+//! pad, and the binary's allocator, [`HeapAdvising`] (glibc's, with a look at the first block
+//! of each thread), advises the heap of each other thread's arena at its first allocation. A thread heap's first 2 MiB hold the arena's header, touched before
 //! the advice, so they can only be small pages: the thread takes them as one block it never
 //! frees (address space only, its pages untouched), and its later blocks come from huge pages.
 //! One Table 1 run then takes about 330 page faults instead of 4 200, and 19.7 ms instead of
@@ -79,7 +79,7 @@ const FIRST_BLOCK_BYTES: usize = 256 << 10;
 
 /// The start of the main heap's advised range, once [`advise_main_heap`] has advised it; a
 /// thread whose block lies in the main heap (`start..` the current program break) has no heap
-/// of its own to advise.
+/// of its own to advise. Unset, no thread heap is advised.
 #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
 static MAIN_HEAP_START: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 
@@ -90,7 +90,8 @@ static MAIN_HEAP_START: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 /// the heap by the block and the top pad (64 MiB), then advises the heap from that block to
 /// the program break. When the main heap is not the contiguous one below the break (glibc
 /// falls back to `mmap` if the break cannot grow), nothing is advised, neither here nor in the
-/// thread heaps.
+/// thread heaps. Call it before the first thread is spawned: a thread that allocates before
+/// it has its heap looked at on its first allocation after it.
 pub fn advise_main_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
     // SAFETY: `malloc` and `free` of a block that is never read or written; `sbrk(0)` only reads
@@ -113,25 +114,80 @@ pub fn advise_main_heap() {
     }
 }
 
-/// Advises transparent huge pages for the calling thread's heap (see the module's overview):
-/// the 64 MiB heap that holds the thread's first small block; then takes the heap's first
-/// 2 MiB (small pages, its header's) as a block that is never freed. It does nothing when
-/// that block lies in the main heap (glibc shares its arenas once there are more threads than
-/// it makes arenas for), or when [`advise_main_heap`] advised nothing.
-pub fn advise_thread_heap() {
+/// The binary's global allocator: the system's (glibc's `malloc`), which also advises each
+/// thread's heap for huge pages at the thread's first allocation (see the module's overview).
+/// Every call is the system allocator's; the first allocation of a thread (after
+/// [`advise_main_heap`]) also runs [`advise_thread_heap`] on the block it returned.
+pub struct HeapAdvising;
+
+// SAFETY: every method forwards to `System` with the caller's arguments and returns its
+// result; the only addition reads the returned pointer's address (never the memory).
+unsafe impl std::alloc::GlobalAlloc for HeapAdvising {
+    #[inline]
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { std::alloc::System.alloc(layout) };
+        first_block(p);
+        p
+    }
+
+    #[inline]
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        let p = unsafe { std::alloc::System.alloc_zeroed(layout) };
+        first_block(p);
+        p
+    }
+
+    #[inline]
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+
+    #[inline]
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: the caller's contract, passed on.
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Runs [`advise_thread_heap`] once per thread, on its first block after [`advise_main_heap`].
+#[inline(always)]
+fn first_block(p: *mut u8) {
     #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
-    // SAFETY: as in `advise_main_heap`; the range is the one glibc mapped for the arena that
-    // served the block (its heaps are aligned to their size).
-    unsafe {
-        let Some(&main_start) = MAIN_HEAP_START.get() else {
-            return;
-        };
-        let block = libc::malloc(64);
-        if block.is_null() {
-            return;
+    {
+        thread_local! {
+            /// Whether this thread's heap has been looked at (a `const` thread local without a
+            /// destructor: reading it never allocates and works until the thread ends).
+            static LOOKED_AT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
         }
-        let at = block as usize;
-        libc::free(block);
+        if !LOOKED_AT.get() && !p.is_null() {
+            if let Some(&main_start) = MAIN_HEAP_START.get() {
+                LOOKED_AT.set(true);
+                advise_thread_heap(p as usize, main_start);
+            }
+        }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64")))]
+    let _ = p;
+}
+
+/// Advises transparent huge pages for the heap that holds the block at `at` (see the module's
+/// overview): the 64 MiB thread heap of glibc's arena, then takes the heap's first 2 MiB
+/// (small pages, its header's) as a block that is never freed. It does nothing when the block
+/// lies in the main heap, `main_start` to the program break (the main thread's, and any
+/// thread's once glibc shares its arenas, when there are more threads than it makes arenas
+/// for).
+#[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
+#[cold]
+#[inline(never)]
+fn advise_thread_heap(at: usize, main_start: usize) {
+    // SAFETY: `sbrk(0)` only reads the program break; `madvise(MADV_HUGEPAGE)` changes how the
+    // kernel backs the range's future pages, not their contents (the range is the one glibc
+    // mapped for the arena that served the block: its heaps are aligned to their size); the
+    // block `malloc` returns is never read, written or freed.
+    unsafe {
         let brk = libc::sbrk(0) as usize;
         if (main_start..brk).contains(&at) {
             return;

@@ -12,6 +12,10 @@ mod error;
 mod fsio;
 mod interrupt;
 
+/// glibc's allocator, with each thread's heap advised for huge pages ([`alloc`]).
+#[global_allocator]
+static ALLOCATOR: alloc::HeapAdvising = alloc::HeapAdvising;
+
 use campaign::Method;
 use clap::{CommandFactory, Parser, Subcommand};
 use error::{input_error, is_input_error, one_line};
@@ -315,11 +319,6 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    // The worker threads (as many as rayon would make: RAYON_NUM_THREADS or the cores) advise
-    // their own heaps first. Built once, here; if a pool already exists it is kept.
-    let _ = rayon::ThreadPoolBuilder::new()
-        .start_handler(|_| alloc::advise_thread_heap())
-        .build_global();
     match run(cli) {
         Ok(text) => {
             let mut out = std::io::stdout().lock();
