@@ -75,6 +75,18 @@ pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
         }
     }
     if t.len() >= 2 {
+        // When the steps span at most the tolerance of the smallest, no step can differ from
+        // their median by more than the tolerance of it (the median lies between the smallest
+        // and the largest), and the check below passes: skip the selection. In floating point
+        // too: the steps lie within a factor 2 of each other, so their differences are exact
+        // (Sterbenz), and `TOL * lo <= TOL * median` stays so after rounding.
+        let (lo, hi) = t.windows(2).fold((f64::INFINITY, 0.0f64), |(lo, hi), w| {
+            let s = w[1] - w[0];
+            (if s < lo { s } else { lo }, if s > hi { s } else { hi })
+        });
+        if hi - lo <= TIME_STEP_TOLERANCE * lo {
+            return Ok(());
+        }
         let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
         // the upper median by selection (a sort's element at `len / 2`: in `total_cmp`'s
         // order, elements that compare equal are the same bits)
@@ -922,4 +934,85 @@ pub(crate) fn eval_with<'c>(
     program
         .try_eval(&cols, n, |y| diff.differentiate(y, dt_s))
         .map_err(EvalError::Ident)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// `check_time` as it was before the span shortcut: the median step by selection, then every
+    /// step against it.
+    fn check_time_by_median(t: &[f64]) -> Result<(), (usize, String)> {
+        if let Some(i) = aero_model::fastmath::first_non_finite(t) {
+            return Err((i, format!("time {} is not a finite number", t[i])));
+        }
+        for i in 1..t.len() {
+            if t[i] <= t[i - 1] {
+                return Err((
+                    i,
+                    format!(
+                        "time {} s is not greater than the previous sample's {} s (time must increase strictly)",
+                        t[i],
+                        t[i - 1]
+                    ),
+                ));
+            }
+        }
+        if t.len() >= 2 {
+            let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            let mid = steps.len() / 2;
+            let dt = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+            for i in 1..t.len() {
+                let step = t[i] - t[i - 1];
+                if (step - dt).abs() > TIME_STEP_TOLERANCE * dt {
+                    return Err((
+                        i,
+                        format!(
+                            "irregular sampling: step {:.6} s differs from the nominal {:.6} s by more than {:.0} %",
+                            step,
+                            dt,
+                            100.0 * TIME_STEP_TOLERANCE
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn time_checks_with_the_span_shortcut_are_those_of_the_median_rule() {
+        // Grids k dt with jitter up to about twice the tolerance (so both sides of the span
+        // test and of the median rule occur), occasional single outlying steps, and
+        // rates from 1 Hz to 1 kHz at times up to 1e5 s (rounding of k / rate).
+        let mut rng = rand::rngs::StdRng::seed_from_u64(19);
+        let (mut passed, mut failed) = (0, 0);
+        for case in 0..3000 {
+            let n = rng.random_range(2..400);
+            let rate_hz = [1.0, 20.0, 50.0, 100.0, 256.0, 1000.0][case % 6];
+            let t0 = [0.0, 12.5, 1e5][case % 3];
+            let jitter = rng.random_range(0.0..0.025) / rate_hz;
+            let mut t: Vec<f64> = (0..n)
+                .map(|k| t0 + k as f64 / rate_hz + rng.random_range(-0.5..0.5) * jitter)
+                .collect();
+            if case % 7 == 0 {
+                let k = rng.random_range(1..n);
+                let shift = rng.random_range(0.0..0.05) / rate_hz;
+                t[k..].iter_mut().for_each(|v| *v += shift);
+            }
+            let fast = check_time(&t);
+            assert_eq!(fast, check_time_by_median(&t), "case {case}: {t:?}");
+            if fast.is_ok() {
+                passed += 1;
+            } else {
+                failed += 1;
+            }
+        }
+        // both outcomes are exercised
+        assert!(
+            passed > 300 && failed > 300,
+            "{passed} passed, {failed} failed"
+        );
+    }
 }
