@@ -77,11 +77,10 @@ const HUGE_PAGE_BYTES: usize = 2 << 20;
 #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
 const FIRST_BLOCK_BYTES: usize = 256 << 10;
 
-/// The start of the main heap's advised range, once [`advise_main_heap`] has advised it; a
-/// thread whose block lies in the main heap (`start..` the current program break) has no heap
-/// of its own to advise. Unset, no thread heap is advised.
+/// Set once [`advise_main_heap`] has advised the main heap, the contiguous one below the
+/// program break; unset, no thread heap is advised either.
 #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
-static MAIN_HEAP_START: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+static MAIN_HEAP_ADVISED: std::sync::OnceLock<()> = std::sync::OnceLock::new();
 
 /// Advises transparent huge pages for the main heap (see the module's overview); call it after
 /// [`tune`], before the other threads start.
@@ -109,7 +108,7 @@ pub fn advise_main_heap() {
             return;
         }
         if libc::madvise(start as *mut libc::c_void, brk - start, libc::MADV_HUGEPAGE) == 0 {
-            let _ = MAIN_HEAP_START.set(start);
+            let _ = MAIN_HEAP_ADVISED.set(());
         }
     }
 }
@@ -162,11 +161,9 @@ fn first_block(p: *mut u8) {
             /// destructor: reading it never allocates and works until the thread ends).
             static LOOKED_AT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
         }
-        if !LOOKED_AT.get() && !p.is_null() {
-            if let Some(&main_start) = MAIN_HEAP_START.get() {
-                LOOKED_AT.set(true);
-                advise_thread_heap(p as usize, main_start);
-            }
+        if !LOOKED_AT.get() && !p.is_null() && MAIN_HEAP_ADVISED.get().is_some() {
+            LOOKED_AT.set(true);
+            advise_thread_heap(p as usize);
         }
     }
     #[cfg(not(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64")))]
@@ -175,21 +172,23 @@ fn first_block(p: *mut u8) {
 
 /// Advises transparent huge pages for the heap that holds the block at `at` (see the module's
 /// overview): the 64 MiB thread heap of glibc's arena, then takes the heap's first 2 MiB
-/// (small pages, its header's) as a block that is never freed. It does nothing when the block
-/// lies in the main heap, `main_start` to the program break (the main thread's, and any
-/// thread's once glibc shares its arenas, when there are more threads than it makes arenas
-/// for).
+/// (small pages, its header's) as a block that is never freed.
+///
+/// It does nothing for a block below the program break: the main heap lies there (below the
+/// break, above the program's data), and the main thread's blocks come from it, as do any
+/// thread's once glibc shares its arenas (when there are more threads than it makes arenas
+/// for). Thread heaps are mapped above the break in the usual address-space layout; in the
+/// legacy one (`ulimit -s unlimited`) they may lie below it, and are then left in small pages.
 #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
 #[cold]
 #[inline(never)]
-fn advise_thread_heap(at: usize, main_start: usize) {
+fn advise_thread_heap(at: usize) {
     // SAFETY: `sbrk(0)` only reads the program break; `madvise(MADV_HUGEPAGE)` changes how the
     // kernel backs the range's future pages, not their contents (the range is the one glibc
     // mapped for the arena that served the block: its heaps are aligned to their size); the
     // block `malloc` returns is never read, written or freed.
     unsafe {
-        let brk = libc::sbrk(0) as usize;
-        if (main_start..brk).contains(&at) {
+        if at < libc::sbrk(0) as usize {
             return;
         }
         let heap = at & !(THREAD_HEAP_BYTES - 1);
