@@ -59,6 +59,24 @@ pub struct Manoeuvre {
 
 /// A time-axis problem: index of the offending sample and the message.
 pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
+    check_increasing(t)?;
+    // When the steps span at most the tolerance of the smallest, no step can differ from their
+    // median by more than the tolerance of it (the median lies between the smallest and the
+    // largest), and the median rule passes: skip its selection. In floating point too: the
+    // steps lie within a factor 2 of each other, so their differences are exact (Sterbenz),
+    // and `TOL * lo <= TOL * median` stays so after rounding.
+    let (lo, hi) = t.windows(2).fold((f64::INFINITY, 0.0f64), |(lo, hi), w| {
+        let s = w[1] - w[0];
+        (if s < lo { s } else { lo }, if s > hi { s } else { hi })
+    });
+    if hi - lo <= TIME_STEP_TOLERANCE * lo {
+        return Ok(());
+    }
+    check_uniform_by_median(t)
+}
+
+/// Every time finite and greater than the one before.
+fn check_increasing(t: &[f64]) -> Result<(), (usize, String)> {
     if let Some(i) = aero_model::fastmath::first_non_finite(t) {
         return Err((i, format!("time {} is not a finite number", t[i])));
     }
@@ -74,37 +92,31 @@ pub(crate) fn check_time(t: &[f64]) -> Result<(), (usize, String)> {
             ));
         }
     }
-    if t.len() >= 2 {
-        // When the steps span at most the tolerance of the smallest, no step can differ from
-        // their median by more than the tolerance of it (the median lies between the smallest
-        // and the largest), and the check below passes: skip the selection. In floating point
-        // too: the steps lie within a factor 2 of each other, so their differences are exact
-        // (Sterbenz), and `TOL * lo <= TOL * median` stays so after rounding.
-        let (lo, hi) = t.windows(2).fold((f64::INFINITY, 0.0f64), |(lo, hi), w| {
-            let s = w[1] - w[0];
-            (if s < lo { s } else { lo }, if s > hi { s } else { hi })
-        });
-        if hi - lo <= TIME_STEP_TOLERANCE * lo {
-            return Ok(());
-        }
-        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        // the upper median by selection (a sort's element at `len / 2`: in `total_cmp`'s
-        // order, elements that compare equal are the same bits)
-        let mid = steps.len() / 2;
-        let dt = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-        for i in 1..t.len() {
-            let step = t[i] - t[i - 1];
-            if (step - dt).abs() > TIME_STEP_TOLERANCE * dt {
-                return Err((
-                    i,
-                    format!(
-                        "irregular sampling: step {:.6} s differs from the nominal {:.6} s by more than {:.0} %",
-                        step,
-                        dt,
-                        100.0 * TIME_STEP_TOLERANCE
-                    ),
-                ));
-            }
+    Ok(())
+}
+
+/// Every step of an increasing `t` within [`TIME_STEP_TOLERANCE`] of the median step.
+fn check_uniform_by_median(t: &[f64]) -> Result<(), (usize, String)> {
+    if t.len() < 2 {
+        return Ok(());
+    }
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    // the upper median by selection (a sort's element at `len / 2`: in `total_cmp`'s order,
+    // elements that compare equal are the same bits)
+    let mid = steps.len() / 2;
+    let dt = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    for i in 1..t.len() {
+        let step = t[i] - t[i - 1];
+        if (step - dt).abs() > TIME_STEP_TOLERANCE * dt {
+            return Err((
+                i,
+                format!(
+                    "irregular sampling: step {:.6} s differs from the nominal {:.6} s by more than {:.0} %",
+                    step,
+                    dt,
+                    100.0 * TIME_STEP_TOLERANCE
+                ),
+            ));
         }
     }
     Ok(())
@@ -941,44 +953,10 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    /// `check_time` as it was before the span shortcut: the median step by selection, then every
-    /// step against it.
+    /// `check_time` as it was before the span shortcut: the median rule on every grid.
     fn check_time_by_median(t: &[f64]) -> Result<(), (usize, String)> {
-        if let Some(i) = aero_model::fastmath::first_non_finite(t) {
-            return Err((i, format!("time {} is not a finite number", t[i])));
-        }
-        for i in 1..t.len() {
-            if t[i] <= t[i - 1] {
-                return Err((
-                    i,
-                    format!(
-                        "time {} s is not greater than the previous sample's {} s (time must increase strictly)",
-                        t[i],
-                        t[i - 1]
-                    ),
-                ));
-            }
-        }
-        if t.len() >= 2 {
-            let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-            let mid = steps.len() / 2;
-            let dt = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
-            for i in 1..t.len() {
-                let step = t[i] - t[i - 1];
-                if (step - dt).abs() > TIME_STEP_TOLERANCE * dt {
-                    return Err((
-                        i,
-                        format!(
-                            "irregular sampling: step {:.6} s differs from the nominal {:.6} s by more than {:.0} %",
-                            step,
-                            dt,
-                            100.0 * TIME_STEP_TOLERANCE
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
+        check_increasing(t)?;
+        check_uniform_by_median(t)
     }
 
     #[test]
