@@ -9,7 +9,7 @@ use ccar60_validate::{
     sample_models, simulate_airframe_tests, validate_against_responses_sampled,
     validate_against_responses_with, ModelSamples, TestPlan, TestResponses, Traces, Validation,
 };
-use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch, ClosedLoopRun};
+use fcs_law::{simulate_closed_loop, simulate_closed_loop_batch_keeping, ClosedLoopRun, Truth};
 use ident_ls::{Estimates, Manoeuvre, ReferenceCondition, Signal};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -410,16 +410,18 @@ pub fn model_samples(
         .collect()
 }
 
-/// A departure in the (noise-free) record: the angle of attack beyond the aircraft's stall
+/// A departure in the (noise-free) flight: the angle of attack beyond the aircraft's stall
 /// limit (`limits.alpha_max_deg`, either sign), where its aerodynamic data end. `None` when
 /// the flight stays inside.
-pub fn departure(plan: &Plan, truth: &FlightRecord) -> Option<String> {
+pub fn departure(plan: &Plan, run: &ClosedLoopRun) -> Option<String> {
     let limit = plan.aircraft.limits.alpha_max_rad;
-    let k = truth.alpha_rad.iter().position(|a| a.abs() > limit)?;
+    let alpha = run.truth_alpha();
+    let k = alpha.iter().position(|a| a.abs() > limit)?;
+    // the measured record's times are the flight's (the sensors add no noise to time)
     Some(format!(
         "departure at t = {:.3} s: the angle of attack reached {:.1} deg, past the stall limit {:.1} deg of {} (`limits.alpha_max_deg`), where the aerodynamic data end; the record is not identified (reduce the excitation amplitude)",
-        truth.t_s[k],
-        truth.alpha_rad[k].to_degrees(),
+        run.measured.t_s[k],
+        alpha[k].to_degrees(),
         limit.to_degrees(),
         plan.aircraft_path.display()
     ))
@@ -444,16 +446,30 @@ pub fn excitation_samples(plan: &Plan, case: &CasePlan) -> Vec<f64> {
 
 /// The virtual flight tests of `flights` (each a case's excitation, [`excitation_samples`], and
 /// its noise seed) of one campaign, in one batched simulation
-/// ([`fcs_law::simulate_closed_loop_batch`]: four flights integrated side by side). Each
-/// flight is bit for bit that of the case flown alone.
-pub fn fly_batch(plan: &Plan, r: &Reference, flights: Vec<(Vec<f64>, u64)>) -> Vec<Flight> {
+/// ([`fcs_law::simulate_closed_loop_batch_keeping`]: four flights integrated side by side),
+/// keeping `truth` of each noise-free flight ([`Truth::AlphaOnly`] where nothing reads the
+/// other noise-free channels: the departure check and the case summary read only alpha).
+/// Each flight is bit for bit that of the case flown alone.
+pub fn fly_batch(
+    plan: &Plan,
+    r: &Reference,
+    flights: Vec<(Vec<f64>, u64)>,
+    truth: Truth,
+) -> Vec<Flight> {
     let noise: Vec<NoiseModel> = flights
         .iter()
         .map(|&(_, seed)| NoiseModel { seed, ..plan.noise })
         .collect();
     let refs: Vec<&[f64]> = flights.iter().map(|(l, _)| l.as_slice()).collect();
     let runs: Vec<std::result::Result<ClosedLoopRun, String>> =
-        match simulate_closed_loop_batch(&r.trim, &plan.law, &refs, plan.dt_s(), &noise) {
+        match simulate_closed_loop_batch_keeping(
+            &r.trim,
+            &plan.law,
+            &refs,
+            plan.dt_s(),
+            &noise,
+            truth,
+        ) {
             Ok(runs) => runs
                 .into_iter()
                 .map(|r| r.map_err(|e| e.to_string()))
@@ -476,9 +492,14 @@ pub fn fly_and_identify(
     seed: u64,
     method: Method,
 ) -> Result<CaseOutcome> {
-    let flight = fly_batch(plan, r, vec![(excitation_samples(plan, case), seed)])
-        .pop()
-        .expect("one flight per case");
+    let flight = fly_batch(
+        plan,
+        r,
+        vec![(excitation_samples(plan, case), seed)],
+        Truth::Record,
+    )
+    .pop()
+    .expect("one flight per case");
     identify_flight(plan, r, case, seed, method, flight)
 }
 
@@ -507,6 +528,7 @@ pub fn identify_flight(
                 run: ClosedLoopRun {
                     measured: empty.clone(),
                     truth: empty,
+                    truth_alpha_rad: Vec::new(),
                     rate_limited_steps: 0,
                     position_limited_steps: 0,
                 },
@@ -520,7 +542,7 @@ pub fn identify_flight(
             });
         }
     };
-    let departure = departure(plan, &run.truth);
+    let departure = departure(plan, &run);
     let mut warnings = Vec::new();
     if run.rate_limited_steps > 0 {
         warnings.push(format!(

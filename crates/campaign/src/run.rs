@@ -32,8 +32,12 @@ pub struct RunOptions {
     pub method: Option<Method>,
     /// Validate every case (CCAR-60 objective tests).
     pub validate: bool,
-    /// Keep the validation overlay traces in each [`CaseOutcome`] handed to
-    /// [`RunObserver::case_done`] (for plots); the checks do not depend on them.
+    /// Keep the validation overlay traces and the whole noise-free record
+    /// ([`fcs_law::ClosedLoopRun::truth`]) in each [`CaseOutcome`] handed to
+    /// [`RunObserver::case_done`] (for plots); the checks do not depend on them. Without it a
+    /// case keeps only its noise-free angle of attack
+    /// ([`fcs_law::ClosedLoopRun::truth_alpha_rad`]), what the departure check and the summary
+    /// read.
     pub keep_traces: bool,
 }
 
@@ -216,8 +220,7 @@ fn summarise(o: &CaseOutcome, r: &Reference) -> CaseSummary {
     let alpha0 = r.trim.state.alpha_rad;
     let exc = o
         .run
-        .truth
-        .alpha_rad
+        .truth_alpha()
         .iter()
         .map(|a| (a - alpha0).abs())
         .fold(0.0, f64::max)
@@ -351,10 +354,10 @@ pub fn run_plan(
     let mut r = reference_without_tests(plan)?;
     let validating = opts.validate && plan.validation.is_some();
     // The validation overlays are only kept for the caller's plots.
-    let traces = if opts.keep_traces {
-        Traces::Keep
+    let (traces, truth) = if opts.keep_traces {
+        (Traces::Keep, fcs_law::Truth::Record)
     } else {
-        Traces::Skip
+        (Traces::Skip, fcs_law::Truth::AlphaOnly)
     };
     let jobs: Vec<(usize, u64)> = (0..plan.cases.len())
         .flat_map(|c| (0..opts.seeds).map(move |s| (c, s)))
@@ -431,7 +434,7 @@ pub fn run_plan(
                         (excitations.take(ci), seed)
                     })
                     .collect();
-                let flights = fly_batch(plan, &r, flights);
+                let flights = fly_batch(plan, &r, flights, truth);
                 let outcomes: Vec<Result<CaseOutcome>> = batch
                     .par_iter()
                     .zip(flights)

@@ -39,4 +39,7 @@ pub use actuator::Actuator;
 pub use error::FcsError;
 pub use law::{ControlLaw, FbwGains, Feedback, LawState, SimpleGains, MAX_GAIN};
 pub use linear::{ClosedLoopLinear, NCL};
-pub use sim::{simulate_closed_loop, simulate_closed_loop_batch, ClosedLoopRun};
+pub use sim::{
+    simulate_closed_loop, simulate_closed_loop_batch, simulate_closed_loop_batch_keeping,
+    ClosedLoopRun, Truth,
+};

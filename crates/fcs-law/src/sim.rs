@@ -15,17 +15,47 @@ use aero_model::{
     StateLanes, Trim, SAMPLE_BLOCK,
 };
 
+/// What a closed-loop run keeps of its noise-free flight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Truth {
+    /// The whole noise-free record, [`ClosedLoopRun::truth`].
+    #[default]
+    Record,
+    /// Only the noise-free angle of attack, [`ClosedLoopRun::truth_alpha_rad`]; `truth` stays
+    /// empty. For a caller that reads no other noise-free channel (a campaign checks the angle
+    /// of attack against the stall and reports its excursion): the ten other channels of
+    /// every sample are neither stored nor copied (issue 19).
+    AlphaOnly,
+}
+
 /// The result of a closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedLoopRun {
     /// What the sensors recorded (noise added; equals `truth` without noise).
     pub measured: FlightRecord,
-    /// The noise-free time history of the same flight.
+    /// The noise-free time history of the same flight (empty under [`Truth::AlphaOnly`]).
     pub truth: FlightRecord,
+    /// The noise-free angle of attack, rad, one value per sample, when the run kept only it
+    /// ([`Truth::AlphaOnly`]); empty when `truth` holds the whole record. Read either through
+    /// [`ClosedLoopRun::truth_alpha`].
+    pub truth_alpha_rad: Vec<f64>,
     /// Samples on which the actuator's rate limit was active.
     pub rate_limited_steps: usize,
     /// Samples on which the actuator's position limit was active.
     pub position_limited_steps: usize,
+}
+
+impl ClosedLoopRun {
+    /// The noise-free angle of attack, rad, one value per sample, whichever [`Truth`] the run
+    /// kept.
+    pub fn truth_alpha(&self) -> &[f64] {
+        if self.truth_alpha_rad.is_empty() {
+            &self.truth.alpha_rad
+        } else {
+            &self.truth_alpha_rad
+        }
+    }
 }
 
 /// Simulates the trimmed airframe under `law` with `loaded_rad[k]` (deviation, rad) added to
@@ -51,7 +81,7 @@ pub fn simulate_closed_loop(
     noise: &NoiseModel,
 ) -> Result<ClosedLoopRun, FcsError> {
     check_inputs(law, dt_s)?;
-    let [run] = simulate_lanes::<1>(trim, law, [loaded_rad], dt_s, [noise]);
+    let [run] = simulate_lanes::<1>(trim, law, [loaded_rad], dt_s, [noise], Truth::Record);
     run
 }
 
@@ -92,6 +122,41 @@ pub fn simulate_closed_loop_batch(
     dt_s: f64,
     noise: &[NoiseModel],
 ) -> Result<Vec<Result<ClosedLoopRun, FcsError>>, FcsError> {
+    simulate_closed_loop_batch_keeping(trim, law, loaded_rad, dt_s, noise, Truth::Record)
+}
+
+/// [`simulate_closed_loop_batch`] keeping `truth` of each noise-free flight: with
+/// [`Truth::AlphaOnly`] each run's `truth` is empty and `truth_alpha_rad` holds the angle of
+/// attack of [`Truth::Record`]'s record, bit for bit; `measured` and the actuator counts are
+/// the same either way.
+///
+/// ```
+/// use aero_model::{research_trim, Channel, NoiseModel};
+/// use fcs_law::{simulate_closed_loop_batch_keeping, ControlLaw, FbwGains, Truth};
+///
+/// let t = research_trim()?;
+/// let law = ControlLaw::Fbw(FbwGains::default());
+/// let doublet: Vec<f64> = (0..300).map(|k| if k < 100 { 0.02 } else if k < 200 { -0.02 } else { 0.0 }).collect();
+/// let noise = [NoiseModel { seed: 3, ..NoiseModel::none() }.with(Channel::Alpha, 1e-3)];
+/// let [full] = &simulate_closed_loop_batch_keeping(&t, &law, &[&doublet], 0.01, &noise, Truth::Record)?[..] else { unreachable!() };
+/// let [lean] = &simulate_closed_loop_batch_keeping(&t, &law, &[&doublet], 0.01, &noise, Truth::AlphaOnly)?[..] else { unreachable!() };
+/// let (full, lean) = (full.as_ref().unwrap(), lean.as_ref().unwrap());
+/// assert_eq!(lean.truth_alpha(), &full.truth.alpha_rad[..]);
+/// assert_eq!(lean.measured, full.measured);
+/// assert_eq!(lean.truth.len(), 0);
+/// # Ok::<(), fcs_law::FcsError>(())
+/// ```
+///
+/// # Errors
+/// As [`simulate_closed_loop_batch`].
+pub fn simulate_closed_loop_batch_keeping(
+    trim: &Trim,
+    law: &ControlLaw,
+    loaded_rad: &[&[f64]],
+    dt_s: f64,
+    noise: &[NoiseModel],
+    truth: Truth,
+) -> Result<Vec<Result<ClosedLoopRun, FcsError>>, FcsError> {
     check_inputs(law, dt_s)?;
     if loaded_rad.len() != noise.len() {
         return Err(FcsError::BatchShape {
@@ -105,13 +170,14 @@ pub fn simulate_closed_loop_batch(
         let left = loaded_rad.len() - start;
         let (l, n) = (&loaded_rad[start..], &noise[start..]);
         match left {
-            1 => out.extend(simulate_lanes::<1>(trim, law, [l[0]], dt_s, [&n[0]])),
+            1 => out.extend(simulate_lanes::<1>(trim, law, [l[0]], dt_s, [&n[0]], truth)),
             2 => out.extend(simulate_lanes::<2>(
                 trim,
                 law,
                 [l[0], l[1]],
                 dt_s,
                 [&n[0], &n[1]],
+                truth,
             )),
             _ => {
                 // three flights take a four-lane pass with an empty lane
@@ -121,7 +187,7 @@ pub fn simulate_closed_loop_batch(
                     std::array::from_fn(|i| if i < take { l[i] } else { empty });
                 let models: [&NoiseModel; LANES] = std::array::from_fn(|i| &n[i.min(take - 1)]);
                 out.extend(
-                    simulate_lanes::<LANES>(trim, law, lanes, dt_s, models)
+                    simulate_lanes::<LANES>(trim, law, lanes, dt_s, models, truth)
                         .into_iter()
                         .take(take),
                 );
@@ -150,6 +216,9 @@ struct Lane<'a> {
     law_state: LawState,
     measured: FlightRecord,
     truth: FlightRecord,
+    /// Whether `truth` is kept whole ([`Truth::Record`]); else only `truth_alpha`.
+    keep_truth: bool,
+    truth_alpha: Vec<f64>,
     /// Samples not yet in the records (appended a block at a time).
     pending_truth: SampleBlock,
     pending_measured: SampleBlock,
@@ -163,9 +232,11 @@ struct Lane<'a> {
 impl Lane<'_> {
     /// Appends the pending samples to the records.
     fn flush(&mut self) {
-        self.truth.append_block(&self.pending_truth);
+        if self.keep_truth {
+            self.truth.append_block(&self.pending_truth);
+            self.pending_truth.clear();
+        }
         self.measured.append_block(&self.pending_measured);
-        self.pending_truth.clear();
         self.pending_measured.clear();
     }
 }
@@ -181,7 +252,9 @@ fn simulate_lanes<const L: usize>(
     loaded_rad: [&[f64]; L],
     dt_s: f64,
     noise: [&NoiseModel; L],
+    truth: Truth,
 ) -> [Result<ClosedLoopRun, FcsError>; L] {
+    let keep_truth = truth == Truth::Record;
     let airframe = &trim.airframe;
     let de_trim = trim.elevator_rad;
     let alpha_trim = trim.state.alpha_rad;
@@ -195,7 +268,17 @@ fn simulate_lanes<const L: usize>(
             sensors: NoiseSource::new(*noise[l]),
             law_state: LawState::default(),
             measured: FlightRecord::with_capacity(n),
-            truth: FlightRecord::with_capacity(n),
+            truth: if keep_truth {
+                FlightRecord::with_capacity(n)
+            } else {
+                FlightRecord::default()
+            },
+            keep_truth,
+            truth_alpha: if keep_truth {
+                Vec::new()
+            } else {
+                Vec::with_capacity(n)
+            },
             pending_truth: SampleBlock::default(),
             pending_measured: SampleBlock::default(),
             draws: vec![[0.0; N_CHANNELS]; SAMPLE_BLOCK],
@@ -233,15 +316,19 @@ fn simulate_lanes<const L: usize>(
             }
             let loaded = lane.loaded_rad[k];
             let s_true = sample_from(t, &lane_state(&x, l), de[l], loaded, &e.lane(l));
-            let j = lane.pending_truth.len();
+            let j = lane.pending_measured.len();
             if j == 0 {
                 let rows = SAMPLE_BLOCK.min(lane.loaded_rad.len() - k);
                 lane.sensors.fill(&mut lane.draws[..rows]);
             }
             let s_meas = NoiseSource::add_draw(&s_true, &lane.draws[j]);
-            lane.pending_truth.push(&s_true);
+            if lane.keep_truth {
+                lane.pending_truth.push(&s_true);
+            } else {
+                lane.truth_alpha.push(s_true.alpha_rad);
+            }
             lane.pending_measured.push(&s_meas);
-            if lane.pending_truth.is_full() {
+            if lane.pending_measured.is_full() {
                 lane.flush();
             }
             let fb = Feedback {
@@ -262,6 +349,7 @@ fn simulate_lanes<const L: usize>(
                 lane.measured
             },
             truth: lane.truth,
+            truth_alpha_rad: lane.truth_alpha,
             rate_limited_steps: lane.actuator.rate_limited_steps,
             position_limited_steps: lane.actuator.position_limited_steps,
         }),

@@ -275,6 +275,7 @@ fn flight_by_the_book(
     Ok(fcs_law::ClosedLoopRun {
         measured,
         truth,
+        truth_alpha_rad: Vec::new(),
         rate_limited_steps: actuator.rate_limited_steps,
         position_limited_steps: actuator.position_limited_steps,
     })
@@ -325,10 +326,45 @@ fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
             let models: Vec<NoiseModel> = (0..size as u64).map(|i| noise(10 + i)).collect();
             let runs = fcs_law::simulate_closed_loop_batch(&t, law, &batch, dt, &models).unwrap();
             assert_eq!(runs.len(), size);
+            let lean = fcs_law::simulate_closed_loop_batch_keeping(
+                &t,
+                law,
+                &batch,
+                dt,
+                &models,
+                fcs_law::Truth::AlphaOnly,
+            )
+            .unwrap();
             for (i, run) in runs.iter().enumerate() {
                 let what = format!("flight {i} of {size}");
                 let alone = simulate_closed_loop(&t, law, batch[i], dt, &models[i]).unwrap();
                 assert_same_run(run.as_ref().unwrap(), &alone, &what);
+                // keeping only the noise-free alpha changes nothing else, and keeps its bits
+                let lean = lean[i].as_ref().unwrap();
+                assert!(
+                    lean.truth.is_empty() && alone.truth_alpha_rad.is_empty(),
+                    "{what}"
+                );
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(lean.truth_alpha()),
+                    bits(&alone.truth.alpha_rad),
+                    "{what}"
+                );
+                assert_eq!(
+                    bits(alone.truth_alpha()),
+                    bits(&alone.truth.alpha_rad),
+                    "{what}"
+                );
+                assert!(
+                    record_bits(&lean.measured) == record_bits(&alone.measured),
+                    "{what}: measured"
+                );
+                assert_eq!(
+                    (lean.rate_limited_steps, lean.position_limited_steps),
+                    (alone.rate_limited_steps, alone.position_limited_steps),
+                    "{what}"
+                );
                 let book = flight_by_the_book(&t, law, batch[i], dt, &models[i]).unwrap();
                 assert_same_run(&alone, &book, &what);
                 assert_eq!(alone.truth.len(), batch[i].len());
