@@ -285,7 +285,9 @@ fn flight_by_the_book(
 /// one-flight loop written out step by step, whatever the batch's size (1 to 6: a four-lane
 /// pass, a remainder of one or two, a three-flight pass with an empty lane), the records'
 /// lengths (including an empty one) and each flight's noise seed; a flight that diverges in
-/// the middle of a batch is its own error and leaves the flights still flying unchanged.
+/// the middle of a batch is its own error and leaves the flights still flying unchanged. A
+/// batch that keeps only the noise-free angle of attack (`Truth::AlphaOnly`) keeps its bits
+/// and changes nothing else.
 #[test]
 fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
     let t = trimmed();
