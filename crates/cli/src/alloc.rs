@@ -30,9 +30,10 @@
 //! under the `glibc.malloc.hugetlb=1` tunable, which an environment variable sets before the
 //! process starts; so [`advise_main_heap`] advises the main heap once it has grown by its top
 //! pad, and the binary's allocator, [`HeapAdvising`] (glibc's, with a look at the first block
-//! of each thread), advises the heap of each other thread's arena at its first allocation. A thread heap's first 2 MiB hold the arena's header, touched before
-//! the advice, so they can only be small pages: the thread takes them as one block it never
-//! frees (address space only, its pages untouched), and its later blocks come from huge pages.
+//! of each thread), advises the heap of each other thread's arena at its first allocation. A
+//! thread heap's first 2 MiB hold the arena's header, touched before the advice, so they can
+//! only be small pages: the thread takes them as one block it never frees (address space
+//! only, its pages untouched), and its later blocks come from huge pages.
 //! One Table 1 run then takes about 330 page faults instead of 4 200, and 19.7 ms instead of
 //! 25.6 (medians of 100 interleaved runs; docs/PERFORMANCE.md, issue 19). The advice changes
 //! where memory comes from, never its contents: no result depends on it.
