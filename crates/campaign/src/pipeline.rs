@@ -417,10 +417,17 @@ pub fn departure(plan: &Plan, run: &ClosedLoopRun) -> Option<String> {
     let limit = plan.aircraft.limits.alpha_max_rad;
     let alpha = run.truth_alpha();
     let k = alpha.iter().position(|a| a.abs() > limit)?;
-    // the measured record's times are the flight's (the sensors add no noise to time)
+    // the measured record's times are the flight's (the sensors add no noise to time); a run
+    // whose measured record was taken apart gives the sample's time on the campaign's grid
+    let t_s = run
+        .measured
+        .t_s
+        .get(k)
+        .copied()
+        .unwrap_or(k as f64 * plan.dt_s());
     Some(format!(
         "departure at t = {:.3} s: the angle of attack reached {:.1} deg, past the stall limit {:.1} deg of {} (`limits.alpha_max_deg`), where the aerodynamic data end; the record is not identified (reduce the excitation amplitude)",
-        run.measured.t_s[k],
+        t_s,
         alpha[k].to_degrees(),
         limit.to_degrees(),
         plan.aircraft_path.display()

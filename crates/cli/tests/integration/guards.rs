@@ -373,6 +373,24 @@ fn a_departure_past_the_stall_is_the_case_diagnosis_not_a_result() {
         "{e}"
     );
     assert!(error("gentle").is_null(), "{report}");
+    // Without `--out` the run keeps only the noise-free angle of attack: the same diagnosis,
+    // at the same time.
+    let lean: serde_json::Value = serde_json::from_str(&success(&run_in(
+        d.path(),
+        &["run", "campaign.toml", "--json", "--quiet"],
+    )))
+    .unwrap();
+    let lean_error = lean["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "pullup")
+        .map(|c| c["error"].clone());
+    assert_eq!(
+        lean_error.as_ref().and_then(|v| v.as_str()),
+        Some(e),
+        "{lean}"
+    );
     // The run's output is whole: both cases' records are there (in their ids' directories).
     for f in [
         "out/report.md",

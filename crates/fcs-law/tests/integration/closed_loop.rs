@@ -225,6 +225,12 @@ fn assert_same_run(a: &fcs_law::ClosedLoopRun, b: &fcs_law::ClosedLoopRun, what:
         record_bits(&a.truth) == record_bits(&b.truth),
         "{what}: truth"
     );
+    assert_same_measured(a, b, what);
+}
+
+/// The measured records bit for bit and the actuator's counts (what the sensors and the law
+/// saw, whatever each run kept of the noise-free flight).
+fn assert_same_measured(a: &fcs_law::ClosedLoopRun, b: &fcs_law::ClosedLoopRun, what: &str) {
     assert!(
         record_bits(&a.measured) == record_bits(&b.measured),
         "{what}: measured"
@@ -358,15 +364,7 @@ fn a_batch_of_flights_is_bit_for_bit_the_flights_flown_alone() {
                     bits(&alone.truth.alpha_rad),
                     "{what}"
                 );
-                assert!(
-                    record_bits(&lean.measured) == record_bits(&alone.measured),
-                    "{what}: measured"
-                );
-                assert_eq!(
-                    (lean.rate_limited_steps, lean.position_limited_steps),
-                    (alone.rate_limited_steps, alone.position_limited_steps),
-                    "{what}"
-                );
+                assert_same_measured(lean, &alone, &what);
                 let book = flight_by_the_book(&t, law, batch[i], dt, &models[i]).unwrap();
                 assert_same_run(&alone, &book, &what);
                 assert_eq!(alone.truth.len(), batch[i].len());
