@@ -212,3 +212,65 @@ fn page_bytes() -> usize {
         _ => 4096,
     }
 }
+
+#[cfg(all(
+    test,
+    target_os = "linux",
+    target_env = "gnu",
+    target_pointer_width = "64"
+))]
+mod tests {
+    use super::*;
+
+    /// The `VmFlags` line of the mapping that holds `addr` (`/proc/self/smaps`).
+    fn vm_flags(addr: usize) -> Option<String> {
+        let smaps = std::fs::read_to_string("/proc/self/smaps").ok()?;
+        let mut inside = false;
+        for line in smaps.lines() {
+            let range = line.split(' ').next().and_then(|r| r.split_once('-'));
+            if let Some((lo, hi)) = range {
+                if let (Ok(lo), Ok(hi)) =
+                    (usize::from_str_radix(lo, 16), usize::from_str_radix(hi, 16))
+                {
+                    inside = (lo..hi).contains(&addr);
+                    continue;
+                }
+            }
+            if inside {
+                if let Some(flags) = line.strip_prefix("VmFlags:") {
+                    return Some(flags.to_string());
+                }
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_threads_heap_found_from_its_block_is_advised_for_huge_pages() {
+        if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
+            eprintln!("skipped: this kernel has no transparent huge pages");
+            return;
+        }
+        std::thread::spawn(|| {
+            // a block of this thread's own arena (a thread heap, mapped above the break)
+            let block = std::hint::black_box(vec![1u8; 64]);
+            let at = block.as_ptr() as usize;
+            // SAFETY: `sbrk(0)` only reads the program break.
+            if at < unsafe { libc::sbrk(0) } as usize {
+                eprintln!("skipped: the thread's block lies below the break (shared arena)");
+                return;
+            }
+            let before = vm_flags(at).expect("the block is mapped");
+            let advised = |flags: &str| flags.split_whitespace().any(|f| f == "hg");
+            assert!(!advised(&before), "{before}");
+            advise_thread_heap(at);
+            let after = vm_flags(at).expect("the block is mapped");
+            // `hg`: advised MADV_HUGEPAGE; the mapping found from the block's address is the
+            // one that holds it
+            assert!(advised(&after), "{before} -> {after}");
+            assert_eq!(block, vec![1u8; 64], "the advice changes no content");
+        })
+        .join()
+        .unwrap();
+    }
+}
