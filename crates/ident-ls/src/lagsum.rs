@@ -100,6 +100,14 @@ fn planner() -> std::sync::MutexGuard<'static, RealFftPlanner<f64>> {
     PLANNER.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// `n` complex zeros: a transform's spectrum, input or scratch buffer. realfft's
+/// `make_output_vec` and the like build theirs element by element; collected from
+/// `repeat_n`, the zeros are one `memset` (issue 19). Every buffer is written by the
+/// transform before it is read, so no value depends on how it was made.
+fn zero_bins(n: usize) -> Vec<Complex<f64>> {
+    std::iter::repeat_n(Complex::new(0.0, 0.0), n).collect()
+}
+
 fn forward_plan(n: usize) -> Arc<dyn RealToComplex<f64>> {
     planner().plan_fft_forward(n)
 }
@@ -168,9 +176,11 @@ fn column_spectrum(
     }
     buf[..values.len()].copy_from_slice(values);
     buf[values.len()..].iter_mut().for_each(|v| *v = 0.0);
-    let mut spec = fwd.make_output_vec();
-    fwd.process_with_scratch(buf, &mut spec, scratch).ok()?;
-    let spectrum: Rc<[Complex<f64>]> = spec.into();
+    // Made in place in the shared slice (a `Vec` turned into an `Rc<[_]>` is copied).
+    let mut spectrum: Rc<[Complex<f64>]> =
+        std::iter::repeat_n(Complex::new(0.0, 0.0), fwd.complex_len()).collect();
+    let out = Rc::get_mut(&mut spectrum).expect("a slice just made has no other owner");
+    fwd.process_with_scratch(buf, out, scratch).ok()?;
     SPECTRA.with(|c| {
         if let Some(v) = c.borrow_mut().as_mut() {
             v.push(CachedSpectrum {
@@ -322,7 +332,7 @@ pub fn lagged_products_with(
         let inv = inverse_plan(n);
         let mut buf = vec![0.0; n];
         buf[..len].copy_from_slice(seg);
-        let mut spec = fwd.make_output_vec();
+        let mut spec = zero_bins(fwd.complex_len());
         if fwd.process(&mut buf, &mut spec).is_err() {
             continue;
         }
@@ -432,8 +442,8 @@ pub fn quadratic_forms_with<C: AsRef<[f64]>>(
             buf[k] = acov[k];
             buf[n - k] = acov[k];
         }
-        let mut kern = fwd.make_output_vec();
-        let mut scratch = fwd.make_scratch_vec();
+        let mut kern = zero_bins(fwd.complex_len());
+        let mut scratch = zero_bins(fwd.get_scratch_len());
         if fwd
             .process_with_scratch(&mut buf, &mut kern, &mut scratch)
             .is_err()
@@ -541,9 +551,9 @@ fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
     let fwd = forward_plan(n);
     let inv = inverse_plan(n);
     let mut buf = vec![0.0; n];
-    let mut scratch = fwd.make_scratch_vec();
-    let mut a = fwd.make_output_vec();
-    let mut e = fwd.make_output_vec();
+    let mut scratch = zero_bins(fwd.get_scratch_len());
+    let mut a = zero_bins(fwd.complex_len());
+    let mut e = zero_bins(fwd.complex_len());
     let mut sum = vec![Complex::new(0.0, 0.0); a.len()];
     let mut t0 = 0;
     while t0 < len {
@@ -564,7 +574,7 @@ fn products_in_blocks(seg: &[f64], kmax: usize, n: usize, out: &mut [f64]) {
     sum[0].im = 0.0;
     sum[bins - 1].im = 0.0;
     let mut r = inv.make_output_vec();
-    let mut iscratch = inv.make_scratch_vec();
+    let mut iscratch = zero_bins(inv.get_scratch_len());
     if inv
         .process_with_scratch(&mut sum, &mut r, &mut iscratch)
         .is_err()
@@ -598,9 +608,9 @@ fn forms_in_blocks<C: AsRef<[f64]>>(
     let fwd = forward_plan(n);
     let inv = inverse_plan(n);
     let mut buf = vec![0.0; n];
-    let mut scratch = fwd.make_scratch_vec();
-    let mut iscratch = inv.make_scratch_vec();
-    let mut spec = fwd.make_output_vec();
+    let mut scratch = zero_bins(fwd.get_scratch_len());
+    let mut iscratch = zero_bins(inv.get_scratch_len());
+    let mut spec = zero_bins(fwd.complex_len());
     let mut out = inv.make_output_vec();
     // The kernel laid out circularly; its spectrum is real (the kernel is symmetric).
     buf[0] = kernel[0];
@@ -755,7 +765,7 @@ pub fn lagged_cross_products_with(
         let fwd = forward_plan(n);
         let inv = inverse_plan(n);
         let mut buf = vec![0.0; n];
-        let mut scratch = fwd.make_scratch_vec();
+        let mut scratch = zero_bins(fwd.get_scratch_len());
         let bins = n / 2 + 1;
         let mut spectra = vec![Complex::new(0.0, 0.0); nx * bins];
         let mut failed = false;
@@ -769,9 +779,9 @@ pub fn lagged_cross_products_with(
         if failed {
             continue;
         }
-        let mut prod = inv.make_input_vec();
+        let mut prod = zero_bins(inv.complex_len());
         let mut r = inv.make_output_vec();
-        let mut iscratch = inv.make_scratch_vec();
+        let mut iscratch = zero_bins(inv.get_scratch_len());
         let scale = 1.0 / n as f64;
         for i in 0..nx {
             for j in i..nx {
@@ -885,7 +895,7 @@ pub fn cross_quadratic_forms_with(
         let fwd = forward_plan(n);
         let bins = n / 2 + 1;
         let mut buf = vec![0.0; n];
-        let mut scratch = fwd.make_scratch_vec();
+        let mut scratch = zero_bins(fwd.get_scratch_len());
         let mut failed = false;
         let Some(kern) = matrix_kernel_spectra(&kernel[..=lk], nx, &*fwd, &mut buf, &mut scratch)
         else {
@@ -1021,7 +1031,7 @@ fn cross_products_in_blocks(
     let inv = inverse_plan(n);
     let bins = n / 2 + 1;
     let mut buf = vec![0.0; n];
-    let mut scratch = fwd.make_scratch_vec();
+    let mut scratch = zero_bins(fwd.get_scratch_len());
     let mut a = vec![Complex::new(0.0, 0.0); nx * bins];
     let mut e = vec![Complex::new(0.0, 0.0); nx * bins];
     // sums[(i * nx + j) * bins + f] = sum over blocks of conj(A_i(f)) E_j(f)
@@ -1054,7 +1064,7 @@ fn cross_products_in_blocks(
         t0 += step;
     }
     let mut r = inv.make_output_vec();
-    let mut iscratch = inv.make_scratch_vec();
+    let mut iscratch = zero_bins(inv.get_scratch_len());
     let scale = 1.0 / n as f64;
     // every pair inverted before any is added, so a failed transform leaves `out` as it was
     let mut share = vec![vec![0.0; nx * nx]; kmax + 1];
@@ -1097,8 +1107,8 @@ fn cross_forms_in_blocks(
     let inv = inverse_plan(n);
     let bins = n / 2 + 1;
     let mut buf = vec![0.0; n];
-    let mut scratch = fwd.make_scratch_vec();
-    let mut iscratch = inv.make_scratch_vec();
+    let mut scratch = zero_bins(fwd.get_scratch_len());
+    let mut iscratch = zero_bins(inv.get_scratch_len());
     // the kernel spectra, conjugated (the correlation's)
     let Some(mut kern) = matrix_kernel_spectra(kernel, nx, &*fwd, &mut buf, &mut scratch) else {
         return;

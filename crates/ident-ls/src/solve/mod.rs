@@ -388,18 +388,11 @@ fn augmented_r_many<C: AsRef<[f64]>>(
     if n_rows > BLOCKED_QR_MIN_ROWS {
         return augmented_r_in_blocks(cols, norms, zs, z_scales);
     }
-    let mut hz = Mat::<f64>::zeros(n_rows, p + k);
-    for j in 0..p + k {
-        scaled_rows(
-            cols,
-            norms,
-            zs,
-            z_scales,
-            j,
-            0..n_rows,
-            hz.col_mut(j).iter_mut(),
-        );
-    }
+    // `[H_s | z_s]` made column by column (no zeroed matrix overwritten), each value
+    // [`scaled_rows`]'s.
+    let mut hz = Mat::<f64>::from_fn(n_rows, p + k, |i, j| {
+        scaled_value(cols, norms, zs, z_scales, i, j)
+    });
     {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::linalg::qr::no_pivoting::factor;
@@ -435,6 +428,24 @@ fn augmented_r_many<C: AsRef<[f64]>>(
 /// Rows `rows` of column `j` of the scaled `[H_s | z_1,s | ...]` into `dst`: `h_j / d_j` as
 /// `h_j * (1 / d_j)` for a regressor, `z_i / s_i` for an output (the one formula both QR forms
 /// build their matrices with).
+/// Row `i` of column `j` of [`scaled_rows`]: the same operation on the same operands.
+#[inline(always)]
+fn scaled_value<C: AsRef<[f64]>>(
+    cols: &[C],
+    norms: &[f64],
+    zs: &[&[f64]],
+    z_scales: &[f64],
+    i: usize,
+    j: usize,
+) -> f64 {
+    let p = cols.len();
+    if j < p {
+        cols[j].as_ref()[i] * (1.0 / norms[j])
+    } else {
+        zs[j - p][i] / z_scales[j - p]
+    }
+}
+
 fn scaled_rows<'d, C: AsRef<[f64]>>(
     cols: &[C],
     norms: &[f64],
