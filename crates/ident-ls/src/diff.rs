@@ -28,6 +28,7 @@
 use crate::error::IdentError;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 /// Settings of the smoothed differentiator (see the module documentation for its response).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,15 +60,54 @@ impl Default for Differentiation {
 /// (`aeroid identify` of the ATTAS records with a 10 s half window, 501 points at 25 Hz:
 /// 0.40 s before, 0.01 s now; docs/PERFORMANCE.md).
 ///
-/// (Keeping the weights per thread, which saves 1.2 % of a Table 1 run's instructions, was
-/// tried and taken out: it doubled the peak memory of 12 x 100 seeds, 35-47 MB to 64-146 MB,
-/// through glibc's per-thread caches of small blocks; docs/PERFORMANCE.md.)
-fn slope_weights(n: usize, p: usize, at: usize) -> Vec<f64> {
+/// The weights depend only on `(n, p, at)`, and every record of a run asks for the same few
+/// (11 positions at 100 Hz with the default window): the weights of windows up to
+/// [`SLOPE_WEIGHTS_MAX_POINTS`] points are kept for the process ([`SLOPE_WEIGHTS`]), as
+/// computed the first time, so a later call gets the same bits. (Keeping them per thread
+/// instead, tried before, doubled the peak memory of 12 x 100 seeds through glibc's
+/// per-thread caches of small blocks; docs/PERFORMANCE.md.)
+fn slope_weights(n: usize, p: usize, at: usize) -> Arc<[f64]> {
     if n > SLOPE_WEIGHTS_MAX_POINTS {
-        compute_slope_weights_thin(n, p, at)
-    } else {
-        compute_slope_weights(n, p, at)
+        return compute_slope_weights_thin(n, p, at).into();
     }
+    let key = (n, p, at);
+    let kept = |cache: &[KeptWeights]| {
+        cache
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, w)| w.clone())
+    };
+    if let Some(w) = kept(&lock(&SLOPE_WEIGHTS)) {
+        return w;
+    }
+    // Computed outside the lock; a thread that computed the same weights meanwhile computed
+    // the same bits, and the first one kept is the one returned from then on.
+    let w: Arc<[f64]> = compute_slope_weights(n, p, at).into();
+    let mut cache = lock(&SLOPE_WEIGHTS);
+    if let Some(first) = kept(&cache) {
+        return first;
+    }
+    if cache.len() < SLOPE_WEIGHTS_KEPT {
+        cache.push((key, w.clone()));
+    }
+    w
+}
+
+/// One kept weight vector of [`slope_weights`], by `(points, degree, position)`.
+type KeptWeights = ((usize, usize, usize), Arc<[f64]>);
+
+/// The slope weights of [`slope_weights`] kept so far.
+static SLOPE_WEIGHTS: Mutex<Vec<KeptWeights>> = Mutex::new(Vec::new());
+
+/// How many weight vectors [`SLOPE_WEIGHTS`] keeps (each at most
+/// [`SLOPE_WEIGHTS_MAX_POINTS`] values; a process uses one window per sample rate, `2m + 1`
+/// positions each); later ones are computed on every call.
+const SLOPE_WEIGHTS_KEPT: usize = 1024;
+
+/// A cache's lock; a panic while it was held leaves only whole entries (each is pushed
+/// complete), so the cache stays usable.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 /// Windows up to this many points take [`compute_slope_weights`], longer ones
@@ -154,7 +194,32 @@ impl Differentiation {
 
     /// The -3 dB cut-off of the interior filter's gain relative to an ideal differentiator,
     /// rad/s, at sample step `dt_s` (found numerically on the exact discrete response).
+    ///
+    /// The scan evaluates the response at up to 2 000 frequencies, and every record of a
+    /// run asks for the same settings: the cut-offs found are kept for the process by
+    /// `(half_window_s, poly_order, dt_s)` (their bits), so a later call gets the same value.
     pub fn cutoff_rad_s(&self, dt_s: f64) -> f64 {
+        type Key = (u64, usize, u64);
+        static CUTOFFS: Mutex<Vec<(Key, f64)>> = Mutex::new(Vec::new());
+        const CUTOFFS_KEPT: usize = 256;
+        let key = (
+            self.half_window_s.to_bits(),
+            self.poly_order,
+            dt_s.to_bits(),
+        );
+        if let Some(&(_, wc)) = lock(&CUTOFFS).iter().find(|(k, _)| *k == key) {
+            return wc;
+        }
+        let wc = self.scan_cutoff_rad_s(dt_s);
+        let mut cache = lock(&CUTOFFS);
+        if cache.len() < CUTOFFS_KEPT && !cache.iter().any(|(k, _)| *k == key) {
+            cache.push((key, wc));
+        }
+        wc
+    }
+
+    /// [`Differentiation::cutoff_rad_s`], scanned and bisected on every call.
+    fn scan_cutoff_rad_s(&self, dt_s: f64) -> f64 {
         let w = self.interior_weights(dt_s);
         let m = (w.len() - 1) / 2;
         let gain = |om: f64| -> f64 {
@@ -229,14 +294,7 @@ impl Differentiation {
         let inv_dt = 1.0 / dt_s;
         let wc = slope_weights(n, self.poly_order, m);
         let len = y.len();
-        for i in m..len - m {
-            let win = &y[i - m..i + m + 1];
-            let mut s = 0.0;
-            for (w, v) in wc.iter().zip(win) {
-                s += w * v;
-            }
-            out[i] = s * inv_dt;
-        }
+        interior_slopes(&wc, y, inv_dt, &mut out[m..len - m]);
         for at in 0..m {
             let w = slope_weights(n, self.poly_order, at);
             let head = &y[..n];
@@ -246,6 +304,40 @@ impl Differentiation {
             out[len - 1 - at] = w_tail.iter().zip(tail).map(|(a, b)| a * b).sum::<f64>() * inv_dt;
         }
         Ok(())
+    }
+}
+
+/// The interior slopes: `out[j] = (sum_k w[k] y[j + k]) * inv_dt` for `j = 0..out.len()`
+/// (`y` holds `out.len() + w.len() - 1` samples or more), each sum from 0 in the order of
+/// `k`. `LANES` outputs at a time, each with its own sum: the same operations in the same
+/// order per output as one at a time (so the same bits), but independent sums side by side
+/// instead of one chain after another.
+fn interior_slopes(w: &[f64], y: &[f64], inv_dt: f64, out: &mut [f64]) {
+    const LANES: usize = 4;
+    let n = w.len();
+    let mut blocks = out.chunks_exact_mut(LANES);
+    let mut j = 0;
+    for o in &mut blocks {
+        let win = &y[j..j + n + LANES - 1];
+        let mut s = [0.0f64; LANES];
+        for (k, &wk) in w.iter().enumerate() {
+            let v = &win[k..k + LANES];
+            for l in 0..LANES {
+                s[l] += wk * v[l];
+            }
+        }
+        for l in 0..LANES {
+            o[l] = s[l] * inv_dt;
+        }
+        j += LANES;
+    }
+    for o in blocks.into_remainder() {
+        let mut s = 0.0;
+        for (wk, v) in w.iter().zip(&y[j..j + n]) {
+            s += wk * v;
+        }
+        *o = s * inv_dt;
+        j += 1;
     }
 }
 
@@ -392,8 +484,89 @@ pub fn used(
 #[cfg(test)]
 mod tests {
     use super::{
-        compute_slope_weights, compute_slope_weights_thin, slope_weights, SLOPE_WEIGHTS_MAX_POINTS,
+        compute_slope_weights, compute_slope_weights_thin, interior_slopes, slope_weights,
+        Differentiation, SLOPE_WEIGHTS_MAX_POINTS,
     };
+
+    /// The interior sum one output at a time, from 0 in the order of the weights (the form
+    /// `interior_slopes` replaced).
+    fn slopes_one_at_a_time(w: &[f64], y: &[f64], inv_dt: f64, outputs: usize) -> Vec<f64> {
+        (0..outputs)
+            .map(|j| {
+                let mut s = 0.0;
+                for (wk, v) in w.iter().zip(&y[j..j + w.len()]) {
+                    s += wk * v;
+                }
+                s * inv_dt
+            })
+            .collect()
+    }
+
+    #[test]
+    fn interior_slopes_side_by_side_have_the_bits_of_one_at_a_time() {
+        // noisy, signed, zero and large samples; windows of 3 to 129 points; every remainder
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [3usize, 5, 7, 11, 21, 101, 129] {
+            let w: Vec<f64> = (0..n).map(|_| next()).collect();
+            for outputs in [1usize, 2, 3, 4, 5, 8, 13, 1000] {
+                let y: Vec<f64> = (0..outputs + n - 1)
+                    .map(|k| match k % 17 {
+                        0 => 0.0,
+                        5 => -0.0,
+                        9 => 1e6 * next(),
+                        _ => next(),
+                    })
+                    .collect();
+                let mut got = vec![f64::NAN; outputs];
+                interior_slopes(&w, &y, 100.0, &mut got);
+                let want = slopes_one_at_a_time(&w, &y, 100.0, outputs);
+                for (j, (a, b)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(a.to_bits(), b.to_bits(), "n {n}, outputs {outputs}, j {j}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kept_weights_and_cut_offs_are_those_computed_afresh() {
+        for (n, p) in [(11usize, 2usize), (7, 4), (3, 1)] {
+            for at in 0..n {
+                let fresh = compute_slope_weights(n, p, at);
+                // the first call computes and keeps them, the second reads them back
+                for _ in 0..2 {
+                    let kept = slope_weights(n, p, at);
+                    assert!(kept
+                        .iter()
+                        .zip(&fresh)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()));
+                    assert_eq!(kept.len(), fresh.len());
+                }
+            }
+        }
+        for d in [
+            Differentiation::default(),
+            Differentiation {
+                half_window_s: 0.2,
+                poly_order: 4,
+            },
+        ] {
+            for dt in [0.01, 0.04, 0.05] {
+                let fresh = d.scan_cutoff_rad_s(dt);
+                assert_eq!(d.cutoff_rad_s(dt).to_bits(), fresh.to_bits());
+                assert_eq!(d.cutoff_rad_s(dt).to_bits(), fresh.to_bits());
+            }
+        }
+        // different settings are different entries
+        let a = Differentiation::default().cutoff_rad_s(0.01);
+        let b = Differentiation::default().cutoff_rad_s(0.02);
+        assert_ne!(a.to_bits(), b.to_bits());
+    }
 
     #[test]
     fn thin_slope_weights_agree_with_the_pseudo_inverse_row() {
