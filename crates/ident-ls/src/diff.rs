@@ -65,7 +65,8 @@ impl Default for Differentiation {
 /// [`SLOPE_WEIGHTS_MAX_POINTS`] points are kept for the process ([`SLOPE_WEIGHTS`]), as
 /// computed the first time, so a later call gets the same bits. (Keeping them per thread
 /// instead, tried before, doubled the peak memory of 12 x 100 seeds through glibc's
-/// per-thread caches of small blocks; docs/PERFORMANCE.md.)
+/// per-thread caches of small blocks; this one list raises that peak by about 5 MB, 45-51
+/// against 40-46 MB, for 6 % less time; docs/PERFORMANCE.md, issue 19.)
 fn slope_weights(n: usize, p: usize, at: usize) -> Arc<[f64]> {
     if n > SLOPE_WEIGHTS_MAX_POINTS {
         return compute_slope_weights_thin(n, p, at).into();
