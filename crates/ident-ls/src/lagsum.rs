@@ -101,9 +101,8 @@ fn planner() -> std::sync::MutexGuard<'static, RealFftPlanner<f64>> {
 }
 
 /// `n` complex zeros: a transform's spectrum, input or scratch buffer. realfft's
-/// `make_output_vec` and the like build theirs element by element; collected from
-/// `repeat_n`, the zeros are one `memset` (issue 19). Every buffer is written by the
-/// transform before it is read, so no value depends on how it was made.
+/// `make_output_vec` and the like make the same zeros element by element; collected from
+/// `repeat_n` they are one `memset` (issue 19).
 fn zero_bins(n: usize) -> Vec<Complex<f64>> {
     std::iter::repeat_n(Complex::new(0.0, 0.0), n).collect()
 }
@@ -176,7 +175,8 @@ fn column_spectrum(
     }
     buf[..values.len()].copy_from_slice(values);
     buf[values.len()..].iter_mut().for_each(|v| *v = 0.0);
-    // Made in place in the shared slice (a `Vec` turned into an `Rc<[_]>` is copied).
+    // Made in place in the shared slice (a `Vec` turned into an `Rc<[_]>` is copied), from
+    // the zeros of `zero_bins`.
     let mut spectrum: Rc<[Complex<f64>]> =
         std::iter::repeat_n(Complex::new(0.0, 0.0), fwd.complex_len()).collect();
     let out = Rc::get_mut(&mut spectrum).expect("a slice just made has no other owner");

@@ -388,8 +388,8 @@ fn augmented_r_many<C: AsRef<[f64]>>(
     if n_rows > BLOCKED_QR_MIN_ROWS {
         return augmented_r_in_blocks(cols, norms, zs, z_scales);
     }
-    // `[H_s | z_s]` made column by column (no zeroed matrix overwritten), each value
-    // [`scaled_rows`]'s.
+    // `[H_s | z_s]` made column by column from [`scaled_value`] (no zeroed matrix
+    // overwritten).
     let mut hz = Mat::<f64>::from_fn(n_rows, p + k, |i, j| {
         scaled_value(cols, norms, zs, z_scales, i, j)
     });
@@ -425,10 +425,10 @@ fn augmented_r_many<C: AsRef<[f64]>>(
     Mat::<f64>::from_fn(p, p + k, |i, j| if j >= i { hz[(i, j)] } else { 0.0 })
 }
 
-/// Rows `rows` of column `j` of the scaled `[H_s | z_1,s | ...]` into `dst`: `h_j / d_j` as
+/// Row `i` of column `j` of the scaled `[H_s | z_1,s | ...]`: `h_j / d_j` as
 /// `h_j * (1 / d_j)` for a regressor, `z_i / s_i` for an output (the one formula both QR forms
-/// build their matrices with).
-/// Row `i` of column `j` of [`scaled_rows`]: the same operation on the same operands.
+/// build their matrices with: [`augmented_r_many`] value by value, [`augmented_r_in_blocks`]
+/// through [`scaled_rows`]).
 #[inline(always)]
 fn scaled_value<C: AsRef<[f64]>>(
     cols: &[C],
@@ -446,6 +446,8 @@ fn scaled_value<C: AsRef<[f64]>>(
     }
 }
 
+/// Rows `rows` of column `j` of the scaled `[H_s | z_1,s | ...]` into `dst` ([`scaled_value`]
+/// of each row).
 fn scaled_rows<'d, C: AsRef<[f64]>>(
     cols: &[C],
     norms: &[f64],
@@ -455,15 +457,8 @@ fn scaled_rows<'d, C: AsRef<[f64]>>(
     rows: std::ops::Range<usize>,
     dst: impl Iterator<Item = &'d mut f64>,
 ) {
-    let p = cols.len();
-    if j < p {
-        let inv = 1.0 / norms[j];
-        dst.zip(&cols[j].as_ref()[rows])
-            .for_each(|(d, v)| *d = *v * inv);
-    } else {
-        let s = z_scales[j - p];
-        dst.zip(&zs[j - p][rows]).for_each(|(d, v)| *d = *v / s);
-    }
+    dst.zip(rows)
+        .for_each(|(d, i)| *d = scaled_value(cols, norms, zs, z_scales, i, j));
 }
 
 /// Regressions with more rows than this are factorised in row blocks
