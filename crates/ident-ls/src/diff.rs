@@ -536,7 +536,7 @@ mod tests {
 
     #[test]
     fn kept_weights_and_cut_offs_are_those_computed_afresh() {
-        for (n, p) in [(11usize, 2usize), (7, 4), (3, 1)] {
+        for (n, p) in [(11usize, 2usize), (11, 4), (7, 4), (3, 1)] {
             for at in 0..n {
                 let fresh = compute_slope_weights(n, p, at);
                 // the first call computes and keeps them, the second reads them back
