@@ -153,6 +153,13 @@ unsafe impl std::alloc::GlobalAlloc for HeapAdvising {
 }
 
 /// Runs [`advise_thread_heap`] once per thread, on its first block after [`advise_main_heap`].
+///
+/// Only the first block is looked at. glibc 2.36 can serve a new thread's first `malloc` from
+/// the main heap (seen for the signal thread, and for threads spawned early in `main` in an
+/// experiment; docs/PERFORMANCE.md, issue 19, "fourth"): such a thread's own heap then stays
+/// in small pages. The rayon workers' first blocks come from their own heaps (both advised in
+/// every run checked); if that changed, looking at a thread's first few blocks instead would
+/// be the mend.
 #[inline(always)]
 fn first_block(p: *mut u8) {
     #[cfg(all(target_os = "linux", target_env = "gnu", target_pointer_width = "64"))]
