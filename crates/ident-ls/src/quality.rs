@@ -91,6 +91,52 @@ fn kth<T: Ord + Copy>(v: &mut [T], k: usize) -> T {
     *v.select_nth_unstable(k).1
 }
 
+/// The 0-based sorted positions of the 1 % and 99 % points of `n` samples (nearest rank).
+fn percentile_indices(n: usize) -> (usize, usize) {
+    let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
+    (index(0.01), index(0.99))
+}
+
+/// A lower bound of `p99 - p1` ([`outliers`]' percentiles), in two passes and no selection;
+/// 0 when none is found (and for a channel with a NaN or an infinity).
+///
+/// With `a = max - (max - min) / 4` and `b = min + (max - min) / 4`: when fewer than `k_hi + 1`
+/// samples are below `a`, the `k_hi`-th smallest (p99) is not among them, so `p99 >= a`; when
+/// at least `k_lo + 1` samples are at most `b`, `p1 <= b`. (Sorted in `total_cmp` order the
+/// values are non-decreasing as floats too, so "below `a`" is a prefix.) Then
+/// `p99 - p1 >= a - b`, and rounding, being monotone, keeps that order between the computed
+/// differences and their products with [`SPIKE_RANGE_FRACTION`]. A channel passes the counts
+/// when a hundredth of it lies in each outer quarter of its span (any swinging signal); one
+/// that does not gets 0, and the selections.
+fn range_bound(x: &[f64]) -> f64 {
+    let n = x.len();
+    // (`f64::min` and `max` skip a NaN)
+    let (min, max, nan) = x.iter().fold(
+        (f64::INFINITY, f64::NEG_INFINITY, false),
+        |(lo, hi, nan), &v| (lo.min(v), hi.max(v), nan | v.is_nan()),
+    );
+    // A NaN sorts first or last by its sign in `total_cmp` order and is not below `a`: the
+    // counts below would not bound the percentiles.
+    if nan {
+        return 0.0;
+    }
+    let quarter = 0.25 * (max - min);
+    let (a, b) = (max - quarter, min + quarter);
+    let bound = a - b;
+    if !(bound.is_finite() && bound > 0.0) {
+        return 0.0;
+    }
+    let (k_lo, k_hi) = percentile_indices(n);
+    let (below_a, upto_b) = x.iter().fold((0usize, 0usize), |(ba, ub), &v| {
+        (ba + usize::from(v < a), ub + usize::from(v <= b))
+    });
+    if below_a <= k_hi && upto_b > k_lo {
+        bound
+    } else {
+        0.0
+    }
+}
+
 /// The outlier samples of one channel (0-based), see the module documentation.
 ///
 /// O(n), with the results of full sorts in `f64::total_cmp` order: the median of each
@@ -167,6 +213,12 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
     if r_abs.iter().filter(|&&v| v >= t).count() > n / 2 {
         return Vec::new();
     }
+    // The limit is also at least SPIKE_RANGE_FRACTION (p99 - p1). A smooth channel (a
+    // noise-free command, a sweep) has |r| far below that, and is settled here without the
+    // three selections, by a bound of the range instead of the range (see `range_bound`).
+    if largest <= SPIKE_RANGE_FRACTION * range_bound(x) {
+        return Vec::new();
+    }
     // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
     let mut abs: Vec<u64> = r_abs.iter().map(|v| v.to_bits()).collect();
     let upper = f64::from_bits(kth(&mut abs, n / 2));
@@ -184,8 +236,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
         return Vec::new();
     }
     let mut keys = order_keys();
-    let index = |q: f64| ((q * (n - 1) as f64).round() as usize).min(n - 1);
-    let (k_lo, k_hi) = (index(0.01), index(0.99));
+    let (k_lo, k_hi) = percentile_indices(n);
     let hi = kth(&mut keys, k_hi);
     // The k_hi smallest are now in keys[..k_hi]: the 1 % point is among them.
     let lo = if k_lo < k_hi {

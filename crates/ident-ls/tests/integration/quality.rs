@@ -184,3 +184,101 @@ fn outliers_by_selection_are_those_of_full_sorts_on_noisy_quantised_spiked_nan_a
     // The comparison covers records with findings, not only clean ones.
     assert!(found > 100, "{found}");
 }
+
+#[test]
+fn outliers_of_smooth_channels_are_those_of_full_sorts_with_or_without_spikes_steps_and_infinities()
+{
+    // Noise-free channels (a sweep, a doublet command, a slow ramp, a one-sided pulse train,
+    // a small swing on a large offset) and some with a little noise
+    // settle without the selections when their local-median residuals are small against
+    // their range; planted spikes, infinities and signals mostly at one level take the
+    // selections. Either way the answer is that of the full sorts.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(23);
+    let mut found = 0;
+    for case in 0..1200 {
+        // a third of the records short, where the 1 % point is the smallest sample
+        let n = if rng.random_range(0..3) == 0 {
+            rng.random_range(5..51)
+        } else {
+            rng.random_range(5..2500)
+        };
+        let t = |i: usize| i as f64 / n as f64;
+        let mut x: Vec<f64> = match case % 8 {
+            0 => (0..n)
+                .map(|i| 0.1 * (40.0 * t(i) * t(i) + 3.0 * t(i)).sin())
+                .collect(),
+            1 => (0..n)
+                .map(|i| match t(i) {
+                    u if u < 0.3 => 0.0,
+                    u if u < 0.5 => 0.05,
+                    u if u < 0.7 => -0.05,
+                    _ => 0.0,
+                })
+                .collect(),
+            2 => (0..n).map(|i| -3.0 + 7.0 * t(i)).collect(),
+            3 => (0..n)
+                .map(|i| if (i / 37) % 9 == 0 { 1.0 } else { 0.0 })
+                .collect(),
+            4 => (0..n).map(|i| 1e-3 * (7.0 * t(i)).cos() + 2.0e5).collect(),
+            // a ramp, a doublet and a swing with a little noise: a robust scale far below
+            // the range
+            5 => (0..n)
+                .map(|i| -3.0 + 7.0 * t(i) + 1e-3 * (rng.random::<f64>() - 0.5))
+                .collect(),
+            6 => (0..n)
+                .map(|i| {
+                    let u = t(i);
+                    let level = if (0.3..0.5).contains(&u) {
+                        0.05
+                    } else if (0.5..0.7).contains(&u) {
+                        -0.05
+                    } else {
+                        0.0
+                    };
+                    level + 1e-4 * (rng.random::<f64>() - 0.5)
+                })
+                .collect(),
+            _ => (0..n)
+                .map(|i| 0.05 * (3.0 * t(i)).sin() + 2e-4 * (rng.random::<f64>() - 0.5))
+                .collect(),
+        };
+        match rng.random_range(0..6) {
+            1 => {
+                let i = rng.random_range(0..n);
+                x[i] += 0.03 * (rng.random::<f64>() - 0.5);
+            }
+            2 => {
+                let i = rng.random_range(0..n);
+                x[i] = -99999.0;
+            }
+            3 => {
+                let i = rng.random_range(0..n);
+                x[i] = if case % 2 == 0 {
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
+                };
+            }
+            4 => {
+                // a NaN (sorted first or last by its sign), with a spike of up to a
+                // twentieth of the span elsewhere in every other record
+                let span = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                let i = rng.random_range(0..n);
+                x[i] = if rng.random::<bool>() {
+                    f64::NAN
+                } else {
+                    -f64::NAN
+                };
+                if rng.random::<bool>() {
+                    x[(i + n / 2) % n] += 0.05 * rng.random::<f64>() * span;
+                }
+            }
+            5 => x.iter_mut().for_each(|v| *v = -*v * 0.0),
+            _ => {}
+        }
+        let got = outliers(&x);
+        assert_eq!(got, outliers_by_full_sorts(&x), "case {case}, n = {n}");
+        found += usize::from(!got.is_empty());
+    }
+    assert!(found > 50, "{found}");
+}
