@@ -51,22 +51,19 @@ fn from_order_key(k: i64) -> f64 {
     f64::from_bits((k ^ ((((k >> 63) as u64) >> 1) as i64)) as u64)
 }
 
-/// A sorting network of five (Knuth, TAOCP 5.3.4): nine compare-exchanges.
-const NETWORK5: [(usize, usize); 9] = [
-    (0, 1),
-    (3, 4),
-    (2, 4),
-    (2, 3),
-    (0, 3),
-    (0, 2),
-    (1, 4),
-    (1, 3),
-    (1, 2),
-];
+/// A selection network for the middle one of five (Paeth's, as in Devillard, "Fast median
+/// search: an ANSI C implementation", 1998): seven compare-exchanges, after which position 2
+/// holds the median. (Of the exchanges' outputs only those that reach position 2 are used,
+/// so the compiler keeps ten of the fourteen minima and maxima; the full sorting network of
+/// five (Knuth, TAOCP 5.3.4) that it replaces has nine exchanges.) The median is one of the
+/// inputs, whichever correct network selects it, so no result depends on the choice; the
+/// test `median_networks_select_the_middle_of_every_five` checks every 0-1-2 input (the 0-1
+/// principle).
+const MEDIAN5: [(usize, usize); 7] = [(0, 1), (3, 4), (0, 3), (1, 4), (1, 2), (2, 3), (1, 2)];
 
-/// The middle one of five keys, by a sorting network of nine compare-exchanges (no branches).
+/// The middle one of five keys, by [`MEDIAN5`] (no branches).
 fn median5(mut w: [i64; 5]) -> i64 {
-    for (i, j) in NETWORK5 {
+    for (i, j) in MEDIAN5 {
         let (lo, hi) = (w[i].min(w[j]), w[i].max(w[j]));
         w[i] = lo;
         w[j] = hi;
@@ -77,7 +74,7 @@ fn median5(mut w: [i64; 5]) -> i64 {
 /// [`median5`]'s network on floats without NaN, by plain comparisons (one `minsd`/`maxsd`
 /// each: `f64::min`'s NaN rules cost four instructions per exchange and are not needed here).
 fn median5_f64(mut w: [f64; 5]) -> f64 {
-    for (i, j) in NETWORK5 {
+    for (i, j) in MEDIAN5 {
         let (a, b) = (w[i], w[j]);
         let (lo, hi) = (if b < a { b } else { a }, if b < a { a } else { b });
         w[i] = lo;
@@ -325,4 +322,30 @@ pub fn estimate_warnings(est: &Estimates) -> Vec<String> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_networks_select_the_middle_of_every_five() {
+        // Every input over {0, 1, 2} (a comparator network selects the median of every input
+        // when it does of every 0-1 input; three values also cover ties), then signed zeros.
+        for code in 0..3i64.pow(5) {
+            let w: [i64; 5] = std::array::from_fn(|k| (code / 3i64.pow(k as u32)) % 3);
+            let mut sorted = w;
+            sorted.sort();
+            assert_eq!(median5(w), sorted[2], "{w:?}");
+            assert_eq!(median5_f64(w.map(|v| v as f64)), sorted[2] as f64, "{w:?}");
+            let keys = w.map(|v| order_key(v as f64 - 1.0));
+            assert_eq!(
+                from_order_key(median5(keys)),
+                sorted[2] as f64 - 1.0,
+                "{w:?}"
+            );
+        }
+        let m = median5_f64([-0.0, 0.0, 1.0, -1.0, 0.0]);
+        assert_eq!(m, 0.0);
+    }
 }
