@@ -323,13 +323,16 @@ fn scaled_columns<'a>(
     let cols: Vec<Cow<'a, [f64]>> = (0..p).map(|j| column(h, j)).collect();
     let mut norms = vec![0.0; p];
     for (j, nj) in norms.iter_mut().enumerate() {
-        if aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
+        // A NaN or an infinity makes the sum of squares NaN or infinite (its terms are never
+        // negative), so only then is the column searched: one pass instead of two.
+        let squares = dot(&cols[j], &cols[j]);
+        if !squares.is_finite() && aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
             return Err(IdentError::Numerical(format!(
                 "least squares `{equation}`: non-finite value in regressor {}",
                 names[j]
             )));
         }
-        *nj = dot(&cols[j], &cols[j]).sqrt();
+        *nj = squares.sqrt();
         if *nj == 0.0 {
             return Err(IdentError::Collinear {
                 equation: equation.to_string(),
@@ -1129,7 +1132,7 @@ fn small_inverse_diagonal(m: &Mat<f64>) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::{centred_dot, column_diagnostics, dot};
+    use super::{centred_dot, column_diagnostics, dot, least_squares};
     use faer::Mat;
 
     /// The diagnostics as they were computed before issue 19's one-pass form: a pass per
@@ -1234,5 +1237,37 @@ mod tests {
             centred_dot(&a, 0.5, &b, -0.25).to_bits(),
             dot(&ca, &cb).to_bits()
         );
+    }
+
+    #[test]
+    fn a_nan_or_infinite_regressor_value_is_named_and_huge_finite_values_are_not_called_non_finite()
+    {
+        let n = 50;
+        let names = vec!["a".to_string(), "b".to_string()];
+        let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        for (k, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+            .into_iter()
+            .enumerate()
+        {
+            let h = Mat::<f64>::from_fn(n, 2, |i, j| {
+                if j == 1 && i == 7 + k {
+                    bad
+                } else {
+                    ((i * (j + 2)) as f64 * 0.17).cos()
+                }
+            });
+            let err = least_squares(h.as_ref(), &z, &names)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("non-finite value in regressor b"),
+                "{bad}: {err}"
+            );
+        }
+        // squares that overflow a finite column are not a non-finite value
+        let h = Mat::<f64>::from_fn(n, 2, |i, j| ((i * (j + 2)) as f64 * 0.17).cos() * 1e200);
+        if let Err(e) = least_squares(h.as_ref(), &z, &names) {
+            assert!(!e.to_string().contains("non-finite value"), "{e}");
+        }
     }
 }
