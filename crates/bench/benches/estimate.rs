@@ -1,9 +1,13 @@
 //! `estimate` on a 5000-sample record, two equations:
-//! Z: az/V0 on alpha, elevator, bias; M: qdot on alpha, q, elevator, bias.
+//! Z: az/V0 on alpha, elevator, bias; M: qdot on alpha, q, elevator, bias. And the spike check
+//! every method runs on every channel (`quality::outliers`), on three kinds of channel.
 
 use aeroid_bench::{record, spec};
 use criterion::{criterion_group, criterion_main, Criterion};
 use ident_ls::estimate;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -25,6 +29,33 @@ fn bench(c: &mut Criterion) {
             format!("estimate_{n}_two_equations_qdot_differentiated"),
             |b| b.iter(|| estimate(black_box(&m), black_box(&spec)).unwrap()),
         );
+    }
+    g.finish();
+    // The spike check on 5000 samples: a noisy sensor channel (settled by the bound of the
+    // robust scale), a noise-free sweep (by the bound of the range), and a coarsely quantised
+    // one (neither: the selections).
+    let n = 5000;
+    let sweep: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 * 0.01;
+            0.02 * (0.1 * t + 0.06 * t * t).sin()
+        })
+        .collect();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let noisy: Vec<f64> = sweep
+        .iter()
+        .map(|v| v + 1e-3 * rng.sample::<f64, _>(StandardNormal))
+        .collect();
+    let quantised: Vec<f64> = noisy.iter().map(|v| (v * 100.0).round() / 100.0).collect();
+    let mut g = c.benchmark_group("spike_check");
+    for (name, x) in [
+        ("noisy", &noisy),
+        ("sweep", &sweep),
+        ("quantised", &quantised),
+    ] {
+        g.bench_function(format!("outliers_5000_{name}"), |b| {
+            b.iter(|| ident_ls::quality::outliers(black_box(x)))
+        });
     }
     g.finish();
 }

@@ -94,29 +94,39 @@ fn percentile_indices(n: usize) -> (usize, usize) {
     (index(0.01), index(0.99))
 }
 
-/// A lower bound of `p99 - p1` ([`outliers`]' percentiles), in two passes and no selection;
-/// 0 when none is found (and for a channel with a NaN or an infinity).
+/// A lower bound of `p99 - p1` ([`outliers`]' percentiles) of a channel without NaN, in two
+/// passes and no selection; 0 when none is found (and for a channel with an infinity).
 ///
 /// With `a = max - (max - min) / 4` and `b = min + (max - min) / 4`: when fewer than `k_hi + 1`
 /// samples are below `a`, the `k_hi`-th smallest (p99) is not among them, so `p99 >= a`; when
 /// at least `k_lo + 1` samples are at most `b`, `p1 <= b`. (Sorted in `total_cmp` order the
-/// values are non-decreasing as floats too, so "below `a`" is a prefix.) Then
-/// `p99 - p1 >= a - b`, and rounding, being monotone, keeps that order between the computed
-/// differences and their products with [`SPIKE_RANGE_FRACTION`]. A channel passes the counts
-/// when a hundredth of it lies in each outer quarter of its span (any swinging signal); one
-/// that does not gets 0, and the selections.
+/// values are non-decreasing as floats too, so "below `a`" is a prefix. A NaN would break
+/// this: it sorts first or last by its sign and is never below `a`; the caller passes none.)
+/// Then `p99 - p1 >= a - b`, and rounding, being monotone, keeps that order between the
+/// computed differences and their products with [`SPIKE_RANGE_FRACTION`]. A channel passes
+/// the counts when a hundredth of it lies in each outer quarter of its span (any swinging
+/// signal); one that does not gets 0, and the selections. Both passes run in four lanes
+/// (a minimum, a maximum and a count do not depend on the order).
 fn range_bound(x: &[f64]) -> f64 {
     let n = x.len();
-    // (`f64::min` and `max` skip a NaN)
-    let (min, max, nan) = x.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, false),
-        |(lo, hi, nan), &v| (lo.min(v), hi.max(v), nan | v.is_nan()),
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    // plain comparisons: without NaN, `f64::min`'s rules are not needed
+    let (lo, hi) = chunks.clone().fold(
+        ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]),
+        |(mut lo, mut hi), c| {
+            for l in 0..4 {
+                lo[l] = if c[l] < lo[l] { c[l] } else { lo[l] };
+                hi[l] = if c[l] > hi[l] { c[l] } else { hi[l] };
+            }
+            (lo, hi)
+        },
     );
-    // A NaN sorts first or last by its sign in `total_cmp` order and is not below `a`: the
-    // counts below would not bound the percentiles.
-    if nan {
-        return 0.0;
-    }
+    let min = lo.iter().chain(rest).fold(f64::INFINITY, |m, &v| m.min(v));
+    let max = hi
+        .iter()
+        .chain(rest)
+        .fold(f64::NEG_INFINITY, |m, &v| m.max(v));
     let quarter = 0.25 * (max - min);
     let (a, b) = (max - quarter, min + quarter);
     let bound = a - b;
@@ -124,10 +134,16 @@ fn range_bound(x: &[f64]) -> f64 {
         return 0.0;
     }
     let (k_lo, k_hi) = percentile_indices(n);
-    let (below_a, upto_b) = x.iter().fold((0usize, 0usize), |(ba, ub), &v| {
-        (ba + usize::from(v < a), ub + usize::from(v <= b))
+    let (below_a, upto_b) = chunks.fold(([0u64; 4], [0u64; 4]), |(mut ba, mut ub), c| {
+        for l in 0..4 {
+            ba[l] += u64::from(c[l] < a);
+            ub[l] += u64::from(c[l] <= b);
+        }
+        (ba, ub)
     });
-    if below_a <= k_hi && upto_b > k_lo {
+    let below_a = below_a.iter().sum::<u64>() + rest.iter().filter(|&&v| v < a).count() as u64;
+    let upto_b = upto_b.iter().sum::<u64>() + rest.iter().filter(|&&v| v <= b).count() as u64;
+    if below_a <= k_hi as u64 && upto_b > k_lo as u64 {
         bound
     } else {
         0.0
@@ -155,7 +171,8 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
             .collect()
     };
     // (`fold` rather than `any`: no early exit, so the pass is vectorised)
-    let r_abs: Vec<f64> = if x.iter().fold(false, |a, v| a | v.is_nan()) {
+    let has_nan = x.iter().fold(false, |a, v| a | v.is_nan());
+    let r_abs: Vec<f64> = if has_nan {
         let keys = order_keys();
         abs_r(
             &(0..n - 4)
@@ -215,7 +232,7 @@ pub fn outliers(x: &[f64]) -> Vec<usize> {
     // The limit is also at least SPIKE_RANGE_FRACTION (p99 - p1). A smooth channel (a
     // noise-free command, a sweep) has |r| far below that, and is settled here without the
     // three selections, by a bound of the range instead of the range (see `range_bound`).
-    if largest <= SPIKE_RANGE_FRACTION * range_bound(x) {
+    if !has_nan && largest <= SPIKE_RANGE_FRACTION * range_bound(x) {
         return Vec::new();
     }
     // |r| has no sign bit: its bits as integers are in total_cmp order (NaN last).
