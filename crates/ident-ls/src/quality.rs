@@ -154,7 +154,7 @@ fn range_bound(x: &[f64]) -> f64 {
 ///
 /// O(n), with the results of full sorts in `f64::total_cmp` order: the median of each
 /// five-sample window once (the first and last two samples share the end windows), by a
-/// sorting network on the floats (on their integer order keys when the channel has a NaN);
+/// selection network on the floats (on their integer order keys when the channel has a NaN);
 /// the robust scale and the 1 % and 99 % points by selections on integer keys. Most channels
 /// need no selection: a noisy one is settled by a lower bound of the robust scale (one
 /// counting pass), a smooth one by a lower bound of the 1-99 % range (two passes).
