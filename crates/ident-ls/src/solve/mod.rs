@@ -944,40 +944,58 @@ const MOMENT_LANES: usize = 8;
 /// Pairs whose cross products [`centred_gram`] accumulates in one pass over the rows.
 const GRAM_PAIRS: usize = 4;
 
+/// Rows of every column that [`centred_gram`] centres at a time (a multiple of four; five
+/// columns of them are 10 KB, in the first-level cache).
+const GRAM_ROWS: usize = 256;
+
 /// [`centred_dot`] of every pair `a <= b` of `cols` (each `n` long) with means `means`, at
 /// `[a * q + b]` (`q` columns; the lower triangle is zero), [`GRAM_PAIRS`] pairs per pass
 /// over the rows: every pair keeps its four accumulators of [`centred_dot`] and gets the same
-/// terms in the same order, so the same bits.
+/// terms in the same order, so the same bits. The rows come [`GRAM_ROWS`] at a time, each
+/// column centred once per block (`h_i - m`, the double every pair's term would compute)
+/// instead of once per pair it is in; the accumulators carry from block to block.
 fn centred_gram(cols: &[&[f64]], means: &[f64], n: usize) -> Vec<f64> {
     let q = cols.len();
     let cols: Vec<&[f64]> = cols.iter().map(|c| &c[..n]).collect();
     let pairs: Vec<(usize, usize)> = (0..q).flat_map(|a| (a..q).map(move |b| (a, b))).collect();
-    let chunks = n / 4;
-    let mut gram = vec![0.0; q * q];
-    for block in pairs.chunks(GRAM_PAIRS) {
-        // a block of fewer pairs repeats its first pair in the empty slots
-        let pick: [(usize, usize); GRAM_PAIRS] =
-            std::array::from_fn(|k| block[k.min(block.len() - 1)]);
-        let x: [(&[f64], f64); GRAM_PAIRS] = pick.map(|(a, _)| (cols[a], means[a]));
-        let y: [(&[f64], f64); GRAM_PAIRS] = pick.map(|(_, b)| (cols[b], means[b]));
-        let mut acc = [[0.0f64; 4]; GRAM_PAIRS];
-        for i in 0..chunks {
-            for k in 0..GRAM_PAIRS {
-                let ((xa, ma), (yb, mb)) = (x[k], y[k]);
-                let (u, v) = (&xa[4 * i..4 * i + 4], &yb[4 * i..4 * i + 4]);
-                for j in 0..4 {
-                    acc[k][j] += (u[j] - ma) * (v[j] - mb);
+    let body = 4 * (n / 4);
+    let mut acc = vec![[0.0f64; 4]; pairs.len()];
+    let mut centred = vec![0.0; q * GRAM_ROWS];
+    let mut r0 = 0;
+    while r0 < body {
+        let rows = GRAM_ROWS.min(body - r0);
+        for (a, col) in cols.iter().enumerate() {
+            centred[a * GRAM_ROWS..a * GRAM_ROWS + rows]
+                .iter_mut()
+                .zip(&col[r0..r0 + rows])
+                .for_each(|(c, v)| *c = v - means[a]);
+        }
+        let block_of = |a: usize| &centred[a * GRAM_ROWS..a * GRAM_ROWS + rows];
+        for (group, sums) in pairs.chunks(GRAM_PAIRS).zip(acc.chunks_mut(GRAM_PAIRS)) {
+            // a group of fewer pairs repeats its last pair in the empty slots (not kept)
+            let last = group.len() - 1;
+            let x: [&[f64]; GRAM_PAIRS] = std::array::from_fn(|k| block_of(group[k.min(last)].0));
+            let y: [&[f64]; GRAM_PAIRS] = std::array::from_fn(|k| block_of(group[k.min(last)].1));
+            let mut local: [[f64; 4]; GRAM_PAIRS] = std::array::from_fn(|k| sums[k.min(last)]);
+            for i in 0..rows / 4 {
+                for k in 0..GRAM_PAIRS {
+                    let (u, v) = (&x[k][4 * i..4 * i + 4], &y[k][4 * i..4 * i + 4]);
+                    for j in 0..4 {
+                        local[k][j] += u[j] * v[j];
+                    }
                 }
             }
+            sums.iter_mut().zip(local).for_each(|(s, l)| *s = l);
         }
-        for (k, &(a, b)) in block.iter().enumerate() {
-            let acc = acc[k];
-            let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-            for i in 4 * chunks..n {
-                s += (cols[a][i] - means[a]) * (cols[b][i] - means[b]);
-            }
-            gram[a * q + b] = s;
+        r0 += rows;
+    }
+    let mut gram = vec![0.0; q * q];
+    for (&(a, b), acc) in pairs.iter().zip(&acc) {
+        let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for i in body..n {
+            s += (cols[a][i] - means[a]) * (cols[b][i] - means[b]);
         }
+        gram[a * q + b] = s;
     }
     gram
 }
@@ -1173,7 +1191,9 @@ mod tests {
             let c: Vec<u64> = (0..q * q).map(|k| corr[(k / q, k % q)].to_bits()).collect();
             (idx, c, vif.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
         };
-        for n in [0usize, 1, 2, 3, 4, 5, 7, 8, 9, 17, 1000, 1003] {
+        for n in [
+            0usize, 1, 2, 3, 4, 5, 7, 8, 9, 17, 255, 256, 257, 1000, 1003, 2051,
+        ] {
             for q in 0..=9 {
                 let mut cols: Vec<Vec<f64>> =
                     (0..q).map(|j| series(n, 0.3 + 0.41 * j as f64)).collect();
