@@ -326,9 +326,19 @@ fn scaled_columns<'a>(
         // A NaN or an infinity makes the sum of squares NaN or infinite (its terms are never
         // negative), so only then is the column searched: one pass instead of two.
         let squares = dot(&cols[j], &cols[j]);
-        if !squares.is_finite() && aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
+        if !squares.is_finite() {
+            if aero_model::fastmath::first_non_finite(&cols[j]).is_some() {
+                return Err(IdentError::Numerical(format!(
+                    "least squares `{equation}`: non-finite value in regressor {}",
+                    names[j]
+                )));
+            }
+            // Finite values whose squares overflow (above about 1e154): a unit or scale
+            // error, named as such rather than as the collinearity the zero scaled column
+            // would report.
+            let largest = cols[j].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             return Err(IdentError::Numerical(format!(
-                "least squares `{equation}`: non-finite value in regressor {}",
+                "least squares `{equation}`: regressor {} has values up to {largest:e}, whose squares overflow; rescale it (check its units)",
                 names[j]
             )));
         }
@@ -1260,8 +1270,7 @@ mod tests {
     }
 
     #[test]
-    fn a_nan_or_infinite_regressor_value_is_named_and_huge_finite_values_are_not_called_non_finite()
-    {
+    fn a_nan_or_infinite_regressor_value_is_named_and_so_are_values_whose_squares_overflow() {
         let n = 50;
         let names = vec!["a".to_string(), "b".to_string()];
         let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
@@ -1284,10 +1293,21 @@ mod tests {
                 "{bad}: {err}"
             );
         }
-        // squares that overflow a finite column are not a non-finite value
-        let h = Mat::<f64>::from_fn(n, 2, |i, j| ((i * (j + 2)) as f64 * 0.17).cos() * 1e200);
-        if let Err(e) = least_squares(h.as_ref(), &z, &names) {
-            assert!(!e.to_string().contains("non-finite value"), "{e}");
-        }
+        // squares that overflow a finite column are not a non-finite value, and are named
+        let h = Mat::<f64>::from_fn(n, 2, |i, j| {
+            ((i * (j + 2)) as f64 * 0.17).cos() * if j == 1 { 1e200 } else { 1.0 }
+        });
+        let err = least_squares(h.as_ref(), &z, &names)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("regressor b has values up to") && err.contains("overflow"),
+            "{err}"
+        );
+        // large values whose squares still fit are solved as any others
+        let h = Mat::<f64>::from_fn(n, 2, |i, j| {
+            ((i * (j + 2)) as f64 * 0.17).cos() * if j == 1 { 1e150 } else { 1.0 }
+        });
+        assert!(least_squares(h.as_ref(), &z, &names).is_ok());
     }
 }
