@@ -26,9 +26,10 @@
 //! reports.
 
 use crate::error::IdentError;
+use crate::lock_cache as lock;
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex};
 
 /// Settings of the smoothed differentiator (see the module documentation for its response).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,12 +105,6 @@ static SLOPE_WEIGHTS: Mutex<Vec<KeptWeights>> = Mutex::new(Vec::new());
 /// [`SLOPE_WEIGHTS_MAX_POINTS`] values; a process uses one window per sample rate, `2m + 1`
 /// positions each); later ones are computed on every call.
 const SLOPE_WEIGHTS_KEPT: usize = 1024;
-
-/// A cache's lock; a panic while it was held leaves only whole entries (each is pushed
-/// complete), so the cache stays usable.
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
-}
 
 /// Windows up to this many points take [`compute_slope_weights`], longer ones
 /// [`compute_slope_weights_thin`]. The default half window of 0.05 s is 11 points at 100 Hz

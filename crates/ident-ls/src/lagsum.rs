@@ -97,7 +97,7 @@ static PLANNER: LazyLock<Mutex<RealFftPlanner<f64>>> =
 
 fn planner() -> std::sync::MutexGuard<'static, RealFftPlanner<f64>> {
     // a panic while planning leaves the cache as it was: usable
-    PLANNER.lock().unwrap_or_else(|e| e.into_inner())
+    crate::lock_cache(&PLANNER)
 }
 
 /// `n` complex zeros: a transform's spectrum, input or scratch buffer. realfft's

@@ -123,3 +123,10 @@ pub use solve::{
     WARN_CONDITION, WARN_VIF,
 };
 pub use units::{Quantity, Signal, Unit};
+
+/// The lock of one of the crate's process-wide caches (the FFT planner, the differentiator's
+/// weights and cut-offs). A panic while one was held leaves only whole entries (each is
+/// stored complete), so a poisoned cache stays usable.
+pub(crate) fn lock_cache<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
