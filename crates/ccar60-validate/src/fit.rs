@@ -11,7 +11,7 @@
 //! (written out for these narrow matrices; conditioning checked), and a Levenberg-Marquardt
 //! iteration on `(sigma, omega)` minimises the projected residual with its exact Jacobian
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
-//! equations. The start is the best point of a small grid around the peak of the
+//! equations. The start is the best point of a small grid (damping ratios -0.5 to 0.7) around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
 //! frequency). The iteration stops when the step (before its cost is evaluated) or the gain
 //! is negligible, or when the frequency has stayed below a tenth of a cycle per record,
@@ -952,7 +952,10 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let coarse_y: Vec<f64> = y.iter().step_by(k).copied().collect();
     let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
     let problem = Problem::new(tau, y, span);
-    let zetas = [-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
+    // Damping ratios down to -0.5: a growing oscillation (an unstable phugoid's time to double
+    // amplitude is one of Part 60's figures) is otherwise started in a slow drift's basin
+    // once it grows more than about 30 times over the record.
+    let zetas = [-0.5, -0.3, -0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
     let points: Vec<[f64; 2]> = candidates
         .iter()
         .flat_map(|&w| {
@@ -1335,6 +1338,39 @@ mod tests {
             cases += 1;
         }
         assert_eq!(cases, 3000);
+    }
+
+    /// Growing oscillations are fitted: damping ratios -0.2 to -0.3, periods of 20 to 60 s
+    /// (the amplitude doubles in 7 to 31 s) and four phases each, over 135 s. With the start
+    /// grid's damping ratios from -0.15 up, 7 of these 48 ended "no cycle": the grid's points
+    /// were all far below the growth, so its best point lay in the basin of a slow drift.
+    #[test]
+    fn strongly_growing_oscillations_are_fitted() {
+        let t: Vec<f64> = (0..1351).map(|k| k as f64 * 0.1).collect();
+        let mut cases = 0;
+        for zeta in [-0.2, -0.25, -0.3] {
+            for period in [20.0, 30.0, 45.0, 60.0] {
+                for phase in [0.0, 0.7, 1.9, 3.0] {
+                    let w: f64 = 2.0 * std::f64::consts::PI / period;
+                    let sigma = -zeta * w / (1.0f64 - zeta * zeta).sqrt();
+                    let y: Vec<f64> = t
+                        .iter()
+                        .map(|&t| 0.3 * (sigma * t).exp() * (w * t + phase).cos() + 0.01 * t)
+                        .collect();
+                    let fit = fit_damped_sinusoid(&t, &y).unwrap_or_else(|e| {
+                        panic!("zeta {zeta}, period {period}, phase {phase}: {e}")
+                    });
+                    assert!(
+                        (fit.omega_rad_s - w).abs() < 1e-9 * w
+                            && (fit.sigma_per_s - sigma).abs() < 1e-9 * sigma,
+                        "zeta {zeta}, period {period}, phase {phase}: {fit:?}"
+                    );
+                    assert_eq!(fit.amplitude_change, AmplitudeChange::Doubling);
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 48);
     }
 
     #[test]
