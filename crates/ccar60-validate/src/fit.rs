@@ -952,10 +952,19 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let coarse_y: Vec<f64> = y.iter().step_by(k).copied().collect();
     let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
     let problem = Problem::new(tau, y, span);
-    // Damping ratios down to -0.5: a growing oscillation (an unstable phugoid's time to double
-    // amplitude is one of Part 60's figures) is otherwise started in a slow drift's basin
-    // once it grows more than about 30 times over the record.
-    let zetas = [-0.5, -0.3, -0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7];
+    // Damping ratios down to -0.5 when the signal grows (its last third's mean square above its
+    // first third's): a growing oscillation (an unstable phugoid's time to double amplitude is
+    // one of Part 60's figures) is otherwise started in a slow drift's basin once it grows
+    // more than about 30 times over the record. A decaying one never starts there, and its
+    // grid keeps its 48 points.
+    let third = m / 3;
+    let mean_square = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64;
+    let growing = mean_square(&d[m - third..]) > mean_square(&d[..third]);
+    let zetas: &[f64] = if growing {
+        &[-0.5, -0.3, -0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7]
+    } else {
+        &[-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7]
+    };
     let points: Vec<[f64; 2]> = candidates
         .iter()
         .flat_map(|&w| {
