@@ -11,9 +11,10 @@
 //! (written out for these narrow matrices; conditioning checked), and a Levenberg-Marquardt
 //! iteration on `(sigma, omega)` minimises the projected residual with its exact Jacobian
 //! (Golub and Pereyra), each step itself a QR least-squares problem, never the normal
-//! equations. The start is the best point of a small grid (damping ratios -0.5 to 0.7) around the peak of the
+//! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
-//! frequency). The iteration stops when the step (before its cost is evaluated) or the gain
+//! frequency), of damping ratios -0.15 to 0.7, and down to -0.7 for a signal that grows (an
+//! unstable phugoid's). The iteration stops when the step (before its cost is evaluated) or the gain
 //! is negligible, or when the frequency has stayed below a tenth of a cycle per record,
 //! without climbing back to twice its lowest value, for fifteen accepted steps: the response
 //! does not oscillate (a small rise below that floor does not restart the count; see
@@ -952,7 +953,7 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let coarse_y: Vec<f64> = y.iter().step_by(k).copied().collect();
     let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
     let problem = Problem::new(tau, y, span);
-    // Damping ratios down to -0.5 when the signal grows (its last third's mean square above its
+    // Damping ratios down to -0.7 when the signal grows (its last third's mean square above its
     // first third's): a growing oscillation (an unstable phugoid's time to double amplitude is
     // one of Part 60's figures) is otherwise started in a slow drift's basin once it grows
     // more than about 30 times over the record. A decaying one never starts there, and its
@@ -961,7 +962,9 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let mean_square = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64;
     let growing = mean_square(&d[m - third..]) > mean_square(&d[..third]);
     let zetas: &[f64] = if growing {
-        &[-0.5, -0.3, -0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7]
+        &[
+            -0.7, -0.5, -0.3, -0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7,
+        ]
     } else {
         &[-0.15, -0.05, 0.0, 0.05, 0.15, 0.3, 0.5, 0.7]
     };
@@ -1349,15 +1352,17 @@ mod tests {
         assert_eq!(cases, 3000);
     }
 
-    /// Growing oscillations are fitted: damping ratios -0.2 to -0.3, periods of 20 to 60 s
-    /// (the amplitude doubles in 7 to 31 s) and four phases each, over 135 s. With the start
-    /// grid's damping ratios from -0.15 up, 7 of these 48 ended "no cycle": the grid's points
-    /// were all far below the growth, so its best point lay in the basin of a slow drift.
+    /// Growing oscillations are fitted: damping ratios -0.2 to -0.6, periods of 20 to 60 s and
+    /// four phases each, over 135 s, up to a growth of 1e10 over the record (72 records; one
+    /// output-error model of Table 1 has a phugoid of damping ratio -0.63 and period 38 s, a
+    /// growth of 1e7 over its fit). With the start grid's damping ratios from -0.15 up, 23 of
+    /// them ended "no cycle" or in another basin: the grid's points were all far below the
+    /// growth, so its best point lay in the basin of a slow drift.
     #[test]
     fn strongly_growing_oscillations_are_fitted() {
         let t: Vec<f64> = (0..1351).map(|k| k as f64 * 0.1).collect();
         let mut cases = 0;
-        for zeta in [-0.2, -0.25, -0.3] {
+        for zeta in [-0.2, -0.3, -0.4, -0.5, -0.6] {
             for period in [20.0, 30.0, 45.0, 60.0] {
                 for phase in [0.0, 0.7, 1.9, 3.0] {
                     let w: f64 = 2.0 * std::f64::consts::PI / period;
@@ -1366,6 +1371,9 @@ mod tests {
                         .iter()
                         .map(|&t| 0.3 * (sigma * t).exp() * (w * t + phase).cos() + 0.01 * t)
                         .collect();
+                    if sigma * t[t.len() - 1] > 10.0 * std::f64::consts::LN_10 {
+                        continue; // beyond a growth of 1e10 over the record
+                    }
                     let fit = fit_damped_sinusoid(&t, &y).unwrap_or_else(|e| {
                         panic!("zeta {zeta}, period {period}, phase {phase}: {e}")
                     });
@@ -1379,7 +1387,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(cases, 48);
+        assert_eq!(cases, 72);
     }
 
     #[test]
