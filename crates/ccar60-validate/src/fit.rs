@@ -14,8 +14,8 @@
 //! equations. The start is the best point of a small grid around the peak of the
 //! Hann-windowed, zero-padded FFT of the detrended signal (and around the zero-crossing
 //! frequency), of damping ratios -0.15 to 0.7, and down to -0.7 for a signal that grows (an
-//! unstable phugoid's). The iteration stops when the step (before its cost is evaluated) or the gain
-//! is negligible, or when the frequency has stayed below a tenth of a cycle per record,
+//! unstable phugoid's). The iteration stops when the step (before its cost is evaluated) or
+//! the gain is negligible, or when the frequency has stayed below a tenth of a cycle per record,
 //! without climbing back to twice its lowest value, for fifteen accepted steps: the response
 //! does not oscillate (a small rise below that floor does not restart the count; see
 //! `DRIFT_PATIENCE`).
@@ -954,10 +954,10 @@ fn fit_with(t_s: &[f64], y: &[f64], rule: DriftRule) -> Result<SinusoidFit, Vali
     let coarse = Problem::new(tau.iter().step_by(k).copied().collect(), &coarse_y, span);
     let problem = Problem::new(tau, y, span);
     // Damping ratios down to -0.7 when the signal grows (its last third's mean square above its
-    // first third's): a growing oscillation (an unstable phugoid's time to double amplitude is
-    // one of Part 60's figures) is otherwise started in a slow drift's basin once it grows
-    // more than about 30 times over the record. A decaying one never starts there, and its
-    // grid keeps its 48 points.
+    // first third's): an oscillation growing faster than the other points (damping ratios
+    // below about -0.2; an unstable phugoid's time to double amplitude is one of Part 60's
+    // figures) is otherwise started in a slow drift's basin and ends "no cycle". A decaying
+    // signal never starts there, and keeps its 48 points in their order.
     let third = m / 3;
     let mean_square = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64;
     let growing = mean_square(&d[m - third..]) > mean_square(&d[..third]);
