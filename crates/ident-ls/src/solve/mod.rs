@@ -333,12 +333,12 @@ fn scaled_columns<'a>(
                     names[j]
                 )));
             }
-            // Finite values whose squares overflow (above about 1e154): a unit or scale
-            // error, named as such rather than as the collinearity the zero scaled column
-            // would report.
+            // Finite values whose sum of squares overflows (values near 1e154 and above, or
+            // somewhat smaller ones over very many rows): a unit or scale error, named as such
+            // rather than as the collinearity the zero scaled column would report.
             let largest = cols[j].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             return Err(IdentError::Numerical(format!(
-                "least squares `{equation}`: regressor {} has values up to {largest:e}, whose squares overflow; rescale it (check its units)",
+                "least squares `{equation}`: regressor {} has values up to {largest:e}, whose sum of squares overflows; rescale it (check its units)",
                 names[j]
             )));
         }
